@@ -5,7 +5,10 @@
 //! cross the boundary *into* Rust (`fmi2Type`, `fmi2StatusKind`) are plain `c_int`s: an out-of-range
 //! value in a Rust enum would be undefined behaviour, so receivers range-check them.
 #![forbid(unsafe_code)]
-#![allow(non_camel_case_types, reason = "the names are those of the FMI 2.0 C headers")]
+#![allow(
+    non_camel_case_types,
+    reason = "the names are those of the FMI 2.0 C headers"
+)]
 
 use std::ffi::{c_char, c_double, c_int, c_uint, c_void};
 
@@ -110,11 +113,13 @@ pub type fmi2CallbackLogger = Option<
     ),
 >;
 /// `fmi2CallbackAllocateMemory`.
-pub type fmi2CallbackAllocateMemory = Option<unsafe extern "C" fn(nobj: usize, size: usize) -> *mut c_void>;
+pub type fmi2CallbackAllocateMemory =
+    Option<unsafe extern "C" fn(nobj: usize, size: usize) -> *mut c_void>;
 /// `fmi2CallbackFreeMemory`.
 pub type fmi2CallbackFreeMemory = Option<unsafe extern "C" fn(obj: *mut c_void)>;
 /// `fmi2StepFinished`.
-pub type fmi2StepFinished = Option<unsafe extern "C" fn(env: fmi2ComponentEnvironment, status: c_int)>;
+pub type fmi2StepFinished =
+    Option<unsafe extern "C" fn(env: fmi2ComponentEnvironment, status: c_int)>;
 
 /// `fmi2CallbackFunctions`.
 #[repr(C)]
@@ -155,19 +160,33 @@ pub type fmi2InstantiateTYPE = unsafe extern "C" fn(
 /// `fmi2FreeInstance`.
 pub type fmi2FreeInstanceTYPE = unsafe extern "C" fn(fmi2Component);
 /// `fmi2SetupExperiment`.
-pub type fmi2SetupExperimentTYPE =
-    unsafe extern "C" fn(fmi2Component, fmi2Boolean, fmi2Real, fmi2Real, fmi2Boolean, fmi2Real) -> c_int;
+pub type fmi2SetupExperimentTYPE = unsafe extern "C" fn(
+    fmi2Component,
+    fmi2Boolean,
+    fmi2Real,
+    fmi2Real,
+    fmi2Boolean,
+    fmi2Real,
+) -> c_int;
 /// `fmi2EnterInitializationMode`, `fmi2ExitInitializationMode`, `fmi2Terminate`, `fmi2Reset`, `fmi2CancelStep`.
 pub type fmi2ComponentFnTYPE = unsafe extern "C" fn(fmi2Component) -> c_int;
 /// `fmi2GetReal`.
 pub type fmi2GetRealTYPE =
     unsafe extern "C" fn(fmi2Component, *const fmi2ValueReference, usize, *mut fmi2Real) -> c_int;
 /// `fmi2GetInteger`.
-pub type fmi2GetIntegerTYPE =
-    unsafe extern "C" fn(fmi2Component, *const fmi2ValueReference, usize, *mut fmi2Integer) -> c_int;
+pub type fmi2GetIntegerTYPE = unsafe extern "C" fn(
+    fmi2Component,
+    *const fmi2ValueReference,
+    usize,
+    *mut fmi2Integer,
+) -> c_int;
 /// `fmi2GetBoolean`.
-pub type fmi2GetBooleanTYPE =
-    unsafe extern "C" fn(fmi2Component, *const fmi2ValueReference, usize, *mut fmi2Boolean) -> c_int;
+pub type fmi2GetBooleanTYPE = unsafe extern "C" fn(
+    fmi2Component,
+    *const fmi2ValueReference,
+    usize,
+    *mut fmi2Boolean,
+) -> c_int;
 /// `fmi2GetString`.
 pub type fmi2GetStringTYPE =
     unsafe extern "C" fn(fmi2Component, *const fmi2ValueReference, usize, *mut fmi2String) -> c_int;
@@ -175,14 +194,26 @@ pub type fmi2GetStringTYPE =
 pub type fmi2SetRealTYPE =
     unsafe extern "C" fn(fmi2Component, *const fmi2ValueReference, usize, *const fmi2Real) -> c_int;
 /// `fmi2SetInteger`.
-pub type fmi2SetIntegerTYPE =
-    unsafe extern "C" fn(fmi2Component, *const fmi2ValueReference, usize, *const fmi2Integer) -> c_int;
+pub type fmi2SetIntegerTYPE = unsafe extern "C" fn(
+    fmi2Component,
+    *const fmi2ValueReference,
+    usize,
+    *const fmi2Integer,
+) -> c_int;
 /// `fmi2SetBoolean`.
-pub type fmi2SetBooleanTYPE =
-    unsafe extern "C" fn(fmi2Component, *const fmi2ValueReference, usize, *const fmi2Boolean) -> c_int;
+pub type fmi2SetBooleanTYPE = unsafe extern "C" fn(
+    fmi2Component,
+    *const fmi2ValueReference,
+    usize,
+    *const fmi2Boolean,
+) -> c_int;
 /// `fmi2SetString`.
-pub type fmi2SetStringTYPE =
-    unsafe extern "C" fn(fmi2Component, *const fmi2ValueReference, usize, *const fmi2String) -> c_int;
+pub type fmi2SetStringTYPE = unsafe extern "C" fn(
+    fmi2Component,
+    *const fmi2ValueReference,
+    usize,
+    *const fmi2String,
+) -> c_int;
 /// `fmi2GetFMUstate`.
 pub type fmi2GetFMUstateTYPE = unsafe extern "C" fn(fmi2Component, *mut fmi2FMUstate) -> c_int;
 /// `fmi2SetFMUstate`.
@@ -190,7 +221,8 @@ pub type fmi2SetFMUstateTYPE = unsafe extern "C" fn(fmi2Component, fmi2FMUstate)
 /// `fmi2FreeFMUstate`.
 pub type fmi2FreeFMUstateTYPE = unsafe extern "C" fn(fmi2Component, *mut fmi2FMUstate) -> c_int;
 /// `fmi2SerializedFMUstateSize`.
-pub type fmi2SerializedFMUstateSizeTYPE = unsafe extern "C" fn(fmi2Component, fmi2FMUstate, *mut usize) -> c_int;
+pub type fmi2SerializedFMUstateSizeTYPE =
+    unsafe extern "C" fn(fmi2Component, fmi2FMUstate, *mut usize) -> c_int;
 /// `fmi2SerializeFMUstate`.
 pub type fmi2SerializeFMUstateTYPE =
     unsafe extern "C" fn(fmi2Component, fmi2FMUstate, *mut fmi2Byte, usize) -> c_int;
@@ -216,20 +248,29 @@ pub type fmi2SetRealInputDerivativesTYPE = unsafe extern "C" fn(
     *const fmi2Real,
 ) -> c_int;
 /// `fmi2GetRealOutputDerivatives`.
-pub type fmi2GetRealOutputDerivativesTYPE =
-    unsafe extern "C" fn(fmi2Component, *const fmi2ValueReference, usize, *const fmi2Integer, *mut fmi2Real) -> c_int;
+pub type fmi2GetRealOutputDerivativesTYPE = unsafe extern "C" fn(
+    fmi2Component,
+    *const fmi2ValueReference,
+    usize,
+    *const fmi2Integer,
+    *mut fmi2Real,
+) -> c_int;
 /// `fmi2DoStep`.
-pub type fmi2DoStepTYPE = unsafe extern "C" fn(fmi2Component, fmi2Real, fmi2Real, fmi2Boolean) -> c_int;
+pub type fmi2DoStepTYPE =
+    unsafe extern "C" fn(fmi2Component, fmi2Real, fmi2Real, fmi2Boolean) -> c_int;
 /// `fmi2GetStatus`.
 pub type fmi2GetStatusTYPE = unsafe extern "C" fn(fmi2Component, c_int, *mut c_int) -> c_int;
 /// `fmi2GetRealStatus`.
 pub type fmi2GetRealStatusTYPE = unsafe extern "C" fn(fmi2Component, c_int, *mut fmi2Real) -> c_int;
 /// `fmi2GetIntegerStatus`.
-pub type fmi2GetIntegerStatusTYPE = unsafe extern "C" fn(fmi2Component, c_int, *mut fmi2Integer) -> c_int;
+pub type fmi2GetIntegerStatusTYPE =
+    unsafe extern "C" fn(fmi2Component, c_int, *mut fmi2Integer) -> c_int;
 /// `fmi2GetBooleanStatus`.
-pub type fmi2GetBooleanStatusTYPE = unsafe extern "C" fn(fmi2Component, c_int, *mut fmi2Boolean) -> c_int;
+pub type fmi2GetBooleanStatusTYPE =
+    unsafe extern "C" fn(fmi2Component, c_int, *mut fmi2Boolean) -> c_int;
 /// `fmi2GetStringStatus`.
-pub type fmi2GetStringStatusTYPE = unsafe extern "C" fn(fmi2Component, c_int, *mut fmi2String) -> c_int;
+pub type fmi2GetStringStatusTYPE =
+    unsafe extern "C" fn(fmi2Component, c_int, *mut fmi2String) -> c_int;
 
 /// The 34 symbols every FMI 2.0 Co-Simulation shared library exports, in header order.
 pub const CO_SIMULATION_SYMBOLS: [&str; 34] = [

@@ -1,0 +1,282 @@
+//! modelDescription.xml and documentation/index.html, generated from the model's [`ModelInfo`].
+//!
+//! Runs on the host from the model's rlib (in a test or the `xtask` packager), never by loading the
+//! shared library, so the XML cannot disagree with the binary built from the same table.
+
+use crate::logging::CATEGORIES;
+use crate::table::{Dependencies, ModelInfo, VarType};
+use model_description as md;
+use model_description::Causality;
+
+/// The generation tool written into the XML.
+pub const GENERATION_TOOL: &str = concat!("hydroarm fmi2-export ", env!("CARGO_PKG_VERSION"));
+
+/// Builds the full model description of a model.
+pub fn model_description(info: &ModelInfo) -> md::ModelDescription {
+    let index_of = |name: &str| -> u32 {
+        info.variables
+            .iter()
+            .position(|v| v.name == name)
+            .map_or(0, |i| i as u32 + 1)
+    };
+    let model_variables = info
+        .variables
+        .iter()
+        .map(|v| {
+            let value = match v.ty {
+                VarType::Real => md::VariableValue::Real {
+                    declared_type: None,
+                    quantity: None,
+                    unit: v.unit.map(str::to_owned),
+                    display_unit: v.display_unit.map(str::to_owned),
+                    min: v.min,
+                    max: v.max,
+                    nominal: None,
+                    start: v.start,
+                    derivative: None,
+                },
+                VarType::Integer => md::VariableValue::Integer {
+                    declared_type: None,
+                    min: v.min.map(|x| x as i32),
+                    max: v.max.map(|x| x as i32),
+                    start: v.start.map(|x| x as i32),
+                },
+                VarType::Boolean => md::VariableValue::Boolean {
+                    declared_type: None,
+                    start: v.start.map(|x| x != 0.0),
+                },
+                VarType::Enumeration(t) => md::VariableValue::Enumeration {
+                    declared_type: t.to_owned(),
+                    min: None,
+                    max: None,
+                    start: v.start.map(|x| x as i32),
+                },
+            };
+            md::ScalarVariable {
+                name: v.name.to_owned(),
+                value_reference: v.vr,
+                description: (!v.description.is_empty()).then(|| v.description.to_owned()),
+                causality: v.causality,
+                variability: v.variability,
+                initial: v.initial,
+                value,
+            }
+        })
+        .collect::<Vec<_>>();
+
+    let outputs = info
+        .variables
+        .iter()
+        .enumerate()
+        .filter(|(_, v)| v.causality == Causality::Output)
+        .map(|(i, v)| md::Unknown {
+            index: i as u32 + 1,
+            dependencies: match v.dependencies {
+                Dependencies::All => None,
+                Dependencies::None => Some(vec![]),
+                Dependencies::On(names) => Some(names.iter().map(|n| index_of(n)).collect()),
+            },
+            dependencies_kind: None,
+        })
+        .collect::<Vec<_>>();
+
+    let mut desc = md::ModelDescription {
+        fmi_version: "2.0".into(),
+        model_name: info.model_name.into(),
+        guid: info.guid(),
+        description: Some(info.description.into()),
+        author: Some(info.author.into()),
+        version: Some(info.version.into()),
+        copyright: None,
+        license: Some("MIT OR Apache-2.0".into()),
+        generation_tool: Some(GENERATION_TOOL.into()),
+        generation_date_and_time: None,
+        variable_naming_convention: Some("structured".into()),
+        model_exchange: None,
+        co_simulation: Some(md::CoSimulation {
+            model_identifier: info.model_identifier.into(),
+            needs_execution_tool: false,
+            can_handle_variable_communication_step_size: true,
+            can_interpolate_inputs: false,
+            max_output_derivative_order: 0,
+            can_run_asynchronuously: false,
+            can_be_instantiated_only_once_per_process: false,
+            can_not_use_memory_management_functions: true,
+            can_get_and_set_fmu_state: true,
+            can_serialize_fmu_state: true,
+            provides_directional_derivative: false,
+        }),
+        unit_definitions: info
+            .units
+            .iter()
+            .map(|u| {
+                let [kg, m, s, a, k, mol, cd, rad] = u.exponents;
+                md::Unit {
+                    name: u.name.into(),
+                    base_unit: Some(md::BaseUnit {
+                        kg,
+                        m,
+                        s,
+                        a,
+                        k,
+                        mol,
+                        cd,
+                        rad,
+                        factor: u.factor,
+                        offset: 0.0,
+                    }),
+                    display_units: u
+                        .display
+                        .iter()
+                        .map(|(name, factor, offset)| md::DisplayUnit {
+                            name: (*name).into(),
+                            factor: *factor,
+                            offset: *offset,
+                        })
+                        .collect(),
+                }
+            })
+            .collect(),
+        type_definitions: info
+            .enum_types
+            .iter()
+            .map(|t| md::SimpleType {
+                name: t.name.into(),
+                description: (!t.description.is_empty()).then(|| t.description.into()),
+                kind: md::SimpleTypeKind::Enumeration {
+                    items: t
+                        .items
+                        .iter()
+                        .enumerate()
+                        .map(|(i, (name, d))| md::EnumItem {
+                            name: (*name).into(),
+                            value: i as i32 + 1,
+                            description: (!d.is_empty()).then(|| (*d).into()),
+                        })
+                        .collect(),
+                },
+            })
+            .collect(),
+        log_categories: CATEGORIES
+            .iter()
+            .map(|(n, d)| md::Category {
+                name: n.to_str().unwrap_or_default().into(),
+                description: Some((*d).into()),
+            })
+            .collect(),
+        default_experiment: Some(md::DefaultExperiment {
+            start_time: Some(info.default_experiment.start_time),
+            stop_time: Some(info.default_experiment.stop_time),
+            tolerance: info.default_experiment.tolerance,
+            step_size: Some(info.default_experiment.step_size),
+        }),
+        model_variables,
+        model_structure: md::ModelStructure {
+            outputs,
+            derivatives: vec![],
+            initial_unknowns: vec![],
+        },
+    };
+    // InitialUnknowns are derived by the same rule the validator checks, so they are exact by
+    // construction; the dependencies of an initial unknown are left at "all knowns".
+    desc.model_structure.initial_unknowns = desc
+        .expected_initial_unknowns()
+        .into_iter()
+        .map(|index| md::Unknown {
+            index,
+            dependencies: None,
+            dependencies_kind: None,
+        })
+        .collect();
+    desc
+}
+
+/// The modelDescription.xml text.
+pub fn model_description_xml(info: &ModelInfo) -> String {
+    model_description(info).to_xml()
+}
+
+fn esc(s: &str) -> String {
+    s.replace('&', "&amp;")
+        .replace('<', "&lt;")
+        .replace('>', "&gt;")
+        .replace('"', "&quot;")
+}
+
+/// A self-contained HTML page that documents the interface (documentation/index.html).
+pub fn documentation_html(info: &ModelInfo) -> String {
+    use std::fmt::Write;
+    let mut h = String::new();
+    let _ = write!(
+        h,
+        "<!DOCTYPE html>\n<html lang=\"en\"><head><meta charset=\"utf-8\"><title>{name}</title>\n\
+         <style>body{{font-family:sans-serif;max-width:70em;margin:2em auto}}table{{border-collapse:collapse}}\
+         td,th{{border:1px solid #bbb;padding:2px 6px;text-align:left}}</style></head><body>\n\
+         <h1>{name}</h1>\n<p>{desc}</p>\n<p>FMI 2.0 Co-Simulation, model identifier <code>{id}</code>, GUID <code>{guid}</code>, \
+         generated by {tool}.</p>\n",
+        name = esc(info.model_name),
+        desc = esc(info.description),
+        id = esc(info.model_identifier),
+        guid = info.guid(),
+        tool = GENERATION_TOOL
+    );
+    let e = &info.default_experiment;
+    let _ = writeln!(
+        h,
+        "<p>Default experiment: {} s to {} s, communication step {} s{}.</p>",
+        e.start_time,
+        e.stop_time,
+        e.step_size,
+        e.tolerance
+            .map(|t| format!(", tolerance {t}"))
+            .unwrap_or_default()
+    );
+    for (title, filter) in [
+        ("Inputs", Causality::Input),
+        ("Outputs", Causality::Output),
+        ("Parameters", Causality::Parameter),
+    ] {
+        let _ = writeln!(
+            h,
+            "<h2>{title}</h2>\n<table><tr><th>name</th><th>type</th><th>unit</th><th>start</th><th>min</th><th>max</th><th>description</th></tr>"
+        );
+        for v in info.variables.iter().filter(|v| v.causality == filter) {
+            let ty = match v.ty {
+                VarType::Real => "Real".to_string(),
+                VarType::Integer => "Integer".to_string(),
+                VarType::Boolean => "Boolean".to_string(),
+                VarType::Enumeration(t) => format!("Enumeration {t}"),
+            };
+            let f = |x: Option<f64>| x.map(|x| x.to_string()).unwrap_or_default();
+            let _ = writeln!(
+                h,
+                "<tr><td><code>{}</code></td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td></tr>",
+                esc(v.name),
+                esc(&ty),
+                esc(v.unit.unwrap_or("")),
+                f(v.start),
+                f(v.min),
+                f(v.max),
+                esc(v.description)
+            );
+        }
+        h.push_str("</table>\n");
+    }
+    if !info.enum_types.is_empty() {
+        h.push_str("<h2>Enumerations</h2>\n");
+        for t in info.enum_types {
+            let _ = writeln!(
+                h,
+                "<h3>{}</h3><p>{}</p><ol>",
+                esc(t.name),
+                esc(t.description)
+            );
+            for (n, d) in t.items {
+                let _ = writeln!(h, "<li><code>{}</code>: {}</li>", esc(n), esc(d));
+            }
+            h.push_str("</ol>\n");
+        }
+    }
+    h.push_str("</body></html>\n");
+    h
+}

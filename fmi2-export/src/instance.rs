@@ -1,0 +1,665 @@
+//! One FMU instance: the state machine, the value store, the clock, and the model. All safe code;
+//! `ffi.rs` turns C arguments into calls of these methods.
+
+use crate::codec::StateError;
+use crate::logging::{Category, Logger};
+use crate::machine::{Func, State};
+use crate::table::{BaseType, ModelInfo, VarType, Variable};
+use crate::values::Values;
+use crate::{CoSimModel, Context, ModelError};
+use fmi2_sys::fmi2Status;
+use model_description::{Causality, Initial, Variability};
+use std::path::PathBuf;
+
+/// Result of an instance operation: a status to return, or a failure to log and return.
+pub type Outcome = Result<fmi2Status, Fault>;
+
+/// A failed call: the status to return and the reason to log.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Fault {
+    /// `fmi2Discard`, `fmi2Error` or `fmi2Fatal`.
+    pub status: fmi2Status,
+    /// Why.
+    pub message: String,
+}
+
+impl Fault {
+    /// An `fmi2Error`.
+    pub fn error(message: impl Into<String>) -> Self {
+        Fault {
+            status: fmi2Status::fmi2Error,
+            message: message.into(),
+        }
+    }
+
+    /// An `fmi2Discard`.
+    pub fn discard(message: impl Into<String>) -> Self {
+        Fault {
+            status: fmi2Status::fmi2Discard,
+            message: message.into(),
+        }
+    }
+}
+
+impl From<ModelError> for Fault {
+    fn from(e: ModelError) -> Self {
+        Fault {
+            status: if e.discard {
+                fmi2Status::fmi2Discard
+            } else {
+                fmi2Status::fmi2Error
+            },
+            message: e.message,
+        }
+    }
+}
+
+impl From<StateError> for Fault {
+    fn from(e: StateError) -> Self {
+        Fault::error(format!("invalid FMU state: {e}"))
+    }
+}
+
+/// What `fmi2SetupExperiment` said.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Setup {
+    /// Relative tolerance, if the host defined one.
+    pub tolerance: Option<f64>,
+    /// Start time.
+    pub start_time: f64,
+    /// Stop time, if defined.
+    pub stop_time: Option<f64>,
+}
+
+/// Communication time without drift: `anchor + n * h`, re-anchored only when the step size changes.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Clock {
+    pub(crate) anchor: f64,
+    pub(crate) h: f64,
+    pub(crate) n: u64,
+}
+
+impl Clock {
+    fn at(t: f64) -> Self {
+        Clock {
+            anchor: t,
+            h: 0.0,
+            n: 0,
+        }
+    }
+
+    /// The current communication point.
+    pub fn now(&self) -> f64 {
+        self.anchor + self.n as f64 * self.h
+    }
+
+    fn advance(&mut self, h: f64) {
+        if h.to_bits() != self.h.to_bits() {
+            self.anchor = self.now();
+            self.h = h;
+            self.n = 0;
+        }
+        self.n += 1;
+    }
+}
+
+/// Whether two communication points are the same instant: relative 1e-9 (absolute near 0), loose
+/// enough for masters that accumulate time in doubles, tight enough to catch a missed step.
+pub fn same_instant(a: f64, b: f64) -> bool {
+    (a - b).abs() <= 1e-9 * a.abs().max(b.abs()).max(1.0)
+}
+
+/// The mutable part of an instance that an FMU state captures.
+#[derive(Debug, Clone)]
+pub struct Core<M> {
+    pub(crate) state: State,
+    pub(crate) model: M,
+    pub(crate) values: Values,
+    pub(crate) setup: Setup,
+    pub(crate) clock: Clock,
+    /// Parameters or inputs changed since the model last computed its initial outputs.
+    pub(crate) dirty: bool,
+    pub(crate) terminated: bool,
+    pub(crate) last_successful_time: f64,
+}
+
+impl<M: CoSimModel> Core<M> {
+    fn fresh(info: &ModelInfo) -> Self {
+        let values = Values::from_start_values(info);
+        let start = info.default_experiment.start_time;
+        Core {
+            state: State::Instantiated,
+            model: M::new(),
+            values,
+            setup: Setup {
+                tolerance: None,
+                start_time: start,
+                stop_time: None,
+            },
+            clock: Clock::at(start),
+            dirty: true,
+            terminated: false,
+            last_successful_time: start,
+        }
+    }
+}
+
+fn context<'a>(
+    setup: &Setup,
+    resource_dir: &'a Option<PathBuf>,
+    logger: &'a Logger,
+) -> Context<'a> {
+    Context {
+        tolerance: setup.tolerance,
+        start_time: setup.start_time,
+        stop_time: setup.stop_time,
+        resource_dir: resource_dir.as_deref(),
+        logger,
+    }
+}
+
+/// An instance of model `M`.
+#[derive(Debug)]
+pub struct Instance<M: CoSimModel> {
+    pub(crate) logger: Logger,
+    pub(crate) guid: String,
+    pub(crate) resource_dir: Option<PathBuf>,
+    pub(crate) core: Core<M>,
+    time_vr: Option<u32>,
+}
+
+impl<M: CoSimModel> Instance<M> {
+    /// Creates an instance in state *instantiated* with every start value applied. Errors are
+    /// reported by the caller (it returns NULL).
+    pub fn new(logger: Logger, guid: &str, resource_dir: Option<PathBuf>) -> Result<Self, String> {
+        let info = &M::INFO;
+        info.check()
+            .map_err(|e| format!("inconsistent variable table: {e}"))?;
+        let own = info.guid();
+        if guid != own {
+            return Err(format!(
+                "wrong GUID {guid}: this binary implements {own} ({})",
+                info.model_name
+            ));
+        }
+        let time_vr = info
+            .variables
+            .iter()
+            .find(|v| v.causality == Causality::Independent)
+            .map(|v| v.vr);
+        Ok(Instance {
+            logger,
+            guid: own,
+            resource_dir,
+            core: Core::fresh(info),
+            time_vr,
+        })
+    }
+
+    /// The logger (for the FFI layer's own messages).
+    pub fn logger(&self) -> &Logger {
+        &self.logger
+    }
+
+    /// The current machine state.
+    pub fn state(&self) -> State {
+        self.core.state
+    }
+
+    /// The model (for tests and inspection).
+    pub fn model(&self) -> &M {
+        &self.core.model
+    }
+
+    /// The value store (for tests and inspection).
+    pub fn values(&self) -> &Values {
+        &self.core.values
+    }
+
+    /// Runs `f` if `func` is legal in the current state, then logs a failure and moves to the error
+    /// state when the result says so. Every public FMI operation goes through here.
+    pub fn call(&mut self, func: Func, f: impl FnOnce(&mut Self) -> Outcome) -> fmi2Status {
+        if !func.mask().allows(self.core.state) {
+            if self.core.state == State::Fatal {
+                return fmi2Status::fmi2Fatal;
+            }
+            let msg = format!(
+                "{}: illegal call in state {}",
+                func.name(),
+                self.core.state.name()
+            );
+            self.logger
+                .log(fmi2Status::fmi2Error, Category::StatusError, &msg);
+            self.core.state = State::Error;
+            return fmi2Status::fmi2Error;
+        }
+        match f(self) {
+            Ok(s) => s,
+            Err(fault) => self.fail(func.name(), fault),
+        }
+    }
+
+    /// Logs a fault and applies its state transition.
+    pub fn fail(&mut self, func: &str, fault: Fault) -> fmi2Status {
+        let msg = format!("{func}: {}", fault.message);
+        self.logger
+            .log(fault.status, Category::for_status(fault.status), &msg);
+        match fault.status {
+            fmi2Status::fmi2Error => self.core.state = State::Error,
+            fmi2Status::fmi2Fatal => self.core.state = State::Fatal,
+            _ => {}
+        }
+        fault.status
+    }
+
+    fn ensure_initialized(&mut self) -> Result<(), Fault> {
+        if self.core.dirty {
+            let ctx = context(&self.core.setup, &self.resource_dir, &self.logger);
+            self.core.model.initialize(&mut self.core.values, &ctx)?;
+            self.core.dirty = false;
+        }
+        Ok(())
+    }
+
+    // ---------------------------------------------------------------- lifecycle
+
+    /// `fmi2SetupExperiment`.
+    pub fn setup_experiment(
+        &mut self,
+        tolerance: Option<f64>,
+        start: f64,
+        stop: Option<f64>,
+    ) -> fmi2Status {
+        self.call(Func::SetupExperiment, |s| {
+            if !start.is_finite() {
+                return Err(Fault::error(format!("startTime {start} is not finite")));
+            }
+            if let Some(tol) = tolerance
+                && !(tol.is_finite() && tol > 0.0)
+            {
+                return Err(Fault::error(format!(
+                    "tolerance {tol} must be positive and finite"
+                )));
+            }
+            if let Some(stop) = stop
+                && !(stop.is_finite() && stop >= start)
+            {
+                return Err(Fault::error(format!(
+                    "stopTime {stop} must be finite and not before startTime {start}"
+                )));
+            }
+            s.core.setup = Setup {
+                tolerance,
+                start_time: start,
+                stop_time: stop,
+            };
+            s.core.clock = Clock::at(start);
+            s.core.last_successful_time = start;
+            s.core.dirty = true;
+            Ok(fmi2Status::fmi2OK)
+        })
+    }
+
+    /// `fmi2EnterInitializationMode`.
+    pub fn enter_initialization_mode(&mut self) -> fmi2Status {
+        self.call(Func::EnterInitializationMode, |s| {
+            s.core.state = State::InitializationMode;
+            s.core.dirty = true;
+            Ok(fmi2Status::fmi2OK)
+        })
+    }
+
+    /// `fmi2ExitInitializationMode`: the model computes its initial state from the final parameters.
+    pub fn exit_initialization_mode(&mut self) -> fmi2Status {
+        self.call(Func::ExitInitializationMode, |s| {
+            s.ensure_initialized()?;
+            s.core.clock = Clock::at(s.core.setup.start_time);
+            s.write_time();
+            s.core.state = State::StepComplete;
+            Ok(fmi2Status::fmi2OK)
+        })
+    }
+
+    /// `fmi2Terminate`.
+    pub fn terminate(&mut self) -> fmi2Status {
+        self.call(Func::Terminate, |s| {
+            s.core.state = State::Terminated;
+            Ok(fmi2Status::fmi2OK)
+        })
+    }
+
+    /// `fmi2Reset`: back to the state right after `fmi2Instantiate`, also from *error*.
+    pub fn reset(&mut self) -> fmi2Status {
+        self.call(Func::Reset, |s| {
+            s.core = Core::fresh(&M::INFO);
+            Ok(fmi2Status::fmi2OK)
+        })
+    }
+
+    /// `fmi2SetDebugLogging`.
+    pub fn set_debug_logging(&mut self, on: bool, categories: &[&str]) -> fmi2Status {
+        self.call(Func::SetDebugLogging, |s| {
+            if categories.is_empty() {
+                s.logger.set_all(on);
+                return Ok(fmi2Status::fmi2OK);
+            }
+            for name in categories {
+                if *name == "logAll" {
+                    s.logger.set_all(on);
+                } else if let Some(c) = Category::from_name(name) {
+                    s.logger.set(c, on);
+                } else {
+                    return Err(Fault::error(format!("unknown log category {name:?}")));
+                }
+            }
+            Ok(fmi2Status::fmi2OK)
+        })
+    }
+
+    // ---------------------------------------------------------------- values
+
+    fn lookup(&self, base: BaseType, vr: u32) -> Result<&'static Variable, Fault> {
+        M::INFO
+            .variable(base, vr)
+            .ok_or_else(|| Fault::error(format!("unknown value reference {vr} for type {base:?}")))
+    }
+
+    fn may_set(&self, v: &Variable) -> Result<(), Fault> {
+        let st = self.core.state;
+        let ok = match (v.causality, st) {
+            (Causality::Independent, _) => false,
+            // Inputs set before initialization are accepted as start values (fmusim and FMUChecker
+            // do this although FMI 2.0.1 forbids it).
+            (
+                Causality::Input,
+                State::Instantiated | State::InitializationMode | State::StepComplete,
+            ) => true,
+            (Causality::Parameter, State::Instantiated | State::InitializationMode) => {
+                v.variability != Variability::Constant
+                    && matches!(v.initial.unwrap_or(Initial::Exact), Initial::Exact)
+            }
+            (Causality::Parameter, State::StepComplete) => v.variability == Variability::Tunable,
+            _ => false,
+        };
+        if ok {
+            Ok(())
+        } else {
+            Err(Fault::error(format!(
+                "variable {} ({}, {}) cannot be set in state {}",
+                v.name,
+                v.causality.as_str(),
+                v.variability.as_str(),
+                st.name()
+            )))
+        }
+    }
+
+    fn check_range(v: &Variable, x: f64) -> Result<(), Fault> {
+        if v.min.is_some_and(|m| x < m) || v.max.is_some_and(|m| x > m) {
+            return Err(Fault::discard(format!(
+                "value {x} for {} is outside [{}, {}]; not applied",
+                v.name,
+                v.min.map_or("-inf".to_string(), |m| m.to_string()),
+                v.max.map_or("inf".to_string(), |m| m.to_string())
+            )));
+        }
+        Ok(())
+    }
+
+    fn before_get(&mut self) -> Result<(), Fault> {
+        if self.core.state == State::InitializationMode {
+            self.ensure_initialized()?;
+        }
+        Ok(())
+    }
+
+    /// `fmi2GetReal`.
+    pub fn get_real(&mut self, vrs: &[u32], out: &mut [f64]) -> fmi2Status {
+        self.call(Func::Get, |s| {
+            s.before_get()?;
+            for (vr, o) in vrs.iter().zip(out.iter_mut()) {
+                *o = *s.core.values.reals.get(*vr as usize).ok_or_else(|| {
+                    Fault::error(format!("unknown value reference {vr} for type Real"))
+                })?;
+            }
+            Ok(fmi2Status::fmi2OK)
+        })
+    }
+
+    /// `fmi2GetInteger` (also enumerations).
+    pub fn get_integer(&mut self, vrs: &[u32], out: &mut [i32]) -> fmi2Status {
+        self.call(Func::Get, |s| {
+            s.before_get()?;
+            for (vr, o) in vrs.iter().zip(out.iter_mut()) {
+                *o = *s.core.values.integers.get(*vr as usize).ok_or_else(|| {
+                    Fault::error(format!("unknown value reference {vr} for type Integer"))
+                })?;
+            }
+            Ok(fmi2Status::fmi2OK)
+        })
+    }
+
+    /// `fmi2GetBoolean`.
+    pub fn get_boolean(&mut self, vrs: &[u32], out: &mut [bool]) -> fmi2Status {
+        self.call(Func::Get, |s| {
+            s.before_get()?;
+            for (vr, o) in vrs.iter().zip(out.iter_mut()) {
+                *o = *s.core.values.booleans.get(*vr as usize).ok_or_else(|| {
+                    Fault::error(format!("unknown value reference {vr} for type Boolean"))
+                })?;
+            }
+            Ok(fmi2Status::fmi2OK)
+        })
+    }
+
+    /// `fmi2GetString`: these models declare no String variables, so any reference is unknown.
+    pub fn get_string(&mut self, vrs: &[u32]) -> fmi2Status {
+        self.call(Func::Get, |_| match vrs.first() {
+            None => Ok(fmi2Status::fmi2OK),
+            Some(vr) => Err(Fault::error(format!(
+                "unknown value reference {vr} for type String"
+            ))),
+        })
+    }
+
+    /// `fmi2SetString`: as [`Self::get_string`].
+    pub fn set_string(&mut self, vrs: &[u32]) -> fmi2Status {
+        self.call(Func::Set, |_| match vrs.first() {
+            None => Ok(fmi2Status::fmi2OK),
+            Some(vr) => Err(Fault::error(format!(
+                "unknown value reference {vr} for type String"
+            ))),
+        })
+    }
+
+    /// `fmi2SetReal`. All values are checked before any is applied, so a rejected call changes nothing.
+    pub fn set_real(&mut self, vrs: &[u32], vals: &[f64]) -> fmi2Status {
+        self.call(Func::Set, |s| {
+            for (vr, x) in vrs.iter().zip(vals) {
+                let v = s.lookup(BaseType::Real, *vr)?;
+                s.may_set(v)?;
+                if !x.is_finite() {
+                    return Err(Fault::error(format!(
+                        "value {x} for {} is not finite",
+                        v.name
+                    )));
+                }
+                Self::check_range(v, *x)?;
+            }
+            for (vr, x) in vrs.iter().zip(vals) {
+                s.core.values.reals[*vr as usize] = *x;
+            }
+            s.core.dirty |= !vrs.is_empty();
+            Ok(fmi2Status::fmi2OK)
+        })
+    }
+
+    /// `fmi2SetInteger` (also enumerations, which must name a declared item).
+    pub fn set_integer(&mut self, vrs: &[u32], vals: &[i32]) -> fmi2Status {
+        self.call(Func::Set, |s| {
+            for (vr, x) in vrs.iter().zip(vals) {
+                let v = s.lookup(BaseType::Integer, *vr)?;
+                s.may_set(v)?;
+                if let VarType::Enumeration(t) = v.ty {
+                    let n = M::INFO
+                        .enum_types
+                        .iter()
+                        .find(|e| e.name == t)
+                        .map_or(0, |e| e.items.len());
+                    if *x < 1 || *x as usize > n {
+                        return Err(Fault::error(format!(
+                            "{x} is not an item of enumeration {t} (1..={n}) for {}",
+                            v.name
+                        )));
+                    }
+                }
+                Self::check_range(v, f64::from(*x))?;
+            }
+            for (vr, x) in vrs.iter().zip(vals) {
+                s.core.values.integers[*vr as usize] = *x;
+            }
+            s.core.dirty |= !vrs.is_empty();
+            Ok(fmi2Status::fmi2OK)
+        })
+    }
+
+    /// `fmi2SetBoolean`.
+    pub fn set_boolean(&mut self, vrs: &[u32], vals: &[bool]) -> fmi2Status {
+        self.call(Func::Set, |s| {
+            for vr in vrs {
+                let v = s.lookup(BaseType::Boolean, *vr)?;
+                s.may_set(v)?;
+            }
+            for (vr, x) in vrs.iter().zip(vals) {
+                s.core.values.booleans[*vr as usize] = *x;
+            }
+            s.core.dirty |= !vrs.is_empty();
+            Ok(fmi2Status::fmi2OK)
+        })
+    }
+
+    // ---------------------------------------------------------------- stepping
+
+    fn write_time(&mut self) {
+        if let Some(vr) = self.time_vr {
+            self.core.values.reals[vr as usize] = self.core.clock.now();
+        }
+    }
+
+    /// The current communication point.
+    pub fn time(&self) -> f64 {
+        self.core.clock.now()
+    }
+
+    /// `fmi2DoStep`: advances from `tc` to `tc + h` with the inputs held.
+    pub fn do_step(&mut self, tc: f64, h: f64) -> fmi2Status {
+        self.call(Func::DoStep, |s| {
+            if !(h.is_finite() && h > 0.0) {
+                return Err(Fault::error(format!(
+                    "communicationStepSize {h} must be positive and finite"
+                )));
+            }
+            let now = s.core.clock.now();
+            if !tc.is_finite() || !same_instant(tc, now) {
+                return Err(Fault::error(format!(
+                    "currentCommunicationPoint {tc} does not match the FMU time {now}"
+                )));
+            }
+            if let Some(stop) = s.core.setup.stop_time
+                && now + h > stop
+                && !same_instant(now + h, stop)
+            {
+                return Err(Fault::error(format!(
+                    "step to {} would pass the stop time {stop}",
+                    now + h
+                )));
+            }
+            let ctx = context(&s.core.setup, &s.resource_dir, &s.logger);
+            let result = s.core.model.do_step(&mut s.core.values, now, h, &ctx);
+            match result {
+                Ok(()) => {
+                    s.core.clock.advance(h);
+                    s.core.last_successful_time = s.core.clock.now();
+                    s.write_time();
+                    Ok(fmi2Status::fmi2OK)
+                }
+                Err(e) => {
+                    let fault = Fault::from(e);
+                    if fault.status == fmi2Status::fmi2Discard {
+                        s.core.state = State::StepFailed;
+                        s.core.terminated = true;
+                        s.core.last_successful_time = now;
+                    }
+                    Err(fault)
+                }
+            }
+        })
+    }
+
+    /// `fmi2GetRealStatus`.
+    pub fn last_successful_time(&mut self) -> Result<f64, fmi2Status> {
+        let mut t = 0.0;
+        let st = self.call(Func::GetStatus, |s| {
+            t = s.core.last_successful_time;
+            Ok(fmi2Status::fmi2OK)
+        });
+        if st == fmi2Status::fmi2OK {
+            Ok(t)
+        } else {
+            Err(st)
+        }
+    }
+
+    /// `fmi2GetBooleanStatus(fmi2Terminated)`.
+    pub fn terminated(&mut self) -> Result<bool, fmi2Status> {
+        let mut t = false;
+        let st = self.call(Func::GetStatus, |s| {
+            t = s.core.terminated;
+            Ok(fmi2Status::fmi2OK)
+        });
+        if st == fmi2Status::fmi2OK {
+            Ok(t)
+        } else {
+            Err(st)
+        }
+    }
+
+    /// A status kind that this synchronous FMU cannot report: `fmi2Discard` with a reason.
+    pub fn status_not_available(&mut self, what: &str) -> fmi2Status {
+        self.call(Func::GetStatus, |_| {
+            Err(Fault::discard(format!("status {what} is not available")))
+        })
+    }
+
+    /// A capability the FMU does not declare: `fmi2Error` with a reason.
+    pub fn unsupported(&mut self, func: Func, what: &str) -> fmi2Status {
+        self.call(func, |_| {
+            Err(Fault::error(format!("{what} is not supported by this FMU")))
+        })
+    }
+
+    // ---------------------------------------------------------------- FMU state
+
+    /// A copy of everything needed to continue from here.
+    pub fn snapshot(&mut self) -> Result<Core<M>, fmi2Status> {
+        let mut out = None;
+        let st = self.call(Func::GetFmuState, |s| {
+            out = Some(s.core.clone());
+            Ok(fmi2Status::fmi2OK)
+        });
+        out.ok_or(st)
+    }
+
+    /// Restores a copy made by [`Self::snapshot`] (or deserialized).
+    pub fn restore(&mut self, core: &Core<M>) -> fmi2Status {
+        self.call(Func::SetFmuState, |s| {
+            s.core = core.clone();
+            Ok(fmi2Status::fmi2OK)
+        })
+    }
+
+    /// Runs a state-function check (Free/Serialize/Size) under the SetFMUstate mask.
+    pub fn state_op(&mut self, f: impl FnOnce(&mut Self) -> Outcome) -> fmi2Status {
+        self.call(Func::SetFmuState, f)
+    }
+}

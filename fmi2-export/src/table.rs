@@ -1,0 +1,495 @@
+//! The one declaration of a model's interface.
+//!
+//! A model lists its variables, units and enumeration types once, as `const` data. Everything else is
+//! derived from that table: the value references used by get/set, the start values applied at
+//! instantiation, the GUID (a hash of the table), the generated modelDescription.xml and the HTML
+//! documentation. Value references are dense per base type (`0..n` in table order), so the value
+//! storage is a plain vector indexed by value reference and needs no lookup on the hot path.
+
+pub use model_description::{Causality, Initial, Variability};
+
+/// The FMI base type of a variable.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum VarType {
+    /// `fmi2Real`.
+    Real,
+    /// `fmi2Integer`.
+    Integer,
+    /// `fmi2Boolean`.
+    Boolean,
+    /// An enumeration (an `fmi2Integer` on the C API) of the named type in [`ModelInfo::enum_types`].
+    Enumeration(&'static str),
+}
+
+impl VarType {
+    /// The storage class a value reference indexes into.
+    pub fn base(self) -> BaseType {
+        match self {
+            VarType::Real => BaseType::Real,
+            VarType::Integer | VarType::Enumeration(_) => BaseType::Integer,
+            VarType::Boolean => BaseType::Boolean,
+        }
+    }
+}
+
+/// The three value stores of an instance (enumerations are integers on the C API).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum BaseType {
+    /// Reals.
+    Real,
+    /// Integers and enumerations.
+    Integer,
+    /// Booleans.
+    Boolean,
+}
+
+/// Which inputs an output depends on directly (within one communication point).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Dependencies {
+    /// Attribute omitted: depends on every known.
+    All,
+    /// `dependencies=""`: no direct feedthrough.
+    None,
+    /// The named variables (inputs or states).
+    On(&'static [&'static str]),
+}
+
+/// One scalar variable of the model.
+#[derive(Debug, Clone, Copy)]
+pub struct Variable {
+    /// Structured name, e.g. `joint[1].q`.
+    pub name: &'static str,
+    /// Value reference within its base type; must equal the variable's position among the table's
+    /// variables of that base type.
+    pub vr: u32,
+    /// Base type.
+    pub ty: VarType,
+    /// Causality.
+    pub causality: Causality,
+    /// Variability.
+    pub variability: Variability,
+    /// `initial`, when it must be written explicitly (None = the standard's default).
+    pub initial: Option<Initial>,
+    /// Start value (as f64 for every numeric type; booleans use 0/1).
+    pub start: Option<f64>,
+    /// Unit (must be declared in [`ModelInfo::units`]).
+    pub unit: Option<&'static str>,
+    /// Display unit (must be declared under `unit`).
+    pub display_unit: Option<&'static str>,
+    /// Minimum.
+    pub min: Option<f64>,
+    /// Maximum.
+    pub max: Option<f64>,
+    /// Human-readable description.
+    pub description: &'static str,
+    /// Output dependencies (only meaningful for outputs).
+    pub dependencies: Dependencies,
+}
+
+impl Variable {
+    const fn base(
+        name: &'static str,
+        vr: u32,
+        ty: VarType,
+        causality: Causality,
+        variability: Variability,
+    ) -> Self {
+        Variable {
+            name,
+            vr,
+            ty,
+            causality,
+            variability,
+            initial: None,
+            start: None,
+            unit: None,
+            display_unit: None,
+            min: None,
+            max: None,
+            description: "",
+            dependencies: Dependencies::All,
+        }
+    }
+
+    /// The independent variable `time` (Real, continuous).
+    pub const fn time(vr: u32) -> Self {
+        Self::base(
+            "time",
+            vr,
+            VarType::Real,
+            Causality::Independent,
+            Variability::Continuous,
+        )
+        .unit("s")
+        .describe("Simulation time")
+    }
+
+    /// A continuous Real input with a start value.
+    pub const fn real_input(name: &'static str, vr: u32, start: f64) -> Self {
+        Self::base(
+            name,
+            vr,
+            VarType::Real,
+            Causality::Input,
+            Variability::Continuous,
+        )
+        .start(start)
+    }
+
+    /// A continuous Real output, computed (initial = calculated).
+    pub const fn real_output(name: &'static str, vr: u32) -> Self {
+        Self::base(
+            name,
+            vr,
+            VarType::Real,
+            Causality::Output,
+            Variability::Continuous,
+        )
+    }
+
+    /// A discrete Real output (a sampled-data value that changes only at communication points).
+    pub const fn discrete_output(name: &'static str, vr: u32) -> Self {
+        Self::base(
+            name,
+            vr,
+            VarType::Real,
+            Causality::Output,
+            Variability::Discrete,
+        )
+    }
+
+    /// A fixed Real parameter (settable before initialization only).
+    pub const fn real_parameter(name: &'static str, vr: u32, start: f64) -> Self {
+        Self::base(
+            name,
+            vr,
+            VarType::Real,
+            Causality::Parameter,
+            Variability::Fixed,
+        )
+        .start(start)
+    }
+
+    /// A fixed Integer parameter.
+    pub const fn integer_parameter(name: &'static str, vr: u32, start: i32) -> Self {
+        Self::base(
+            name,
+            vr,
+            VarType::Integer,
+            Causality::Parameter,
+            Variability::Fixed,
+        )
+        .start(start as f64)
+    }
+
+    /// A fixed Boolean parameter.
+    pub const fn boolean_parameter(name: &'static str, vr: u32, start: bool) -> Self {
+        Self::base(
+            name,
+            vr,
+            VarType::Boolean,
+            Causality::Parameter,
+            Variability::Fixed,
+        )
+        .start(if start { 1.0 } else { 0.0 })
+    }
+
+    /// A fixed enumeration parameter of the named type; `start` is the item value (1-based).
+    pub const fn enum_parameter(
+        name: &'static str,
+        vr: u32,
+        type_name: &'static str,
+        start: i32,
+    ) -> Self {
+        Self::base(
+            name,
+            vr,
+            VarType::Enumeration(type_name),
+            Causality::Parameter,
+            Variability::Fixed,
+        )
+        .start(start as f64)
+    }
+
+    /// A discrete Boolean output.
+    pub const fn boolean_output(name: &'static str, vr: u32) -> Self {
+        Self::base(
+            name,
+            vr,
+            VarType::Boolean,
+            Causality::Output,
+            Variability::Discrete,
+        )
+    }
+
+    /// Makes a parameter tunable (settable between steps).
+    pub const fn tunable(mut self) -> Self {
+        self.variability = Variability::Tunable;
+        self
+    }
+
+    /// Sets the start value.
+    pub const fn start(mut self, v: f64) -> Self {
+        self.start = Some(v);
+        self
+    }
+
+    /// Sets the unit.
+    pub const fn unit(mut self, u: &'static str) -> Self {
+        self.unit = Some(u);
+        self
+    }
+
+    /// Sets the display unit.
+    pub const fn display(mut self, u: &'static str) -> Self {
+        self.display_unit = Some(u);
+        self
+    }
+
+    /// Sets min and max.
+    pub const fn range(mut self, min: f64, max: f64) -> Self {
+        self.min = Some(min);
+        self.max = Some(max);
+        self
+    }
+
+    /// Sets the minimum.
+    pub const fn min(mut self, min: f64) -> Self {
+        self.min = Some(min);
+        self
+    }
+
+    /// Sets the description.
+    pub const fn describe(mut self, d: &'static str) -> Self {
+        self.description = d;
+        self
+    }
+
+    /// Declares the output's direct dependencies.
+    pub const fn depends(mut self, d: Dependencies) -> Self {
+        self.dependencies = d;
+        self
+    }
+
+    /// Sets `initial` explicitly.
+    pub const fn initial(mut self, i: Initial) -> Self {
+        self.initial = Some(i);
+        self
+    }
+
+    /// Whether the host may set this variable at all (in some state).
+    pub fn is_settable(&self) -> bool {
+        matches!(self.causality, Causality::Input | Causality::Parameter)
+    }
+}
+
+/// A unit with SI base-unit exponents, written to `<UnitDefinitions>`.
+#[derive(Debug, Clone, Copy)]
+pub struct UnitDecl {
+    /// Unit name, e.g. `Pa`.
+    pub name: &'static str,
+    /// Exponents of kg, m, s, A, K, mol, cd, rad.
+    pub exponents: [i32; 8],
+    /// Factor to SI.
+    pub factor: f64,
+    /// Display units: (name, factor, offset).
+    pub display: &'static [(&'static str, f64, f64)],
+}
+
+impl UnitDecl {
+    /// A unit that is exactly its SI base combination.
+    pub const fn si(name: &'static str, exponents: [i32; 8]) -> Self {
+        UnitDecl {
+            name,
+            exponents,
+            factor: 1.0,
+            display: &[],
+        }
+    }
+
+    /// Adds display units.
+    pub const fn with_display(mut self, display: &'static [(&'static str, f64, f64)]) -> Self {
+        self.display = display;
+        self
+    }
+}
+
+/// An enumeration type, written to `<TypeDefinitions>`; items take the values 1, 2, ...
+#[derive(Debug, Clone, Copy)]
+pub struct EnumTypeDecl {
+    /// Type name.
+    pub name: &'static str,
+    /// Description.
+    pub description: &'static str,
+    /// (item name, item description).
+    pub items: &'static [(&'static str, &'static str)],
+}
+
+/// The `DefaultExperiment` of the model.
+#[derive(Debug, Clone, Copy)]
+pub struct Experiment {
+    /// startTime.
+    pub start_time: f64,
+    /// stopTime.
+    pub stop_time: f64,
+    /// stepSize (the preferred communication step).
+    pub step_size: f64,
+    /// tolerance (relative tolerance of internal integrators).
+    pub tolerance: Option<f64>,
+}
+
+/// Everything that describes a model statically.
+#[derive(Debug, Clone, Copy)]
+pub struct ModelInfo {
+    /// `modelName`.
+    pub model_name: &'static str,
+    /// `modelIdentifier`: the shared-library name inside the FMU (a C identifier).
+    pub model_identifier: &'static str,
+    /// One-paragraph description.
+    pub description: &'static str,
+    /// Author.
+    pub author: &'static str,
+    /// Model version.
+    pub version: &'static str,
+    /// Default experiment.
+    pub default_experiment: Experiment,
+    /// Units.
+    pub units: &'static [UnitDecl],
+    /// Enumeration types.
+    pub enum_types: &'static [EnumTypeDecl],
+    /// Variables in ScalarVariable order.
+    pub variables: &'static [Variable],
+}
+
+/// A problem in a model's declaration table (a bug in the model crate, found by its own tests and at
+/// instantiation).
+#[derive(Debug, Clone, PartialEq)]
+pub struct TableError(pub String);
+
+impl std::fmt::Display for TableError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(&self.0)
+    }
+}
+
+impl ModelInfo {
+    /// Number of variables per base type (Real, Integer, Boolean).
+    pub fn counts(&self) -> [usize; 3] {
+        let mut n = [0usize; 3];
+        for v in self.variables {
+            n[v.ty.base() as usize] += 1;
+        }
+        n
+    }
+
+    /// The variable with a given base type and value reference.
+    pub fn variable(&self, base: BaseType, vr: u32) -> Option<&'static Variable> {
+        self.variables
+            .iter()
+            .find(|v| v.ty.base() == base && v.vr == vr)
+    }
+
+    /// Checks the invariants the export layer relies on: dense value references per base type in
+    /// table order, unique names, declared units and enumeration types, start values where needed.
+    /// The full FMI rule set is checked on the generated description by `model-description`.
+    pub fn check(&self) -> Result<(), TableError> {
+        let mut next = [0u32; 3];
+        for (i, v) in self.variables.iter().enumerate() {
+            let b = v.ty.base() as usize;
+            if v.vr != next[b] {
+                return Err(TableError(format!(
+                    "variable {} (index {}) has value reference {} but {} was expected (dense per base type)",
+                    v.name,
+                    i + 1,
+                    v.vr,
+                    next[b]
+                )));
+            }
+            next[b] += 1;
+            if self.variables[..i].iter().any(|w| w.name == v.name) {
+                return Err(TableError(format!(
+                    "variable name {} is declared twice",
+                    v.name
+                )));
+            }
+            if let Some(u) = v.unit
+                && !self.units.iter().any(|d| d.name == u)
+            {
+                return Err(TableError(format!(
+                    "variable {} uses undeclared unit {u}",
+                    v.name
+                )));
+            }
+            if let VarType::Enumeration(t) = v.ty
+                && !self.enum_types.iter().any(|e| e.name == t)
+            {
+                return Err(TableError(format!(
+                    "variable {} uses undeclared enumeration {t}",
+                    v.name
+                )));
+            }
+            if v.is_settable() && v.start.is_none() {
+                return Err(TableError(format!(
+                    "variable {} can be set but has no start value",
+                    v.name
+                )));
+            }
+        }
+        Ok(())
+    }
+
+    /// The GUID: a name-based UUID (v5) over a canonical text of the whole table, so that any change
+    /// of the interface changes the GUID, and identical tables give identical GUIDs on every build.
+    pub fn guid(&self) -> String {
+        let canonical = self.canonical_text();
+        let id = uuid::Uuid::new_v5(&uuid::Uuid::NAMESPACE_OID, canonical.as_bytes());
+        format!("{{{id}}}")
+    }
+
+    fn canonical_text(&self) -> String {
+        use std::fmt::Write;
+        let mut s = String::new();
+        let e = &self.default_experiment;
+        let _ = writeln!(
+            s,
+            "{}|{}|{}|{}|{:?}|{:?}|{:?}|{:?}",
+            self.model_name,
+            self.model_identifier,
+            self.version,
+            self.description,
+            e.start_time,
+            e.stop_time,
+            e.step_size,
+            e.tolerance
+        );
+        for u in self.units {
+            let _ = writeln!(
+                s,
+                "unit {}|{:?}|{:?}|{:?}",
+                u.name, u.exponents, u.factor, u.display
+            );
+        }
+        for t in self.enum_types {
+            let _ = writeln!(s, "enum {}|{:?}", t.name, t.items);
+        }
+        for v in self.variables {
+            let _ = writeln!(
+                s,
+                "var {}|{}|{:?}|{:?}|{:?}|{:?}|{:?}|{:?}|{:?}|{:?}|{:?}|{:?}",
+                v.name,
+                v.vr,
+                v.ty,
+                v.causality,
+                v.variability,
+                v.initial,
+                v.start,
+                v.unit,
+                v.display_unit,
+                v.min,
+                v.max,
+                v.dependencies
+            );
+        }
+        s
+    }
+}

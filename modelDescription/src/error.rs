@@ -1,0 +1,100 @@
+//! Errors from reading modelDescription.xml. Every error carries the 1-based line and column of
+//! the offending element (or of the malformed markup), because the XML usually comes from a
+//! foreign tool and the user has to find the spot in a file they did not write.
+
+/// Reading failed; `Display` is `line L, column C: what`.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+#[error("line {line}, column {column}: {kind}")]
+pub struct ParseError {
+    /// 1-based line.
+    pub line: usize,
+    /// 1-based column, counted in characters.
+    pub column: usize,
+    /// What went wrong.
+    pub kind: ParseErrorKind,
+}
+
+/// What went wrong while reading.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+pub enum ParseErrorKind {
+    /// The text is not well-formed XML.
+    #[error("malformed XML: {0}")]
+    Xml(String),
+    /// The root element is not `<fmiModelDescription>`.
+    #[error("root element is <{0}>, expected <fmiModelDescription>")]
+    UnexpectedRoot(String),
+    /// `fmiVersion` is not 2.0 (FMI 1.0 and 3.0 have different schemas).
+    #[error("fmiVersion=\"{0}\" is not supported; only FMI 2.0 model descriptions can be read")]
+    UnsupportedVersion(String),
+    /// A required child element is absent.
+    #[error("<{parent}> has no <{child}> element")]
+    MissingElement {
+        /// The element that should contain it.
+        parent: String,
+        /// The missing element (a description such as `Real|Integer|...` for a choice).
+        child: String,
+    },
+    /// A required attribute is absent.
+    #[error("<{element}> has no {attribute} attribute")]
+    MissingAttribute {
+        /// The element.
+        element: String,
+        /// The missing attribute.
+        attribute: String,
+    },
+    /// An attribute value cannot be converted.
+    #[error("<{element}> {attribute}=\"{value}\" is not a valid {expected}")]
+    InvalidAttribute {
+        /// The element.
+        element: String,
+        /// The attribute.
+        attribute: String,
+        /// The text found.
+        value: String,
+        /// What was expected, e.g. `xs:double`.
+        expected: String,
+    },
+}
+
+impl ParseError {
+    /// Builds an error located at byte offset `pos` of `text`.
+    pub(crate) fn at(text: &str, pos: usize, kind: ParseErrorKind) -> Self {
+        let (line, column) = line_column(text, pos);
+        Self { line, column, kind }
+    }
+}
+
+/// 1-based (line, column) of byte offset `pos`; the column counts characters, not bytes.
+pub(crate) fn line_column(text: &str, pos: usize) -> (usize, usize) {
+    let bytes = text.as_bytes();
+    let before = &bytes[..pos.min(bytes.len())];
+    let line_start = before
+        .iter()
+        .rposition(|&b| b == b'\n')
+        .map_or(0, |i| i + 1);
+    let line = before.iter().filter(|&&b| b == b'\n').count() + 1;
+    // Count UTF-8 lead bytes so that multi-byte characters count once.
+    let column = before[line_start..]
+        .iter()
+        .filter(|&&b| b & 0xC0 != 0x80)
+        .count()
+        + 1;
+    (line, column)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::line_column;
+
+    #[test]
+    fn line_and_column() {
+        let t = "ab\ncdé\nf";
+        assert_eq!(line_column(t, 0), (1, 1));
+        assert_eq!(line_column(t, 2), (1, 3));
+        assert_eq!(line_column(t, 3), (2, 1));
+        // 'é' is two bytes; the newline after it is at byte 7.
+        assert_eq!(line_column(t, 7), (2, 4));
+        assert_eq!(line_column(t, 8), (3, 1));
+        assert_eq!(line_column(t, 100), (3, 2));
+    }
+}

@@ -1,0 +1,538 @@
+//! Lenient reader. The XML is first turned into a small element tree that remembers where each
+//! element starts, then the tree is converted into the data model. Unknown elements and
+//! attributes (VendorAnnotations, Annotations, SourceFiles, ME-only attributes, ...) are ignored;
+//! malformed XML and unconvertible values are errors that name the line and column.
+
+use std::str::FromStr;
+
+use quick_xml::events::{BytesStart, Event};
+use quick_xml::{Reader, XmlVersion};
+
+use crate::error::{ParseError, ParseErrorKind};
+use crate::types::{
+    BaseUnit, Category, CoSimulation, DefaultExperiment, DisplayUnit, EnumItem, ModelDescription,
+    ModelExchange, ModelStructure, ScalarVariable, SimpleType, SimpleTypeKind, Unit, Unknown,
+    VariableValue,
+};
+
+/// One element with its attributes (unescaped, normalised) and its element children.
+struct Element {
+    name: String,
+    attributes: Vec<(String, String)>,
+    children: Vec<Element>,
+    /// Byte offset of the `<` that opens the element.
+    pos: usize,
+}
+
+/// Deepest element the data model needs: fmiModelDescription/TypeDefinitions/SimpleType/Enumeration/Item.
+const MAX_STORED_DEPTH: usize = 5;
+
+/// Parses `xml` into an element tree and returns the root element.
+fn parse_tree(xml: &str) -> Result<Element, ParseError> {
+    let mut reader = Reader::from_str(xml);
+    // Whitespace text is delivered as separate events (and ignored), so the position before each
+    // `read_event` is exactly where the next markup starts.
+    reader.config_mut().check_end_names = true;
+    let xml_error = |reader: &Reader<&[u8]>, e: quick_xml::Error| {
+        ParseError::at(
+            xml,
+            offset(reader.error_position()),
+            ParseErrorKind::Xml(e.to_string()),
+        )
+    };
+    let mut stack: Vec<Element> = Vec::new();
+    let mut root: Option<Element> = None;
+    // Elements nested deeper than anything modelled (vendor annotations) are checked for
+    // well-formedness by quick-xml but not stored; this bounds memory and the recursion depth
+    // of dropping the tree.
+    let mut skipped_depth = 0usize;
+    loop {
+        let pos = offset(reader.buffer_position());
+        let event = reader.read_event().map_err(|e| xml_error(&reader, e))?;
+        let finished = match event {
+            Event::Start(_) if stack.len() >= MAX_STORED_DEPTH => {
+                skipped_depth += 1;
+                None
+            }
+            Event::Empty(_) if stack.len() >= MAX_STORED_DEPTH => None,
+            Event::End(_) if skipped_depth > 0 => {
+                skipped_depth -= 1;
+                None
+            }
+            Event::Start(start) => {
+                stack.push(element(xml, &start, pos)?);
+                None
+            }
+            Event::Empty(start) => Some(element(xml, &start, pos)?),
+            // `check_end_names` guarantees the end tag matches the top of the stack.
+            Event::End(_) => stack.pop(),
+            Event::Eof => break,
+            // Text, comments, processing instructions, the declaration and entity references
+            // carry nothing modelDescription.xml needs.
+            _ => None,
+        };
+        if let Some(done) = finished {
+            match stack.last_mut() {
+                Some(parent) => parent.children.push(done),
+                None if root.is_none() => root = Some(done),
+                None => {
+                    return Err(ParseError::at(
+                        xml,
+                        done.pos,
+                        ParseErrorKind::Xml(format!("second root element <{}>", done.name)),
+                    ));
+                }
+            }
+        }
+    }
+    if let Some(open) = stack.last() {
+        return Err(ParseError::at(
+            xml,
+            xml.len(),
+            ParseErrorKind::Xml(format!(
+                "unexpected end of document: <{}> opened at {} is not closed",
+                open.name,
+                position_text(xml, open.pos)
+            )),
+        ));
+    }
+    root.ok_or_else(|| {
+        ParseError::at(
+            xml,
+            xml.len(),
+            ParseErrorKind::Xml("document has no root element".to_owned()),
+        )
+    })
+}
+
+fn offset(pos: u64) -> usize {
+    usize::try_from(pos).unwrap_or(usize::MAX)
+}
+
+fn position_text(xml: &str, pos: usize) -> String {
+    let (line, column) = crate::error::line_column(xml, pos);
+    format!("line {line}, column {column}")
+}
+
+fn element(xml: &str, start: &BytesStart<'_>, pos: usize) -> Result<Element, ParseError> {
+    let name = start.local_name().into_inner().to_owned();
+    let mut attributes = Vec::new();
+    for attribute in start.attributes() {
+        let bad =
+            |e: String| ParseError::at(xml, pos, ParseErrorKind::Xml(format!("in <{name}>: {e}")));
+        let attribute = attribute.map_err(|e| bad(e.to_string()))?;
+        let value = attribute
+            .normalized_value(XmlVersion::Implicit1_0)
+            .map_err(|e| bad(e.to_string()))?;
+        attributes.push((attribute.key.into_inner().to_owned(), value.into_owned()));
+    }
+    Ok(Element {
+        name,
+        attributes,
+        children: Vec::new(),
+        pos,
+    })
+}
+
+/// Typed access to one element's attributes, producing located errors.
+struct Node<'x, 'e> {
+    xml: &'x str,
+    element: &'e Element,
+}
+
+impl<'x, 'e> Node<'x, 'e> {
+    fn error(&self, kind: ParseErrorKind) -> ParseError {
+        ParseError::at(self.xml, self.element.pos, kind)
+    }
+
+    fn children(&self) -> impl Iterator<Item = Node<'x, 'e>> + '_ {
+        self.element.children.iter().map(|element| Node {
+            xml: self.xml,
+            element,
+        })
+    }
+
+    fn children_named(&self, name: &'static str) -> impl Iterator<Item = Node<'x, 'e>> + '_ {
+        self.children().filter(move |c| c.element.name == name)
+    }
+
+    fn child(&self, name: &'static str) -> Option<Node<'x, 'e>> {
+        self.children_named(name).next()
+    }
+
+    fn name(&self) -> &'e str {
+        &self.element.name
+    }
+
+    fn text(&self, attribute: &str) -> Option<&'e str> {
+        self.element
+            .attributes
+            .iter()
+            .find(|(k, _)| k == attribute)
+            .map(|(_, v)| v.as_str())
+    }
+
+    fn string(&self, attribute: &str) -> Option<String> {
+        self.text(attribute).map(str::to_owned)
+    }
+
+    fn required_string(&self, attribute: &str) -> Result<String, ParseError> {
+        self.string(attribute).ok_or_else(|| {
+            self.error(ParseErrorKind::MissingAttribute {
+                element: self.element.name.clone(),
+                attribute: attribute.to_owned(),
+            })
+        })
+    }
+
+    fn invalid(&self, attribute: &str, value: &str, expected: &str) -> ParseError {
+        self.error(ParseErrorKind::InvalidAttribute {
+            element: self.element.name.clone(),
+            attribute: attribute.to_owned(),
+            value: value.to_owned(),
+            expected: expected.to_owned(),
+        })
+    }
+
+    /// Parses an optional attribute with `FromStr` after trimming XML whitespace.
+    fn parsed<T: FromStr>(&self, attribute: &str, expected: &str) -> Result<Option<T>, ParseError> {
+        match self.text(attribute) {
+            None => Ok(None),
+            Some(raw) => raw
+                .trim()
+                .parse()
+                .map(Some)
+                .map_err(|_| self.invalid(attribute, raw, expected)),
+        }
+    }
+
+    fn f64(&self, attribute: &str) -> Result<Option<f64>, ParseError> {
+        self.parsed(attribute, "xs:double")
+    }
+
+    fn i32(&self, attribute: &str) -> Result<Option<i32>, ParseError> {
+        self.parsed(attribute, "xs:int")
+    }
+
+    fn u32(&self, attribute: &str) -> Result<Option<u32>, ParseError> {
+        self.parsed(attribute, "xs:unsignedInt")
+    }
+
+    fn required_u32(&self, attribute: &str) -> Result<u32, ParseError> {
+        self.u32(attribute)?.ok_or_else(|| {
+            self.error(ParseErrorKind::MissingAttribute {
+                element: self.element.name.clone(),
+                attribute: attribute.to_owned(),
+            })
+        })
+    }
+
+    /// xs:boolean accepts `true`, `false`, `1` and `0`.
+    fn bool(&self, attribute: &str) -> Result<Option<bool>, ParseError> {
+        match self.text(attribute).map(|raw| (raw, raw.trim())) {
+            None => Ok(None),
+            Some((_, "true" | "1")) => Ok(Some(true)),
+            Some((_, "false" | "0")) => Ok(Some(false)),
+            Some((raw, _)) => Err(self.invalid(attribute, raw, "xs:boolean")),
+        }
+    }
+
+    fn flag(&self, attribute: &str) -> Result<bool, ParseError> {
+        Ok(self.bool(attribute)?.unwrap_or(false))
+    }
+
+    /// An enumeration keyword such as `causality`.
+    fn keyword<T: FromStr>(&self, attribute: &str, what: &str) -> Result<Option<T>, ParseError> {
+        match self.text(attribute) {
+            None => Ok(None),
+            Some(raw) => raw
+                .trim()
+                .parse()
+                .map(Some)
+                .map_err(|_| self.invalid(attribute, raw, what)),
+        }
+    }
+
+    /// A whitespace-separated list attribute.
+    fn list<T: FromStr>(
+        &self,
+        attribute: &str,
+        expected: &str,
+    ) -> Result<Option<Vec<T>>, ParseError> {
+        match self.text(attribute) {
+            None => Ok(None),
+            Some(raw) => raw
+                .split_whitespace()
+                .map(|item| {
+                    item.parse()
+                        .map_err(|_| self.invalid(attribute, raw, expected))
+                })
+                .collect::<Result<Vec<T>, _>>()
+                .map(Some),
+        }
+    }
+}
+
+impl ModelDescription {
+    /// Reads modelDescription.xml text.
+    ///
+    /// Lenient about content this crate does not model (it is skipped), strict about what it
+    /// does model: a bad `causality` or a non-numeric `start` is an error located at its
+    /// element. `fmiVersion` other than 2.x gives [`ParseErrorKind::UnsupportedVersion`].
+    /// Schema rules beyond that are checked by [`ModelDescription::validate`].
+    pub fn from_xml(xml: &str) -> Result<Self, ParseError> {
+        let tree = parse_tree(xml)?;
+        let root = Node {
+            xml,
+            element: &tree,
+        };
+        if root.name() != "fmiModelDescription" {
+            return Err(root.error(ParseErrorKind::UnexpectedRoot(root.name().to_owned())));
+        }
+        let fmi_version = root.required_string("fmiVersion")?;
+        if !(fmi_version == "2.0" || fmi_version.starts_with("2.0.")) {
+            return Err(root.error(ParseErrorKind::UnsupportedVersion(fmi_version)));
+        }
+        Ok(Self {
+            fmi_version,
+            model_name: root.required_string("modelName")?,
+            guid: root.required_string("guid")?,
+            description: root.string("description"),
+            author: root.string("author"),
+            version: root.string("version"),
+            copyright: root.string("copyright"),
+            license: root.string("license"),
+            generation_tool: root.string("generationTool"),
+            generation_date_and_time: root.string("generationDateAndTime"),
+            variable_naming_convention: root.string("variableNamingConvention"),
+            model_exchange: root
+                .child("ModelExchange")
+                .map(|me| {
+                    me.required_string("modelIdentifier")
+                        .map(|model_identifier| ModelExchange { model_identifier })
+                })
+                .transpose()?,
+            co_simulation: root
+                .child("CoSimulation")
+                .map(|cs| co_simulation(&cs))
+                .transpose()?,
+            unit_definitions: list_of(&root, "UnitDefinitions", "Unit", unit)?,
+            type_definitions: list_of(&root, "TypeDefinitions", "SimpleType", simple_type)?,
+            log_categories: list_of(&root, "LogCategories", "Category", category)?,
+            default_experiment: root
+                .child("DefaultExperiment")
+                .map(|d| default_experiment(&d))
+                .transpose()?,
+            model_variables: list_of(&root, "ModelVariables", "ScalarVariable", scalar_variable)?,
+            model_structure: match root.child("ModelStructure") {
+                Some(ms) => model_structure(&ms)?,
+                None => ModelStructure::default(),
+            },
+        })
+    }
+}
+
+/// Converts every `<item>` inside the (optional) `<list>` child of `parent`.
+fn list_of<T>(
+    parent: &Node<'_, '_>,
+    list: &'static str,
+    item: &'static str,
+    convert: impl Fn(&Node<'_, '_>) -> Result<T, ParseError>,
+) -> Result<Vec<T>, ParseError> {
+    match parent.child(list) {
+        None => Ok(Vec::new()),
+        Some(list) => list.children_named(item).map(|n| convert(&n)).collect(),
+    }
+}
+
+fn co_simulation(n: &Node<'_, '_>) -> Result<CoSimulation, ParseError> {
+    Ok(CoSimulation {
+        model_identifier: n.required_string("modelIdentifier")?,
+        needs_execution_tool: n.flag("needsExecutionTool")?,
+        can_handle_variable_communication_step_size: n
+            .flag("canHandleVariableCommunicationStepSize")?,
+        can_interpolate_inputs: n.flag("canInterpolateInputs")?,
+        max_output_derivative_order: n.u32("maxOutputDerivativeOrder")?.unwrap_or(0),
+        can_run_asynchronuously: n.flag("canRunAsynchronuously")?,
+        can_be_instantiated_only_once_per_process: n.flag("canBeInstantiatedOnlyOncePerProcess")?,
+        can_not_use_memory_management_functions: n.flag("canNotUseMemoryManagementFunctions")?,
+        can_get_and_set_fmu_state: n.flag("canGetAndSetFMUstate")?,
+        can_serialize_fmu_state: n.flag("canSerializeFMUstate")?,
+        provides_directional_derivative: n.flag("providesDirectionalDerivative")?,
+    })
+}
+
+fn unit(n: &Node<'_, '_>) -> Result<Unit, ParseError> {
+    let base_unit = match n.child("BaseUnit") {
+        None => None,
+        Some(b) => Some(BaseUnit {
+            kg: b.i32("kg")?.unwrap_or(0),
+            m: b.i32("m")?.unwrap_or(0),
+            s: b.i32("s")?.unwrap_or(0),
+            a: b.i32("A")?.unwrap_or(0),
+            k: b.i32("K")?.unwrap_or(0),
+            mol: b.i32("mol")?.unwrap_or(0),
+            cd: b.i32("cd")?.unwrap_or(0),
+            rad: b.i32("rad")?.unwrap_or(0),
+            factor: b.f64("factor")?.unwrap_or(1.0),
+            offset: b.f64("offset")?.unwrap_or(0.0),
+        }),
+    };
+    let display_units = n
+        .children_named("DisplayUnit")
+        .map(|d| {
+            Ok(DisplayUnit {
+                name: d.required_string("name")?,
+                factor: d.f64("factor")?.unwrap_or(1.0),
+                offset: d.f64("offset")?.unwrap_or(0.0),
+            })
+        })
+        .collect::<Result<_, ParseError>>()?;
+    Ok(Unit {
+        name: n.required_string("name")?,
+        base_unit,
+        display_units,
+    })
+}
+
+const TYPE_CHOICE: &str = "Real|Integer|Boolean|String|Enumeration";
+
+fn simple_type(n: &Node<'_, '_>) -> Result<SimpleType, ParseError> {
+    let name = n.required_string("name")?;
+    let missing = || {
+        n.error(ParseErrorKind::MissingElement {
+            parent: "SimpleType".to_owned(),
+            child: TYPE_CHOICE.to_owned(),
+        })
+    };
+    let t = n
+        .children()
+        .find(|c| TYPE_CHOICE.split('|').any(|k| k == c.name()))
+        .ok_or_else(missing)?;
+    let kind = match t.name() {
+        "Real" => SimpleTypeKind::Real {
+            quantity: t.string("quantity"),
+            unit: t.string("unit"),
+            display_unit: t.string("displayUnit"),
+            min: t.f64("min")?,
+            max: t.f64("max")?,
+            nominal: t.f64("nominal")?,
+        },
+        "Integer" => SimpleTypeKind::Integer {
+            min: t.i32("min")?,
+            max: t.i32("max")?,
+        },
+        "Boolean" => SimpleTypeKind::Boolean,
+        "String" => SimpleTypeKind::String,
+        _ => SimpleTypeKind::Enumeration {
+            items: t
+                .children_named("Item")
+                .map(|item| {
+                    Ok(EnumItem {
+                        name: item.required_string("name")?,
+                        value: item.i32("value")?.ok_or_else(|| {
+                            item.error(ParseErrorKind::MissingAttribute {
+                                element: "Item".to_owned(),
+                                attribute: "value".to_owned(),
+                            })
+                        })?,
+                        description: item.string("description"),
+                    })
+                })
+                .collect::<Result<_, ParseError>>()?,
+        },
+    };
+    Ok(SimpleType {
+        name,
+        description: n.string("description"),
+        kind,
+    })
+}
+
+fn category(n: &Node<'_, '_>) -> Result<Category, ParseError> {
+    Ok(Category {
+        name: n.required_string("name")?,
+        description: n.string("description"),
+    })
+}
+
+fn default_experiment(n: &Node<'_, '_>) -> Result<DefaultExperiment, ParseError> {
+    Ok(DefaultExperiment {
+        start_time: n.f64("startTime")?,
+        stop_time: n.f64("stopTime")?,
+        tolerance: n.f64("tolerance")?,
+        step_size: n.f64("stepSize")?,
+    })
+}
+
+fn scalar_variable(n: &Node<'_, '_>) -> Result<ScalarVariable, ParseError> {
+    let name = n.required_string("name")?;
+    let missing = || {
+        n.error(ParseErrorKind::MissingElement {
+            parent: "ScalarVariable".to_owned(),
+            child: TYPE_CHOICE.to_owned(),
+        })
+    };
+    let t = n
+        .children()
+        .find(|c| TYPE_CHOICE.split('|').any(|k| k == c.name()))
+        .ok_or_else(missing)?;
+    let value = match t.name() {
+        "Real" => VariableValue::Real {
+            declared_type: t.string("declaredType"),
+            quantity: t.string("quantity"),
+            unit: t.string("unit"),
+            display_unit: t.string("displayUnit"),
+            min: t.f64("min")?,
+            max: t.f64("max")?,
+            nominal: t.f64("nominal")?,
+            start: t.f64("start")?,
+            derivative: t.u32("derivative")?,
+        },
+        "Integer" => VariableValue::Integer {
+            declared_type: t.string("declaredType"),
+            min: t.i32("min")?,
+            max: t.i32("max")?,
+            start: t.i32("start")?,
+        },
+        "Boolean" => VariableValue::Boolean {
+            declared_type: t.string("declaredType"),
+            start: t.bool("start")?,
+        },
+        "String" => VariableValue::String {
+            declared_type: t.string("declaredType"),
+            start: t.string("start"),
+        },
+        _ => VariableValue::Enumeration {
+            declared_type: t.required_string("declaredType")?,
+            min: t.i32("min")?,
+            max: t.i32("max")?,
+            start: t.i32("start")?,
+        },
+    };
+    Ok(ScalarVariable {
+        name,
+        value_reference: n.required_u32("valueReference")?,
+        description: n.string("description"),
+        causality: n.keyword("causality", "causality")?.unwrap_or_default(),
+        variability: n.keyword("variability", "variability")?.unwrap_or_default(),
+        initial: n.keyword("initial", "initial")?,
+        value,
+    })
+}
+
+fn model_structure(n: &Node<'_, '_>) -> Result<ModelStructure, ParseError> {
+    Ok(ModelStructure {
+        outputs: list_of(n, "Outputs", "Unknown", unknown)?,
+        derivatives: list_of(n, "Derivatives", "Unknown", unknown)?,
+        initial_unknowns: list_of(n, "InitialUnknowns", "Unknown", unknown)?,
+    })
+}
+
+fn unknown(n: &Node<'_, '_>) -> Result<Unknown, ParseError> {
+    Ok(Unknown {
+        index: n.required_u32("index")?,
+        dependencies: n.list("dependencies", "list of xs:unsignedInt")?,
+        dependencies_kind: n.list("dependenciesKind", "list of dependency kinds")?,
+    })
+}
