@@ -1,1 +1,53 @@
-//! Placeholder.
+//! Importer side of FMI 2.0 Co-Simulation: unpack an `.fmu`, load its shared library and drive
+//! instances through a safe API.
+//!
+//! The layers, from the outside in:
+//!
+//! 1. [`ExtractedFmu`] (`archive.rs`): the zip is unpacked into a private temporary directory that
+//!    is removed on drop. Entry names are validated (no absolute paths, `..`, backslashes or
+//!    symlinks) and the unpacked size and entry count are capped ([`ExtractLimits`]).
+//! 2. [`Fmi2Library`] (`library.rs`): `dlopen` of `binaries/linux64/<modelIdentifier>.so` and all
+//!    34 Co-Simulation entry points resolved once; `dlclose` when the last user is gone.
+//! 3. [`Instance`] (`instance.rs`): one `fmi2Component` with typed errors ([`FmiError`]), length
+//!    checks on every slice and no heap allocation on the stepping path (`set_real`, `do_step`,
+//!    `get_real`) unless an error is reported.
+//! 4. Logging (`logger.rs` + `logger.c`): the variadic FMI logger is a small C shim that formats
+//!    the message and forwards it to a per-instance [`LogSink`].
+//!
+//! ```no_run
+//! use std::sync::Arc;
+//! use fmi2_import::{ExtractLimits, ExtractedFmu, Fmi2Library, Instance, StderrSink};
+//!
+//! # fn main() -> Result<(), Box<dyn std::error::Error>> {
+//! let fmu = ExtractedFmu::extract("plant.fmu".as_ref(), &ExtractLimits::default())?;
+//! let lib = Arc::new(Fmi2Library::load_from_fmu(&fmu, "hydraulic_robot")?);
+//! let mut plant = Instance::instantiate(
+//!     lib, "plant", "{guid-from-modelDescription}", &fmu.resources_uri(),
+//!     false, false, Arc::new(StderrSink),
+//! )?;
+//! plant.setup_experiment(None, 0.0, Some(1.0))?;
+//! plant.enter_initialization_mode()?;
+//! plant.exit_initialization_mode()?;
+//! let mut y = [0.0; 1];
+//! plant.do_step(0.0, 1e-3, true)?;
+//! plant.get_real(&[2], &mut y)?;
+//! # Ok(()) }
+//! ```
+//!
+//! Architecture invariant: this crate and the export layer are the only places with `unsafe`; every
+//! foreign call is made from `instance.rs` through the function table of `library.rs`, and every
+//! `unsafe` block states why it is sound.
+#![deny(missing_docs)]
+
+mod archive;
+mod error;
+mod instance;
+mod library;
+mod logger;
+
+pub use archive::{ExtractLimits, ExtractedFmu};
+pub use error::{FmiError, ImportError};
+pub use fmi2_sys::fmi2Status;
+pub use instance::{FmuState, Instance, StepOutcome};
+pub use library::Fmi2Library;
+pub use logger::{LogSink, StderrSink};

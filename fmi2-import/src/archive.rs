@@ -1,0 +1,323 @@
+//! Unpacking an `.fmu` (a zip archive) into a private temporary directory.
+//!
+//! An FMU is untrusted input: entry names are checked component by component before anything is
+//! written, and the unpacked size is counted while copying, so a header that understates the size
+//! (a zip bomb) is stopped at the cap rather than believed.
+
+use std::fs::{self, File, OpenOptions};
+use std::io::{self, BufReader, Read};
+use std::path::{Component, Path, PathBuf};
+
+use tempfile::TempDir;
+use url::Url;
+use zip::ZipArchive;
+
+use crate::error::ImportError;
+
+/// Caps applied while unpacking an FMU.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct ExtractLimits {
+    /// Total uncompressed bytes over all entries (default 512 MiB).
+    pub max_total_bytes: u64,
+    /// Number of entries, directories included (default 10 000).
+    pub max_entries: usize,
+}
+
+impl Default for ExtractLimits {
+    fn default() -> Self {
+        Self {
+            max_total_bytes: 512 * 1024 * 1024,
+            max_entries: 10_000,
+        }
+    }
+}
+
+/// An FMU unpacked into a temporary directory, which is removed when this value is dropped.
+///
+/// A library loaded from it stays usable after the drop (Linux keeps the mapping), but the FMU's
+/// `resources/` directory disappears, so drop this only after the instances are gone.
+#[derive(Debug)]
+pub struct ExtractedFmu {
+    dir: TempDir,
+    /// Canonical path of `dir`, so that derived paths and the resource URI are absolute.
+    root: PathBuf,
+    fmu: PathBuf,
+}
+
+/// `S_IFMT` and the file types allowed in an FMU (regular files and directories).
+const S_IFMT: u32 = 0o170_000;
+const S_IFREG: u32 = 0o100_000;
+const S_IFDIR: u32 = 0o040_000;
+
+impl ExtractedFmu {
+    /// Unpacks `path` into a fresh directory under the system temporary directory.
+    pub fn extract(path: &Path, limits: &ExtractLimits) -> Result<Self, ImportError> {
+        Self::extract_in(path, &std::env::temp_dir(), limits)
+    }
+
+    /// Unpacks `path` into a fresh directory created inside `parent` (useful when the system
+    /// temporary directory is mounted `noexec`, which would make `dlopen` fail).
+    pub fn extract_in(
+        path: &Path,
+        parent: &Path,
+        limits: &ExtractLimits,
+    ) -> Result<Self, ImportError> {
+        let fmu = path.to_path_buf();
+        let open_err = |source| ImportError::Open {
+            fmu: fmu.clone(),
+            source,
+        };
+        let file = File::open(path).map_err(open_err)?;
+        let mut archive =
+            ZipArchive::new(BufReader::new(file)).map_err(|source| ImportError::Zip {
+                fmu: fmu.clone(),
+                source,
+            })?;
+
+        if archive.len() > limits.max_entries {
+            return Err(ImportError::LimitExceeded {
+                fmu,
+                what: "number of entries",
+                limit: limits.max_entries as u64,
+            });
+        }
+
+        let dir_err = |source| ImportError::Extract {
+            fmu: fmu.clone(),
+            entry: format!("<temporary directory in {}>", parent.display()),
+            source,
+        };
+        let dir = tempfile::Builder::new()
+            .prefix("hydroarm-fmu-")
+            .tempdir_in(parent)
+            .map_err(dir_err)?;
+        let root = fs::canonicalize(dir.path()).map_err(dir_err)?;
+        let extracted = Self { dir, root, fmu };
+        extracted.unpack(&mut archive, limits)?;
+        Ok(extracted)
+    }
+
+    fn unpack<R: Read + io::Seek>(
+        &self,
+        archive: &mut ZipArchive<R>,
+        limits: &ExtractLimits,
+    ) -> Result<(), ImportError> {
+        // The declared sizes are checked first so an honest oversized archive fails before any
+        // writing; the byte count during copying below catches a dishonest one.
+        let mut declared: u64 = 0;
+        for index in 0..archive.len() {
+            let entry = archive
+                .by_index(index)
+                .map_err(|source| self.zip_err(source))?;
+            declared = declared.saturating_add(entry.size());
+        }
+        if declared > limits.max_total_bytes {
+            return Err(self.too_large(limits));
+        }
+
+        let mut written: u64 = 0;
+        for index in 0..archive.len() {
+            let mut entry = archive
+                .by_index(index)
+                .map_err(|source| self.zip_err(source))?;
+            let name = String::from_utf8_lossy(entry.name_raw()).into_owned();
+            let relative =
+                safe_relative_path(&name).map_err(|reason| self.unsafe_entry(&name, reason))?;
+            if entry.encrypted() {
+                return Err(self.unsafe_entry(&name, "encrypted entries are not allowed in an FMU"));
+            }
+            if entry.is_symlink() {
+                return Err(self.unsafe_entry(&name, "symbolic links are not allowed in an FMU"));
+            }
+            let file_type = entry
+                .unix_mode()
+                .map(|mode| mode & S_IFMT)
+                .filter(|t| *t != 0);
+            let target = self.root.join(&relative);
+            let is_dir = entry.is_dir() || file_type == Some(S_IFDIR);
+            if is_dir {
+                fs::create_dir_all(&target).map_err(|source| self.extract_err(&name, source))?;
+                continue;
+            }
+            if file_type.is_some_and(|t| t != S_IFREG) {
+                return Err(
+                    self.unsafe_entry(&name, "only regular files and directories are allowed")
+                );
+            }
+            if let Some(parent) = target.parent() {
+                fs::create_dir_all(parent).map_err(|source| self.extract_err(&name, source))?;
+            }
+            // `create_new` refuses duplicates instead of letting a later entry replace an earlier one.
+            let mut out = OpenOptions::new()
+                .write(true)
+                .create_new(true)
+                .open(&target)
+                .map_err(|source| self.extract_err(&name, source))?;
+            let budget = limits.max_total_bytes - written;
+            let copied = io::copy(&mut (&mut entry).take(budget + 1), &mut out)
+                .map_err(|source| self.extract_err(&name, source))?;
+            if copied > budget {
+                return Err(self.too_large(limits));
+            }
+            written += copied;
+        }
+        Ok(())
+    }
+
+    /// The text of `modelDescription.xml`.
+    pub fn model_description_xml(&self) -> Result<String, ImportError> {
+        let path = self.root.join("modelDescription.xml");
+        fs::read_to_string(&path).map_err(|source| match source.kind() {
+            io::ErrorKind::NotFound => ImportError::Missing {
+                fmu: self.fmu.clone(),
+                entry: "modelDescription.xml".to_owned(),
+            },
+            _ => self.extract_err("modelDescription.xml", source),
+        })
+    }
+
+    /// Where the Linux x86-64 binary of `model_identifier` lies (it may not exist).
+    pub fn binary_path(&self, model_identifier: &str) -> PathBuf {
+        self.root
+            .join("binaries")
+            .join("linux64")
+            .join(format!("{model_identifier}.so"))
+    }
+
+    /// The `fmuResourceLocation` to pass to `fmi2Instantiate`: a percent-encoded
+    /// `file:///…/resources/` URI with a trailing slash (the directory need not exist).
+    pub fn resources_uri(&self) -> String {
+        let resources = self.root.join("resources");
+        match Url::from_directory_path(&resources) {
+            Ok(url) => url.into(),
+            // Unreachable in practice: `root` is canonical, hence absolute.
+            Err(()) => format!("file://{}/", resources.display()),
+        }
+    }
+
+    /// The directory the FMU was unpacked into.
+    pub fn dir(&self) -> &Path {
+        &self.root
+    }
+
+    /// The `.fmu` file this was unpacked from.
+    pub fn fmu_path(&self) -> &Path {
+        &self.fmu
+    }
+
+    /// Removes the directory now, reporting failures that the drop would ignore.
+    pub fn close(self) -> Result<(), ImportError> {
+        let fmu = self.fmu;
+        self.dir
+            .close()
+            .map_err(|source| ImportError::Open { fmu, source })
+    }
+
+    fn zip_err(&self, source: zip::result::ZipError) -> ImportError {
+        ImportError::Zip {
+            fmu: self.fmu.clone(),
+            source,
+        }
+    }
+
+    fn unsafe_entry(&self, entry: &str, reason: &'static str) -> ImportError {
+        ImportError::UnsafeEntry {
+            fmu: self.fmu.clone(),
+            entry: entry.to_owned(),
+            reason,
+        }
+    }
+
+    fn extract_err(&self, entry: &str, source: io::Error) -> ImportError {
+        ImportError::Extract {
+            fmu: self.fmu.clone(),
+            entry: entry.to_owned(),
+            source,
+        }
+    }
+
+    fn too_large(&self, limits: &ExtractLimits) -> ImportError {
+        ImportError::LimitExceeded {
+            fmu: self.fmu.clone(),
+            what: "uncompressed size in bytes",
+            limit: limits.max_total_bytes,
+        }
+    }
+}
+
+/// Turns a zip entry name into a relative path that cannot leave the extraction directory.
+///
+/// The FMI 2.0.4 archive rules ask for forward slashes only, so a backslash is refused rather
+/// than guessed at (on Windows it would be a separator, on Linux part of a name).
+fn safe_relative_path(name: &str) -> Result<PathBuf, &'static str> {
+    if name.contains('\\') {
+        return Err("backslash in entry name (zip entries must use `/` as separator)");
+    }
+    if name.contains('\0') {
+        return Err("NUL byte in entry name");
+    }
+    if name.starts_with('/') {
+        return Err("absolute path");
+    }
+    let bytes = name.as_bytes();
+    if bytes.len() >= 2 && bytes[0].is_ascii_alphabetic() && bytes[1] == b':' {
+        return Err("drive-letter path");
+    }
+    let mut relative = PathBuf::new();
+    for part in name.split('/') {
+        match part {
+            "" | "." => {}
+            ".." => return Err("`..` component"),
+            _ => relative.push(part),
+        }
+    }
+    // Defence in depth: whatever `push` made of the parts must still be plain names.
+    if relative.as_os_str().is_empty()
+        || !relative
+            .components()
+            .all(|c| matches!(c, Component::Normal(_)))
+    {
+        return Err("empty or non-normal path");
+    }
+    Ok(relative)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::safe_relative_path;
+    use std::path::PathBuf;
+
+    #[test]
+    fn accepts_plain_and_normalises_dots() {
+        assert_eq!(
+            safe_relative_path("binaries/linux64/m.so"),
+            Ok(PathBuf::from("binaries/linux64/m.so"))
+        );
+        assert_eq!(
+            safe_relative_path("./resources//a.txt"),
+            Ok(PathBuf::from("resources/a.txt"))
+        );
+        assert_eq!(
+            safe_relative_path("resources/"),
+            Ok(PathBuf::from("resources"))
+        );
+    }
+
+    #[test]
+    fn rejects_escapes() {
+        for bad in [
+            "../evil",
+            "a/../../evil",
+            "a/..",
+            "/etc/passwd",
+            "C:/x",
+            "a\\b",
+            "..\\evil",
+            "",
+            "./",
+            "a\0b",
+        ] {
+            assert!(safe_relative_path(bad).is_err(), "{bad:?} accepted");
+        }
+    }
+}

@@ -1,0 +1,169 @@
+//! Typed errors: [`ImportError`] for unpacking an FMU, [`FmiError`] for loading and calling it.
+
+use std::io;
+use std::path::PathBuf;
+
+use fmi2_sys::fmi2Status;
+
+/// Why an `.fmu` archive could not be unpacked or read. Every variant names the `.fmu` file.
+#[derive(Debug, thiserror::Error)]
+pub enum ImportError {
+    /// The file could not be opened or read.
+    #[error("cannot read FMU {}: {source}", fmu.display())]
+    Open {
+        /// The `.fmu` file.
+        fmu: PathBuf,
+        /// The underlying I/O error.
+        source: io::Error,
+    },
+    /// The file is not a readable zip archive.
+    #[error("FMU {} is not a valid zip archive: {source}", fmu.display())]
+    Zip {
+        /// The `.fmu` file.
+        fmu: PathBuf,
+        /// What the zip reader reported.
+        source: zip::result::ZipError,
+    },
+    /// An entry was refused because unpacking it could escape or subvert the target directory.
+    #[error("FMU {}: entry `{entry}` rejected: {reason}", fmu.display())]
+    UnsafeEntry {
+        /// The `.fmu` file.
+        fmu: PathBuf,
+        /// The entry name as stored in the archive (lossy UTF-8).
+        entry: String,
+        /// Which rule it broke.
+        reason: &'static str,
+    },
+    /// The archive exceeds an [`ExtractLimits`](crate::ExtractLimits) cap.
+    #[error("FMU {}: {what} exceeds the limit of {limit}", fmu.display())]
+    LimitExceeded {
+        /// The `.fmu` file.
+        fmu: PathBuf,
+        /// Which quantity (for example "uncompressed size in bytes").
+        what: &'static str,
+        /// The cap in force.
+        limit: u64,
+    },
+    /// An entry could not be unpacked (bad data, checksum, disk full, ...).
+    #[error("FMU {}: cannot unpack `{entry}`: {source}", fmu.display())]
+    Extract {
+        /// The `.fmu` file.
+        fmu: PathBuf,
+        /// The entry, or the directory being created.
+        entry: String,
+        /// The underlying error.
+        source: io::Error,
+    },
+    /// A file the caller asked for is not in the archive.
+    #[error("FMU {} contains no `{entry}`", fmu.display())]
+    Missing {
+        /// The `.fmu` file.
+        fmu: PathBuf,
+        /// The path inside the archive.
+        entry: String,
+    },
+}
+
+/// Why loading an FMU's library or calling one of its functions failed.
+#[derive(Debug, thiserror::Error)]
+pub enum FmiError {
+    /// `dlopen` failed (or the binary is missing); `reason` carries the `dlerror()` text.
+    #[error("cannot load shared library {}{origin}: {reason}", library.display())]
+    Load {
+        /// The shared library.
+        library: PathBuf,
+        /// `" of FMU <path>"` when the library came from an extracted FMU, else empty.
+        origin: String,
+        /// `dlerror()` text or a description of the problem.
+        reason: String,
+    },
+    /// A required FMI symbol is not exported by the library.
+    #[error("shared library {}{origin} does not export `{symbol}`: {reason}", library.display())]
+    Symbol {
+        /// The shared library.
+        library: PathBuf,
+        /// `" of FMU <path>"` when the library came from an extracted FMU, else empty.
+        origin: String,
+        /// The missing symbol.
+        symbol: &'static str,
+        /// `dlerror()` text.
+        reason: String,
+    },
+    /// `fmi2Instantiate` returned NULL.
+    #[error(
+        "fmi2Instantiate of instance `{instance}` from {} returned NULL{}",
+        library.display(),
+        logged_suffix(message)
+    )]
+    Instantiate {
+        /// The requested instance name.
+        instance: String,
+        /// The shared library.
+        library: PathBuf,
+        /// The last error-level message the FMU logged during the call.
+        message: Option<String>,
+    },
+    /// An FMI function returned a status that ends the operation (Discard outside `fmi2DoStep`,
+    /// Error, Fatal, or Pending from a synchronous call).
+    #[error(
+        "{function} of instance `{instance}` returned {}{}",
+        status.name(),
+        logged_suffix(message)
+    )]
+    Status {
+        /// The instance name.
+        instance: String,
+        /// The FMI function, e.g. `"fmi2DoStep"`.
+        function: &'static str,
+        /// The status returned.
+        status: fmi2Status,
+        /// The last error-level message the instance logged during the call.
+        message: Option<String>,
+    },
+    /// The caller's arguments cannot be passed to the FMU (length mismatch, NUL in a string,
+    /// a saved state of another instance).
+    #[error("{function} of instance `{instance}`: invalid argument: {detail}")]
+    Argument {
+        /// The instance name.
+        instance: String,
+        /// The FMI function that was not called.
+        function: &'static str,
+        /// What is wrong.
+        detail: String,
+    },
+    /// The FMU returned OK but broke the ABI contract (for example a NULL string).
+    #[error("{function} of instance `{instance}` returned an invalid result: {detail}")]
+    BadResult {
+        /// The instance name.
+        instance: String,
+        /// The FMI function.
+        function: &'static str,
+        /// What is wrong.
+        detail: String,
+    },
+}
+
+fn logged_suffix(message: &Option<String>) -> String {
+    match message {
+        Some(text) => format!("; the FMU logged: {text}"),
+        None => String::new(),
+    }
+}
+
+impl FmiError {
+    /// The FMI status behind a [`FmiError::Status`], if that is what this is.
+    pub fn status(&self) -> Option<fmi2Status> {
+        match self {
+            Self::Status { status, .. } => Some(*status),
+            _ => None,
+        }
+    }
+
+    /// The message the FMU logged with the failure, if any.
+    pub fn logged_message(&self) -> Option<&str> {
+        match self {
+            Self::Status { message, .. } | Self::Instantiate { message, .. } => message.as_deref(),
+            _ => None,
+        }
+    }
+}

@@ -1,0 +1,752 @@
+//! A safe handle on one FMI 2.0 Co-Simulation instance.
+//!
+//! Every foreign call of the crate is made here, through the function table of the library. The
+//! stepping path (`set_real`, `do_step`, `get_real`) does a length check, one atomic load for the
+//! library's fatal flag and one for the log marker, and the call itself: no heap allocation unless
+//! an error value has to be built.
+
+use std::ffi::{CStr, CString, c_char, c_int};
+use std::ptr::NonNull;
+use std::sync::{Arc, Mutex};
+
+use fmi2_sys::{
+    FMI2_CO_SIMULATION, FMI2_FALSE, FMI2_LAST_SUCCESSFUL_TIME, FMI2_TERMINATED, FMI2_TRUE,
+    fmi2Boolean, fmi2Component, fmi2FMUstate, fmi2Real, fmi2Status, fmi2String,
+};
+
+use crate::error::FmiError;
+use crate::library::{Fmi2Functions, Fmi2Library};
+use crate::logger::{LogSink, LoggerContext};
+
+/// Values converted on the stack per foreign call for booleans and strings, so that these
+/// getters and setters need no temporary heap buffer either.
+const CHUNK: usize = 64;
+
+/// The result of a [`Instance::do_step`] that did not fail.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum StepOutcome {
+    /// The step reached `t + h` (`fmi2OK`, or `fmi2Warning` whose message went to the sink).
+    Ok,
+    /// The FMU stopped early (`fmi2Discard`).
+    Discard {
+        /// `fmi2GetRealStatus(fmi2LastSuccessfulTime)`, or `None` if the FMU cannot tell.
+        last_successful_time: Option<f64>,
+        /// `fmi2GetBooleanStatus(fmi2Terminated)`; `false` if the FMU cannot tell.
+        terminated: bool,
+    },
+}
+
+/// What an instance and its saved states share; frees the component when the last one goes.
+struct Core {
+    lib: Arc<Fmi2Library>,
+    component: fmi2Component,
+    context: NonNull<LoggerContext>,
+    name: String,
+    /// Kept alive for FMUs that store the pointer instead of copying the name.
+    _name_c: CString,
+    /// Saved states dropped without [`Instance::free_fmu_state`]; freed by the next state call of
+    /// the instance or when the component is freed, because only the instance may call the FMU.
+    orphaned_states: Mutex<Vec<fmi2FMUstate>>,
+}
+
+// SAFETY: the component is only called through `Instance` methods taking `&mut self` (one caller
+// at a time) or in `Core::drop` (no other reference left); FMI 2.0 lets an instance be used from
+// any one thread at a time. `FmuState` only touches the mutex-protected `orphaned_states`, and the
+// logger context is used through shared references to atomics and a mutex.
+unsafe impl Send for Core {}
+// SAFETY: see `Send`.
+unsafe impl Sync for Core {}
+
+impl Core {
+    fn functions(&self) -> &Fmi2Functions {
+        self.lib.functions()
+    }
+
+    fn context(&self) -> &LoggerContext {
+        // SAFETY: `context` comes from `LoggerContext::new_raw` in `Instance::instantiate` and is
+        // freed only in `Core::drop`; all access is shared.
+        unsafe { self.context.as_ref() }
+    }
+
+    fn take_orphans(&self) -> Vec<fmi2FMUstate> {
+        let mut guard = self
+            .orphaned_states
+            .lock()
+            .unwrap_or_else(|poisoned| poisoned.into_inner());
+        std::mem::take(&mut *guard)
+    }
+}
+
+impl Drop for Core {
+    fn drop(&mut self) {
+        if self.lib.is_fatal() {
+            // After fmi2Fatal the standard forbids further calls, fmi2FreeInstance included; the
+            // component and the context it may still reference are leaked on purpose.
+            return;
+        }
+        let free_fmu_state = self.functions().free_fmu_state;
+        for mut state in self.take_orphans() {
+            // SAFETY: `state` was returned by this component and not freed; this drop has
+            // exclusive access to the component.
+            unsafe { free_fmu_state(self.component, &mut state) };
+        }
+        // SAFETY: the component came from a successful fmi2Instantiate, is freed exactly once,
+        // and no other reference to it remains.
+        unsafe { (self.functions().free_instance)(self.component) };
+        // SAFETY: the FMU no longer holds the environment pointer after fmi2FreeInstance, and the
+        // context was leaked from a box by `new_raw` and not freed before.
+        drop(unsafe { Box::from_raw(self.context.as_ptr()) });
+    }
+}
+
+/// An FMU state saved by [`Instance::get_fmu_state`] or [`Instance::deserialize_fmu_state`].
+///
+/// It keeps its instance's component alive, so it can never refer to a freed instance. Prefer
+/// [`Instance::free_fmu_state`]; a state that is simply dropped is freed by the instance's next
+/// FMU-state call or when the instance is freed.
+pub struct FmuState {
+    core: Arc<Core>,
+    state: fmi2FMUstate,
+}
+
+// SAFETY: the state pointer is an opaque token; it is only dereferenced by the FMU during calls
+// made through the owning `Instance` (`&mut self`), and dropping only pushes it onto a mutex queue.
+unsafe impl Send for FmuState {}
+// SAFETY: no method of `FmuState` uses the pointer through `&self`.
+unsafe impl Sync for FmuState {}
+
+impl std::fmt::Debug for FmuState {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("FmuState")
+            .field("instance", &self.core.name)
+            .finish_non_exhaustive()
+    }
+}
+
+impl Drop for FmuState {
+    fn drop(&mut self) {
+        if self.state.is_null() {
+            return;
+        }
+        let mut guard = self
+            .core
+            .orphaned_states
+            .lock()
+            .unwrap_or_else(|poisoned| poisoned.into_inner());
+        guard.push(self.state);
+    }
+}
+
+/// One Co-Simulation instance of a loaded FMU.
+///
+/// `fmi2FreeInstance` is called when the instance and all its saved states are dropped, unless the
+/// FMU reported `fmi2Fatal`. The library stays loaded as long as any instance of it exists.
+pub struct Instance {
+    core: Arc<Core>,
+}
+
+impl std::fmt::Debug for Instance {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("Instance")
+            .field("name", &self.core.name)
+            .field("library", &self.core.lib.path())
+            .finish_non_exhaustive()
+    }
+}
+
+fn fmi_bool(value: bool) -> fmi2Boolean {
+    if value { FMI2_TRUE } else { FMI2_FALSE }
+}
+
+impl Instance {
+    /// `fmi2Instantiate` as Co-Simulation. Messages go to `sink`; the allocator callbacks are
+    /// `calloc`/`free`.
+    pub fn instantiate(
+        lib: Arc<Fmi2Library>,
+        instance_name: &str,
+        guid: &str,
+        resources_uri: &str,
+        visible: bool,
+        logging_on: bool,
+        sink: Arc<dyn LogSink>,
+    ) -> Result<Self, FmiError> {
+        const FUNCTION: &str = "fmi2Instantiate";
+        let argument = |detail: &str| FmiError::Argument {
+            instance: instance_name.to_owned(),
+            function: FUNCTION,
+            detail: detail.to_owned(),
+        };
+        let name_c =
+            CString::new(instance_name).map_err(|_| argument("the instance name contains NUL"))?;
+        let guid_c = CString::new(guid).map_err(|_| argument("the GUID contains NUL"))?;
+        let uri_c =
+            CString::new(resources_uri).map_err(|_| argument("the resource URI contains NUL"))?;
+        if lib.is_fatal() {
+            return Err(FmiError::Status {
+                instance: instance_name.to_owned(),
+                function: FUNCTION,
+                status: fmi2Status::fmi2Fatal,
+                message: Some("an earlier call of this FMU returned fmi2Fatal".to_owned()),
+            });
+        }
+
+        let context = LoggerContext::new_raw(sink);
+        // SAFETY: `context` is a live allocation from `new_raw`; only shared access is taken.
+        let context_ref = unsafe { context.as_ref() };
+        let mark = context_ref.mark();
+        // SAFETY: all strings are NUL-terminated and outlive the call (the name for the whole life
+        // of the instance); the callback struct lives in the heap context, which is freed only
+        // after fmi2FreeInstance; the environment pointer in it is that context.
+        let component = unsafe {
+            (lib.functions().instantiate)(
+                name_c.as_ptr(),
+                FMI2_CO_SIMULATION,
+                guid_c.as_ptr(),
+                uri_c.as_ptr(),
+                &context_ref.callbacks,
+                fmi_bool(visible),
+                fmi_bool(logging_on),
+            )
+        };
+        if component.is_null() {
+            let message = context_ref.error_since(mark);
+            // SAFETY: instantiation failed, so the FMU holds no reference to the context; it was
+            // leaked from a box by `new_raw` and is freed once.
+            drop(unsafe { Box::from_raw(context.as_ptr()) });
+            return Err(FmiError::Instantiate {
+                instance: instance_name.to_owned(),
+                library: lib.path().to_path_buf(),
+                message,
+            });
+        }
+        Ok(Self {
+            core: Arc::new(Core {
+                lib,
+                component,
+                context,
+                name: instance_name.to_owned(),
+                _name_c: name_c,
+                orphaned_states: Mutex::new(Vec::new()),
+            }),
+        })
+    }
+
+    /// The instance name given to `fmi2Instantiate`.
+    pub fn name(&self) -> &str {
+        &self.core.name
+    }
+
+    /// The last error-level message this instance logged, if any.
+    pub fn last_error_message(&self) -> Option<String> {
+        self.core.context().last_error()
+    }
+
+    /// `fmi2SetDebugLogging`; an empty `categories` means all categories.
+    pub fn set_debug_logging(
+        &mut self,
+        logging_on: bool,
+        categories: &[&str],
+    ) -> Result<(), FmiError> {
+        const FUNCTION: &str = "fmi2SetDebugLogging";
+        let owned = categories
+            .iter()
+            .map(|category| CString::new(*category))
+            .collect::<Result<Vec<_>, _>>()
+            .map_err(|_| self.argument_error(FUNCTION, "a category contains NUL".to_owned()))?;
+        let pointers: Vec<fmi2String> = owned.iter().map(|c| c.as_ptr()).collect();
+        let mark = self.begin(FUNCTION)?;
+        // SAFETY: `pointers` holds `pointers.len()` valid C strings that outlive the call.
+        let raw = unsafe {
+            (self.core.functions().set_debug_logging)(
+                self.core.component,
+                fmi_bool(logging_on),
+                pointers.len(),
+                pointers.as_ptr(),
+            )
+        };
+        self.finish(FUNCTION, raw, mark)
+    }
+
+    /// `fmi2SetupExperiment`; `None` means "not defined".
+    pub fn setup_experiment(
+        &mut self,
+        tolerance: Option<f64>,
+        start: f64,
+        stop: Option<f64>,
+    ) -> Result<(), FmiError> {
+        const FUNCTION: &str = "fmi2SetupExperiment";
+        let mark = self.begin(FUNCTION)?;
+        // SAFETY: the component is live and only scalars are passed.
+        let raw = unsafe {
+            (self.core.functions().setup_experiment)(
+                self.core.component,
+                fmi_bool(tolerance.is_some()),
+                tolerance.unwrap_or(0.0),
+                start,
+                fmi_bool(stop.is_some()),
+                stop.unwrap_or(0.0),
+            )
+        };
+        self.finish(FUNCTION, raw, mark)
+    }
+
+    /// `fmi2EnterInitializationMode`.
+    pub fn enter_initialization_mode(&mut self) -> Result<(), FmiError> {
+        let function = self.core.functions().enter_initialization_mode;
+        self.call_component(function, "fmi2EnterInitializationMode")
+    }
+
+    /// `fmi2ExitInitializationMode`.
+    pub fn exit_initialization_mode(&mut self) -> Result<(), FmiError> {
+        let function = self.core.functions().exit_initialization_mode;
+        self.call_component(function, "fmi2ExitInitializationMode")
+    }
+
+    /// `fmi2Terminate`.
+    pub fn terminate(&mut self) -> Result<(), FmiError> {
+        let function = self.core.functions().terminate;
+        self.call_component(function, "fmi2Terminate")
+    }
+
+    /// `fmi2Reset`: back to the state right after instantiation.
+    pub fn reset(&mut self) -> Result<(), FmiError> {
+        let function = self.core.functions().reset;
+        self.call_component(function, "fmi2Reset")
+    }
+
+    /// `fmi2GetReal`: `out[i]` receives the value of `vrs[i]`.
+    pub fn get_real(&mut self, vrs: &[u32], out: &mut [f64]) -> Result<(), FmiError> {
+        const FUNCTION: &str = "fmi2GetReal";
+        self.check_lengths(FUNCTION, vrs.len(), out.len())?;
+        let mark = self.begin(FUNCTION)?;
+        // SAFETY: `vrs` and `out` have the same length, passed as `nvr`; the FMU writes `nvr` values.
+        let raw = unsafe {
+            (self.core.functions().get_real)(
+                self.core.component,
+                vrs.as_ptr(),
+                vrs.len(),
+                out.as_mut_ptr(),
+            )
+        };
+        self.finish(FUNCTION, raw, mark)
+    }
+
+    /// `fmi2SetReal`: sets `vrs[i]` to `values[i]`.
+    pub fn set_real(&mut self, vrs: &[u32], values: &[f64]) -> Result<(), FmiError> {
+        const FUNCTION: &str = "fmi2SetReal";
+        self.check_lengths(FUNCTION, vrs.len(), values.len())?;
+        let mark = self.begin(FUNCTION)?;
+        // SAFETY: both slices have length `nvr` and are only read by the FMU.
+        let raw = unsafe {
+            (self.core.functions().set_real)(
+                self.core.component,
+                vrs.as_ptr(),
+                vrs.len(),
+                values.as_ptr(),
+            )
+        };
+        self.finish(FUNCTION, raw, mark)
+    }
+
+    /// `fmi2GetInteger`.
+    pub fn get_integer(&mut self, vrs: &[u32], out: &mut [i32]) -> Result<(), FmiError> {
+        const FUNCTION: &str = "fmi2GetInteger";
+        self.check_lengths(FUNCTION, vrs.len(), out.len())?;
+        let mark = self.begin(FUNCTION)?;
+        // SAFETY: as in `get_real`; `i32` is `fmi2Integer`.
+        let raw = unsafe {
+            (self.core.functions().get_integer)(
+                self.core.component,
+                vrs.as_ptr(),
+                vrs.len(),
+                out.as_mut_ptr(),
+            )
+        };
+        self.finish(FUNCTION, raw, mark)
+    }
+
+    /// `fmi2SetInteger`.
+    pub fn set_integer(&mut self, vrs: &[u32], values: &[i32]) -> Result<(), FmiError> {
+        const FUNCTION: &str = "fmi2SetInteger";
+        self.check_lengths(FUNCTION, vrs.len(), values.len())?;
+        let mark = self.begin(FUNCTION)?;
+        // SAFETY: as in `set_real`; `i32` is `fmi2Integer`.
+        let raw = unsafe {
+            (self.core.functions().set_integer)(
+                self.core.component,
+                vrs.as_ptr(),
+                vrs.len(),
+                values.as_ptr(),
+            )
+        };
+        self.finish(FUNCTION, raw, mark)
+    }
+
+    /// `fmi2GetBoolean` (any non-zero `fmi2Boolean` is `true`).
+    pub fn get_boolean(&mut self, vrs: &[u32], out: &mut [bool]) -> Result<(), FmiError> {
+        const FUNCTION: &str = "fmi2GetBoolean";
+        self.check_lengths(FUNCTION, vrs.len(), out.len())?;
+        let mut buffer = [FMI2_FALSE; CHUNK];
+        for (vr_chunk, out_chunk) in vrs.chunks(CHUNK).zip(out.chunks_mut(CHUNK)) {
+            let mark = self.begin(FUNCTION)?;
+            // SAFETY: `vr_chunk.len() <= CHUNK`, so `buffer` has room for every value written.
+            let raw = unsafe {
+                (self.core.functions().get_boolean)(
+                    self.core.component,
+                    vr_chunk.as_ptr(),
+                    vr_chunk.len(),
+                    buffer.as_mut_ptr(),
+                )
+            };
+            self.finish(FUNCTION, raw, mark)?;
+            for (value, raw_value) in out_chunk.iter_mut().zip(&buffer) {
+                *value = *raw_value != FMI2_FALSE;
+            }
+        }
+        Ok(())
+    }
+
+    /// `fmi2SetBoolean`.
+    pub fn set_boolean(&mut self, vrs: &[u32], values: &[bool]) -> Result<(), FmiError> {
+        const FUNCTION: &str = "fmi2SetBoolean";
+        self.check_lengths(FUNCTION, vrs.len(), values.len())?;
+        let mut buffer = [FMI2_FALSE; CHUNK];
+        for (vr_chunk, value_chunk) in vrs.chunks(CHUNK).zip(values.chunks(CHUNK)) {
+            for (raw_value, value) in buffer.iter_mut().zip(value_chunk) {
+                *raw_value = fmi_bool(*value);
+            }
+            let mark = self.begin(FUNCTION)?;
+            // SAFETY: the first `vr_chunk.len()` entries of `buffer` are initialised and read only.
+            let raw = unsafe {
+                (self.core.functions().set_boolean)(
+                    self.core.component,
+                    vr_chunk.as_ptr(),
+                    vr_chunk.len(),
+                    buffer.as_ptr(),
+                )
+            };
+            self.finish(FUNCTION, raw, mark)?;
+        }
+        Ok(())
+    }
+
+    /// `fmi2GetString`: the FMU's strings are copied into `out` (invalid UTF-8 is replaced).
+    pub fn get_string(&mut self, vrs: &[u32], out: &mut [String]) -> Result<(), FmiError> {
+        const FUNCTION: &str = "fmi2GetString";
+        self.check_lengths(FUNCTION, vrs.len(), out.len())?;
+        let mut buffer: [fmi2String; CHUNK] = [std::ptr::null(); CHUNK];
+        for (vr_chunk, out_chunk) in vrs.chunks(CHUNK).zip(out.chunks_mut(CHUNK)) {
+            let mark = self.begin(FUNCTION)?;
+            // SAFETY: `vr_chunk.len() <= CHUNK`, so `buffer` has room for every pointer written.
+            let raw = unsafe {
+                (self.core.functions().get_string)(
+                    self.core.component,
+                    vr_chunk.as_ptr(),
+                    vr_chunk.len(),
+                    buffer.as_mut_ptr(),
+                )
+            };
+            self.finish(FUNCTION, raw, mark)?;
+            for ((value, pointer), vr) in out_chunk.iter_mut().zip(&buffer).zip(vr_chunk) {
+                if pointer.is_null() {
+                    return Err(
+                        self.bad_result(FUNCTION, format!("NULL string for value reference {vr}"))
+                    );
+                }
+                // SAFETY: the FMU returned a non-NULL NUL-terminated string that stays valid until
+                // the next call on this instance; it is copied before that.
+                let text = unsafe { CStr::from_ptr(*pointer) };
+                value.clear();
+                value.push_str(&text.to_string_lossy());
+            }
+        }
+        Ok(())
+    }
+
+    /// `fmi2SetString`.
+    pub fn set_string<S: AsRef<str>>(&mut self, vrs: &[u32], values: &[S]) -> Result<(), FmiError> {
+        const FUNCTION: &str = "fmi2SetString";
+        self.check_lengths(FUNCTION, vrs.len(), values.len())?;
+        let owned = values
+            .iter()
+            .map(|value| CString::new(value.as_ref()))
+            .collect::<Result<Vec<_>, _>>()
+            .map_err(|_| self.argument_error(FUNCTION, "a string value contains NUL".to_owned()))?;
+        let pointers: Vec<fmi2String> = owned.iter().map(|value| value.as_ptr()).collect();
+        let mark = self.begin(FUNCTION)?;
+        // SAFETY: `pointers` holds `vrs.len()` valid C strings that outlive the call.
+        let raw = unsafe {
+            (self.core.functions().set_string)(
+                self.core.component,
+                vrs.as_ptr(),
+                vrs.len(),
+                pointers.as_ptr(),
+            )
+        };
+        self.finish(FUNCTION, raw, mark)
+    }
+
+    /// `fmi2DoStep` from `t` to `t + h`. `fmi2Warning` counts as success (its message went to the
+    /// sink); `fmi2Discard` is reported as [`StepOutcome::Discard`]; Error, Fatal and Pending
+    /// (this importer never asks for asynchronous steps) are errors.
+    pub fn do_step(&mut self, t: f64, h: f64, no_set_prior: bool) -> Result<StepOutcome, FmiError> {
+        const FUNCTION: &str = "fmi2DoStep";
+        let mark = self.begin(FUNCTION)?;
+        // SAFETY: the component is live and only scalars are passed.
+        let raw = unsafe {
+            (self.core.functions().do_step)(self.core.component, t, h, fmi_bool(no_set_prior))
+        };
+        match fmi2Status::from_raw(raw) {
+            fmi2Status::fmi2OK | fmi2Status::fmi2Warning => Ok(StepOutcome::Ok),
+            fmi2Status::fmi2Discard => Ok(StepOutcome::Discard {
+                last_successful_time: self.real_status(FMI2_LAST_SUCCESSFUL_TIME).ok(),
+                terminated: self.boolean_status(FMI2_TERMINATED).unwrap_or(false),
+            }),
+            status => Err(self.status_error(FUNCTION, status, mark)),
+        }
+    }
+
+    /// `fmi2GetRealStatus(fmi2LastSuccessfulTime)`.
+    pub fn last_successful_time(&mut self) -> Result<f64, FmiError> {
+        self.real_status(FMI2_LAST_SUCCESSFUL_TIME)
+    }
+
+    /// `fmi2GetBooleanStatus(fmi2Terminated)`: whether the FMU wants the simulation to end.
+    pub fn terminated(&mut self) -> Result<bool, FmiError> {
+        self.boolean_status(FMI2_TERMINATED)
+    }
+
+    /// `fmi2GetFMUstate` into a new state.
+    pub fn get_fmu_state(&mut self) -> Result<FmuState, FmiError> {
+        const FUNCTION: &str = "fmi2GetFMUstate";
+        self.free_orphaned_states();
+        let mark = self.begin(FUNCTION)?;
+        let mut state: fmi2FMUstate = std::ptr::null_mut();
+        // SAFETY: `state` is NULL on entry, which asks the FMU for a new state, and is writable.
+        let raw = unsafe { (self.core.functions().get_fmu_state)(self.core.component, &mut state) };
+        self.finish(FUNCTION, raw, mark)?;
+        self.wrap_state(FUNCTION, state)
+    }
+
+    /// `fmi2SetFMUstate`: restores a state of this instance.
+    pub fn set_fmu_state(&mut self, state: &FmuState) -> Result<(), FmiError> {
+        const FUNCTION: &str = "fmi2SetFMUstate";
+        self.check_owner(FUNCTION, state)?;
+        let mark = self.begin(FUNCTION)?;
+        // SAFETY: `state.state` is a live state of this component (checked above).
+        let raw =
+            unsafe { (self.core.functions().set_fmu_state)(self.core.component, state.state) };
+        self.finish(FUNCTION, raw, mark)
+    }
+
+    /// `fmi2FreeFMUstate`, reporting the FMU's status.
+    pub fn free_fmu_state(&mut self, mut state: FmuState) -> Result<(), FmiError> {
+        const FUNCTION: &str = "fmi2FreeFMUstate";
+        self.check_owner(FUNCTION, &state)?;
+        let mut raw_state = std::mem::replace(&mut state.state, std::ptr::null_mut());
+        let mark = self.begin(FUNCTION)?;
+        // SAFETY: `raw_state` is a live state of this component, freed exactly once (the wrapper
+        // now holds NULL, so its drop does nothing).
+        let raw =
+            unsafe { (self.core.functions().free_fmu_state)(self.core.component, &mut raw_state) };
+        self.finish(FUNCTION, raw, mark)
+    }
+
+    /// `fmi2SerializedFMUstateSize` + `fmi2SerializeFMUstate`.
+    pub fn serialize_fmu_state(&mut self, state: &FmuState) -> Result<Vec<u8>, FmiError> {
+        self.check_owner("fmi2SerializeFMUstate", state)?;
+        const SIZE: &str = "fmi2SerializedFMUstateSize";
+        let mark = self.begin(SIZE)?;
+        let mut size = 0usize;
+        // SAFETY: `state.state` is a live state of this component; `size` is writable.
+        let raw = unsafe {
+            (self.core.functions().serialized_fmu_state_size)(
+                self.core.component,
+                state.state,
+                &mut size,
+            )
+        };
+        self.finish(SIZE, raw, mark)?;
+
+        const FUNCTION: &str = "fmi2SerializeFMUstate";
+        let mut bytes = vec![0u8; size];
+        let mark = self.begin(FUNCTION)?;
+        // SAFETY: `bytes` has exactly `size` writable bytes, as the FMU asked for.
+        let raw = unsafe {
+            (self.core.functions().serialize_fmu_state)(
+                self.core.component,
+                state.state,
+                bytes.as_mut_ptr().cast::<c_char>(),
+                size,
+            )
+        };
+        self.finish(FUNCTION, raw, mark)?;
+        Ok(bytes)
+    }
+
+    /// `fmi2DeSerializeFMUstate` into a new state.
+    pub fn deserialize_fmu_state(&mut self, bytes: &[u8]) -> Result<FmuState, FmiError> {
+        const FUNCTION: &str = "fmi2DeSerializeFMUstate";
+        self.free_orphaned_states();
+        let mark = self.begin(FUNCTION)?;
+        let mut state: fmi2FMUstate = std::ptr::null_mut();
+        // SAFETY: `bytes` is readable for `bytes.len()` bytes; `state` is NULL (new state) and writable.
+        let raw = unsafe {
+            (self.core.functions().deserialize_fmu_state)(
+                self.core.component,
+                bytes.as_ptr().cast::<c_char>(),
+                bytes.len(),
+                &mut state,
+            )
+        };
+        self.finish(FUNCTION, raw, mark)?;
+        self.wrap_state(FUNCTION, state)
+    }
+
+    // ---- helpers ----
+
+    fn call_component(
+        &mut self,
+        function: fmi2_sys::fmi2ComponentFnTYPE,
+        name: &'static str,
+    ) -> Result<(), FmiError> {
+        let mark = self.begin(name)?;
+        // SAFETY: `function` is an entry point of this instance's library taking only the component.
+        let raw = unsafe { function(self.core.component) };
+        self.finish(name, raw, mark)
+    }
+
+    fn real_status(&mut self, kind: c_int) -> Result<fmi2Real, FmiError> {
+        const FUNCTION: &str = "fmi2GetRealStatus";
+        let mark = self.begin(FUNCTION)?;
+        let mut value = 0.0;
+        // SAFETY: `value` is writable; `kind` is a valid fmi2StatusKind.
+        let raw = unsafe {
+            (self.core.functions().get_real_status)(self.core.component, kind, &mut value)
+        };
+        self.finish(FUNCTION, raw, mark)?;
+        Ok(value)
+    }
+
+    fn boolean_status(&mut self, kind: c_int) -> Result<bool, FmiError> {
+        const FUNCTION: &str = "fmi2GetBooleanStatus";
+        let mark = self.begin(FUNCTION)?;
+        let mut value = FMI2_FALSE;
+        // SAFETY: `value` is writable; `kind` is a valid fmi2StatusKind.
+        let raw = unsafe {
+            (self.core.functions().get_boolean_status)(self.core.component, kind, &mut value)
+        };
+        self.finish(FUNCTION, raw, mark)?;
+        Ok(value != FMI2_FALSE)
+    }
+
+    fn wrap_state(
+        &self,
+        function: &'static str,
+        state: fmi2FMUstate,
+    ) -> Result<FmuState, FmiError> {
+        if state.is_null() {
+            return Err(self.bad_result(function, "the FMU returned a NULL state".to_owned()));
+        }
+        Ok(FmuState {
+            core: Arc::clone(&self.core),
+            state,
+        })
+    }
+
+    fn free_orphaned_states(&mut self) {
+        if self.core.lib.is_fatal() {
+            return;
+        }
+        let free_fmu_state = self.core.functions().free_fmu_state;
+        for mut state in self.core.take_orphans() {
+            // SAFETY: `state` is a live state of this component whose wrapper was dropped; the
+            // status is ignored because nobody is left to report it to.
+            unsafe { free_fmu_state(self.core.component, &mut state) };
+        }
+    }
+
+    fn check_owner(&self, function: &'static str, state: &FmuState) -> Result<(), FmiError> {
+        if Arc::ptr_eq(&self.core, &state.core) && !state.state.is_null() {
+            return Ok(());
+        }
+        Err(self.argument_error(
+            function,
+            format!("the FMU state belongs to instance `{}`", state.core.name),
+        ))
+    }
+
+    /// Refuses calls after `fmi2Fatal` and returns the log marker for [`Self::finish`].
+    #[inline]
+    fn begin(&self, function: &'static str) -> Result<u64, FmiError> {
+        if self.core.lib.is_fatal() {
+            return Err(self.fatal_before(function));
+        }
+        Ok(self.core.context().mark())
+    }
+
+    #[inline]
+    fn finish(&self, function: &'static str, raw: c_int, mark: u64) -> Result<(), FmiError> {
+        match fmi2Status::from_raw(raw) {
+            fmi2Status::fmi2OK | fmi2Status::fmi2Warning => Ok(()),
+            status => Err(self.status_error(function, status, mark)),
+        }
+    }
+
+    #[inline]
+    fn check_lengths(
+        &self,
+        function: &'static str,
+        nvr: usize,
+        nvalues: usize,
+    ) -> Result<(), FmiError> {
+        if nvr == nvalues {
+            return Ok(());
+        }
+        Err(self.argument_error(
+            function,
+            format!("{nvr} value references but {nvalues} values"),
+        ))
+    }
+
+    #[cold]
+    fn status_error(&self, function: &'static str, status: fmi2Status, mark: u64) -> FmiError {
+        if status == fmi2Status::fmi2Fatal {
+            self.core.lib.mark_fatal();
+        }
+        FmiError::Status {
+            instance: self.core.name.clone(),
+            function,
+            status,
+            message: self.core.context().error_since(mark),
+        }
+    }
+
+    #[cold]
+    fn fatal_before(&self, function: &'static str) -> FmiError {
+        FmiError::Status {
+            instance: self.core.name.clone(),
+            function,
+            status: fmi2Status::fmi2Fatal,
+            message: Some("not called: an earlier call of this FMU returned fmi2Fatal".to_owned()),
+        }
+    }
+
+    #[cold]
+    fn argument_error(&self, function: &'static str, detail: String) -> FmiError {
+        FmiError::Argument {
+            instance: self.core.name.clone(),
+            function,
+            detail,
+        }
+    }
+
+    #[cold]
+    fn bad_result(&self, function: &'static str, detail: String) -> FmiError {
+        FmiError::BadResult {
+            instance: self.core.name.clone(),
+            function,
+            detail,
+        }
+    }
+}

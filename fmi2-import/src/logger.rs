@@ -1,0 +1,165 @@
+//! Routing of FMU log messages to a [`LogSink`], and memory of the last error-level message.
+//!
+//! The FMU calls the C shim `hydroarm_fmi2_logger` (logger.c), which formats the variadic message
+//! and calls [`deliver`] through the first field of the [`LoggerContext`] passed as
+//! `componentEnvironment`.
+
+use std::borrow::Cow;
+use std::ffi::{CStr, c_char, c_int, c_void};
+use std::io::Write;
+use std::ptr::NonNull;
+use std::sync::atomic::{AtomicU64, Ordering};
+use std::sync::{Arc, Mutex};
+
+use fmi2_sys::{fmi2CallbackFunctions, fmi2Status};
+
+/// Receives every message an instance logs, already formatted.
+pub trait LogSink: Send + Sync {
+    /// One message. `category` is empty when the FMU passed NULL.
+    fn log(&self, instance: &str, status: fmi2Status, category: &str, message: &str);
+}
+
+/// Writes each message as one line to standard error.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct StderrSink;
+
+impl LogSink for StderrSink {
+    fn log(&self, instance: &str, status: fmi2Status, category: &str, message: &str) {
+        // A failed write to stderr has nowhere better to be reported.
+        let _ = writeln!(
+            std::io::stderr().lock(),
+            "[{}] {instance} ({category}): {message}",
+            status.name()
+        );
+    }
+}
+
+unsafe extern "C" {
+    /// The variadic FMI 2 logger implemented in logger.c.
+    fn hydroarm_fmi2_logger(
+        env: *mut c_void,
+        instance_name: *const c_char,
+        status: c_int,
+        category: *const c_char,
+        message: *const c_char,
+        ...
+    );
+}
+
+type DeliverFn =
+    unsafe extern "C" fn(*mut c_void, *const c_char, c_int, *const c_char, *const c_char);
+
+/// Per-instance environment handed to the FMU. Its address must stay fixed while the FMU lives,
+/// so it is always heap-allocated (leaked from a `Box`) and owned through a raw pointer by the
+/// instance, which frees it with `Box::from_raw` after `fmi2FreeInstance`.
+#[repr(C)]
+pub(crate) struct LoggerContext {
+    /// Read by logger.c; must stay the first field.
+    deliver: DeliverFn,
+    sink: Arc<dyn LogSink>,
+    /// Number of error-level messages seen so far; lets a failing call tell whether the last error
+    /// message was logged during that call.
+    errors_seen: AtomicU64,
+    last_error: Mutex<Option<(u64, String)>>,
+    /// The callback struct given to `fmi2Instantiate`; kept here so that it outlives the instance
+    /// even for FMUs that keep the pointer instead of copying the struct.
+    pub(crate) callbacks: fmi2CallbackFunctions,
+}
+
+impl LoggerContext {
+    /// Allocates a context and fills in the callback struct that points back to it.
+    pub(crate) fn new_raw(sink: Arc<dyn LogSink>) -> NonNull<LoggerContext> {
+        let context = NonNull::from(Box::leak(Box::new(LoggerContext {
+            deliver,
+            sink,
+            errors_seen: AtomicU64::new(0),
+            last_error: Mutex::new(None),
+            callbacks: fmi2CallbackFunctions {
+                logger: Some(hydroarm_fmi2_logger),
+                allocate_memory: Some(libc::calloc),
+                free_memory: Some(libc::free),
+                step_finished: None,
+                component_environment: std::ptr::null_mut(),
+            },
+        })));
+        // SAFETY: `context` was just leaked from a box and is not shared yet.
+        unsafe { (*context.as_ptr()).callbacks.component_environment = context.as_ptr().cast() };
+        context
+    }
+
+    /// A marker to pass to [`Self::error_since`] after a call.
+    #[inline]
+    pub(crate) fn mark(&self) -> u64 {
+        self.errors_seen.load(Ordering::Acquire)
+    }
+
+    /// The last error-level message, if it was logged after `mark` was taken.
+    pub(crate) fn error_since(&self, mark: u64) -> Option<String> {
+        let guard = self
+            .last_error
+            .lock()
+            .unwrap_or_else(|poisoned| poisoned.into_inner());
+        guard
+            .as_ref()
+            .filter(|(sequence, _)| *sequence > mark)
+            .map(|(_, text)| text.clone())
+    }
+
+    /// The last error-level message this instance logged, whenever that was.
+    pub(crate) fn last_error(&self) -> Option<String> {
+        let guard = self
+            .last_error
+            .lock()
+            .unwrap_or_else(|poisoned| poisoned.into_inner());
+        guard.as_ref().map(|(_, text)| text.clone())
+    }
+
+    fn record(&self, instance: &str, status: fmi2Status, category: &str, message: &str) {
+        if status >= fmi2Status::fmi2Error {
+            let mut guard = self
+                .last_error
+                .lock()
+                .unwrap_or_else(|poisoned| poisoned.into_inner());
+            let sequence = self.errors_seen.load(Ordering::Relaxed) + 1;
+            *guard = Some((sequence, message.to_owned()));
+            self.errors_seen.store(sequence, Ordering::Release);
+        }
+        self.sink.log(instance, status, category, message);
+    }
+}
+
+fn text<'a>(pointer: *const c_char) -> Cow<'a, str> {
+    if pointer.is_null() {
+        return Cow::Borrowed("");
+    }
+    // SAFETY: logger.c passes NUL-terminated strings that live for the duration of the callback,
+    // and the returned value does not escape `deliver`.
+    unsafe { CStr::from_ptr(pointer) }.to_string_lossy()
+}
+
+/// Called by logger.c with the formatted message.
+unsafe extern "C" fn deliver(
+    env: *mut c_void,
+    instance_name: *const c_char,
+    status: c_int,
+    category: *const c_char,
+    message: *const c_char,
+) {
+    if env.is_null() {
+        return;
+    }
+    // SAFETY: logger.c calls this only with the `componentEnvironment` we registered, which points
+    // to a live `LoggerContext` (freed only after fmi2FreeInstance returned); only shared access
+    // is taken, and all its mutable state is behind atomics or a mutex.
+    let context = unsafe { &*env.cast::<LoggerContext>() };
+    let status = fmi2Status::from_raw(status);
+    // A panicking sink must not unwind into the FMU's C frames (that would abort the process).
+    let _ = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
+        context.record(
+            &text(instance_name),
+            status,
+            &text(category),
+            &text(message),
+        );
+    }));
+}

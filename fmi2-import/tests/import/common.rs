@@ -1,0 +1,189 @@
+//! Test fixtures: the C test FMU compiled on the fly, zipped into `.fmu` files.
+
+use std::fs;
+use std::io::{Cursor, Write};
+use std::path::{Path, PathBuf};
+use std::process::Command;
+use std::sync::{Arc, Mutex, OnceLock};
+
+use fmi2_import::{ExtractLimits, ExtractedFmu, Fmi2Library, Instance, LogSink, fmi2Status};
+use zip::write::SimpleFileOptions;
+use zip::{CompressionMethod, ZipWriter};
+
+pub const MODEL_IDENTIFIER: &str = "feedthrough";
+pub const GUID: &str = "{feedthrough-test-guid-0001}";
+
+pub const VR_TIME: u32 = 0;
+pub const VR_U: u32 = 1;
+pub const VR_Y: u32 = 2;
+pub const VR_FAIL_AT: u32 = 3;
+pub const VR_DISCARD_AT: u32 = 4;
+pub const VR_FATAL_AT: u32 = 5;
+pub const VR_STEPS: u32 = 6;
+pub const VR_GAIN: u32 = 7;
+pub const VR_FLAG: u32 = 8;
+pub const VR_LABEL: u32 = 9;
+
+/// Gain written to `resources/gain.txt`; the FMU reads it through the resource URI.
+pub const RESOURCE_GAIN: i32 = 3;
+
+#[derive(Clone, Copy, PartialEq, Eq)]
+pub enum Variant {
+    Complete,
+    WithoutGetStringStatus,
+}
+
+/// Compiles tests/c_fmu/feedthrough.c once per test process and variant.
+pub fn compiled_library(variant: Variant) -> &'static Path {
+    static COMPLETE: OnceLock<PathBuf> = OnceLock::new();
+    static INCOMPLETE: OnceLock<PathBuf> = OnceLock::new();
+    let (cell, stem, defines): (_, _, &[&str]) = match variant {
+        Variant::Complete => (&COMPLETE, "feedthrough", &[]),
+        Variant::WithoutGetStringStatus => (
+            &INCOMPLETE,
+            "feedthrough-no-getstringstatus",
+            &["-DOMIT_GET_STRING_STATUS"],
+        ),
+    };
+    cell.get_or_init(|| {
+        let source = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/c_fmu/feedthrough.c");
+        let out_dir = Path::new(env!("CARGO_TARGET_TMPDIR")).join("fmi2-import-tests");
+        fs::create_dir_all(&out_dir).expect("create test output directory");
+        // Compile to a per-process name and rename, so concurrent test runs never see half a file.
+        let staging = out_dir.join(format!("{stem}.{}.so", std::process::id()));
+        let status = Command::new("cc")
+            .args(["-shared", "-fPIC", "-O1", "-Wall", "-Wextra"])
+            .args(defines)
+            .arg("-o")
+            .arg(&staging)
+            .arg(&source)
+            .status()
+            .expect("run cc");
+        assert!(status.success(), "cc failed on {}", source.display());
+        let target = out_dir.join(format!("{stem}.so"));
+        fs::rename(&staging, &target).expect("rename compiled FMU binary");
+        target
+    })
+}
+
+pub fn model_description() -> String {
+    format!(
+        r#"<?xml version="1.0" encoding="UTF-8"?>
+<fmiModelDescription fmiVersion="2.0" modelName="Feedthrough" guid="{GUID}" variableNamingConvention="flat">
+  <CoSimulation modelIdentifier="{MODEL_IDENTIFIER}" canHandleVariableCommunicationStepSize="true"
+    canGetAndSetFMUstate="true" canSerializeFMUstate="true"/>
+  <ModelVariables>
+    <ScalarVariable name="time" valueReference="0" causality="independent" variability="continuous"><Real/></ScalarVariable>
+    <ScalarVariable name="u" valueReference="1" causality="input" variability="continuous"><Real start="0"/></ScalarVariable>
+    <ScalarVariable name="y" valueReference="2" causality="output" variability="continuous" initial="exact"><Real start="0"/></ScalarVariable>
+  </ModelVariables>
+  <ModelStructure><Outputs><Unknown index="3" dependencies=""/></Outputs></ModelStructure>
+</fmiModelDescription>
+"#
+    )
+}
+
+/// Writes a zip with the given (name, content) entries, deflated.
+pub fn write_zip(path: &Path, entries: &[(&str, &[u8])]) {
+    let mut zip = ZipWriter::new(Cursor::new(Vec::new()));
+    let options = SimpleFileOptions::default().compression_method(CompressionMethod::Deflated);
+    for (name, content) in entries {
+        zip.start_file(*name, options).expect("start zip entry");
+        zip.write_all(content).expect("write zip entry");
+    }
+    let bytes = zip.finish().expect("finish zip").into_inner();
+    fs::write(path, bytes).expect("write .fmu");
+}
+
+/// A well-formed test FMU in `dir`.
+pub fn write_fmu(dir: &Path, variant: Variant) -> PathBuf {
+    let binary = fs::read(compiled_library(variant)).expect("read compiled FMU binary");
+    let path = dir.join("feedthrough.fmu");
+    let description = model_description();
+    let gain = RESOURCE_GAIN.to_string();
+    write_zip(
+        &path,
+        &[
+            ("modelDescription.xml", description.as_bytes()),
+            ("binaries/linux64/feedthrough.so", &binary),
+            ("resources/gain.txt", gain.as_bytes()),
+        ],
+    );
+    path
+}
+
+/// Everything a test needs to talk to one freshly unpacked copy of the test FMU. Each fixture has
+/// its own temporary directory and hence its own dlopen handle, so tests do not share FMU state.
+pub struct Fixture {
+    pub _work: tempfile::TempDir,
+    pub fmu: ExtractedFmu,
+    pub lib: Arc<Fmi2Library>,
+    pub sink: Arc<CollectingSink>,
+}
+
+pub fn fixture() -> Fixture {
+    let work = tempfile::tempdir().expect("work dir");
+    let path = write_fmu(work.path(), Variant::Complete);
+    let fmu = ExtractedFmu::extract(&path, &ExtractLimits::default()).expect("extract");
+    let lib = Arc::new(Fmi2Library::load_from_fmu(&fmu, MODEL_IDENTIFIER).expect("load"));
+    Fixture {
+        _work: work,
+        fmu,
+        lib,
+        sink: Arc::new(CollectingSink::default()),
+    }
+}
+
+impl Fixture {
+    pub fn instantiate(&self, name: &str) -> Instance {
+        Instance::instantiate(
+            Arc::clone(&self.lib),
+            name,
+            GUID,
+            &self.fmu.resources_uri(),
+            false,
+            true,
+            self.sink.clone(),
+        )
+        .expect("instantiate")
+    }
+
+    /// Instantiated, set up at t = 0 and initialised.
+    pub fn initialised(&self, name: &str) -> Instance {
+        let mut instance = self.instantiate(name);
+        instance.setup_experiment(None, 0.0, None).expect("setup");
+        instance.enter_initialization_mode().expect("enter init");
+        instance.exit_initialization_mode().expect("exit init");
+        instance
+    }
+}
+
+#[derive(Debug, Clone, PartialEq)]
+pub struct Logged {
+    pub instance: String,
+    pub status: fmi2Status,
+    pub category: String,
+    pub message: String,
+}
+
+#[derive(Default)]
+pub struct CollectingSink {
+    pub messages: Mutex<Vec<Logged>>,
+}
+
+impl CollectingSink {
+    pub fn all(&self) -> Vec<Logged> {
+        self.messages.lock().expect("sink lock").clone()
+    }
+}
+
+impl LogSink for CollectingSink {
+    fn log(&self, instance: &str, status: fmi2Status, category: &str, message: &str) {
+        self.messages.lock().expect("sink lock").push(Logged {
+            instance: instance.to_owned(),
+            status,
+            category: category.to_owned(),
+            message: message.to_owned(),
+        });
+    }
+}

@@ -1,0 +1,96 @@
+//! Loading the shared library of an FMU.
+
+use std::fs;
+
+use fmi2_import::{ExtractLimits, ExtractedFmu, Fmi2Library, FmiError};
+
+use crate::common::{MODEL_IDENTIFIER, Variant, fixture, model_description, write_fmu, write_zip};
+
+#[test]
+fn complete_library_loads_and_reports_version() {
+    let fixture = fixture();
+    assert_eq!(fixture.lib.version(), "2.0");
+    assert_eq!(fixture.lib.types_platform(), "default");
+    assert_eq!(
+        fixture.lib.path(),
+        fixture.fmu.binary_path(MODEL_IDENTIFIER)
+    );
+}
+
+#[test]
+fn missing_binary_names_the_fmu_and_the_expected_path() {
+    let work = tempfile::tempdir().expect("work dir");
+    let path = work.path().join("nobinary.fmu");
+    let description = model_description();
+    write_zip(&path, &[("modelDescription.xml", description.as_bytes())]);
+    let fmu = ExtractedFmu::extract(&path, &ExtractLimits::default()).expect("extract");
+    let error = Fmi2Library::load_from_fmu(&fmu, MODEL_IDENTIFIER).expect_err("no binary");
+    assert!(matches!(error, FmiError::Load { .. }));
+    let text = error.to_string();
+    assert!(text.contains(&path.display().to_string()), "{text}");
+    assert!(text.contains("binaries/linux64/feedthrough.so"), "{text}");
+}
+
+#[test]
+fn missing_symbol_is_named() {
+    let work = tempfile::tempdir().expect("work dir");
+    let path = write_fmu(work.path(), Variant::WithoutGetStringStatus);
+    let fmu = ExtractedFmu::extract(&path, &ExtractLimits::default()).expect("extract");
+    let error = Fmi2Library::load_from_fmu(&fmu, MODEL_IDENTIFIER).expect_err("symbol missing");
+    match &error {
+        FmiError::Symbol { symbol, reason, .. } => {
+            assert_eq!(*symbol, "fmi2GetStringStatus");
+            assert!(!reason.is_empty());
+        }
+        other => panic!("expected Symbol, got {other}"),
+    }
+    let text = error.to_string();
+    assert!(
+        text.contains(&path.display().to_string()) && text.contains("fmi2GetStringStatus"),
+        "{text}"
+    );
+}
+
+#[test]
+fn non_elf_binary_reports_dlerror_text() {
+    let work = tempfile::tempdir().expect("work dir");
+    let path = work.path().join("garbage.fmu");
+    let description = model_description();
+    write_zip(
+        &path,
+        &[
+            ("modelDescription.xml", description.as_bytes()),
+            (
+                "binaries/linux64/feedthrough.so",
+                b"not an ELF file, just text padding it out",
+            ),
+        ],
+    );
+    let fmu = ExtractedFmu::extract(&path, &ExtractLimits::default()).expect("extract");
+    let error = Fmi2Library::load_from_fmu(&fmu, MODEL_IDENTIFIER).expect_err("garbage binary");
+    match &error {
+        // glibc says e.g. "...feedthrough.so: invalid ELF header" or "file too short".
+        FmiError::Load { reason, .. } => assert!(reason.contains("feedthrough.so"), "{reason}"),
+        other => panic!("expected Load, got {other}"),
+    }
+    assert!(error.to_string().contains(&path.display().to_string()));
+}
+
+#[test]
+fn model_identifier_must_be_a_c_identifier() {
+    let fixture = fixture();
+    for bad in ["", "../feedthrough", "feed through", "a/b"] {
+        let error = Fmi2Library::load_from_fmu(&fixture.fmu, bad).expect_err("bad identifier");
+        assert!(matches!(error, FmiError::Load { .. }), "{bad:?}: {error}");
+    }
+}
+
+#[test]
+fn direct_load_of_a_missing_path_fails_with_dlerror() {
+    let work = tempfile::tempdir().expect("work dir");
+    let missing = work.path().join("nothing.so");
+    let error = Fmi2Library::load(&missing).expect_err("missing library");
+    let text = error.to_string();
+    assert!(text.contains(&missing.display().to_string()), "{text}");
+    assert!(!fs::exists(&missing).expect("stat"));
+}
