@@ -1,0 +1,85 @@
+//! A system as read from a file (SSP) or written by hand, before anything is loaded: names only.
+//!
+//! This is the contract between the SSP reader (`ssp`) and the system builder (`system`). Names are
+//! resolved to value references exactly once, when the builder turns a `SystemSpec` into a
+//! runnable system.
+
+use std::path::PathBuf;
+
+/// Where a construct came from, for error messages: the file and the 1-based line.
+#[derive(Debug, Clone, PartialEq, Eq, Default)]
+pub struct Origin {
+    /// The file (the .ssd, the .ssv, or the .ssp archive plus the entry name).
+    pub file: String,
+    /// 1-based line in that file, 0 if unknown.
+    pub line: usize,
+}
+
+impl std::fmt::Display for Origin {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        if self.line > 0 { write!(f, "{}:{}", self.file, self.line) } else { f.write_str(&self.file) }
+    }
+}
+
+/// A parameter or start value given by the system description.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Value {
+    /// `ssv:Real`.
+    Real(f64),
+    /// `ssv:Integer` (also used for enumerations).
+    Integer(i32),
+    /// `ssv:Boolean`.
+    Boolean(bool),
+    /// `ssv:String`.
+    String(String),
+}
+
+/// One FMU instance of the system.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ComponentSpec {
+    /// Instance name, unique in the system.
+    pub name: String,
+    /// The .fmu file (absolute, or relative to the current directory).
+    pub source: PathBuf,
+    /// Start values to apply before initialization: (variable name, value, where it was given).
+    pub parameters: Vec<(String, Value, Origin)>,
+    /// Communication step of this component as a multiple of the system's base step (>= 1).
+    pub decimation: u32,
+    /// Where the component was declared.
+    pub origin: Origin,
+}
+
+/// One connection from an output to an input.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ConnectionSpec {
+    /// (component, variable) of the source; the variable must be an output.
+    pub from: (String, String),
+    /// (component, variable) of the destination; the variable must be an input.
+    pub to: (String, String),
+    /// Where the connection was declared.
+    pub origin: Origin,
+}
+
+/// Timing of the run, as far as the description gives it.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct ExperimentSpec {
+    /// Start time.
+    pub start_time: Option<f64>,
+    /// Stop time.
+    pub stop_time: Option<f64>,
+    /// Base communication step (from the OSP or OpenModelica annotation, or given by the user).
+    pub step_size: Option<f64>,
+}
+
+/// A whole system, by name.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct SystemSpec {
+    /// System name.
+    pub name: String,
+    /// Components in declaration order.
+    pub components: Vec<ComponentSpec>,
+    /// Connections in declaration order.
+    pub connections: Vec<ConnectionSpec>,
+    /// Default experiment.
+    pub experiment: ExperimentSpec,
+}
