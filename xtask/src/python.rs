@@ -1,0 +1,58 @@
+//! The Python side of the tests: a private venv with pinned tools, foreign FMUs built from
+//! committed sources, then pytest over `tests/`.
+
+use crate::{root, run};
+use anyhow::{Context, Result, bail};
+use std::path::PathBuf;
+use std::process::Command;
+
+fn venv() -> PathBuf {
+    root().join(".venv")
+}
+
+fn python() -> PathBuf {
+    venv().join("bin").join("python")
+}
+
+/// Creates `.venv` and installs `tests/requirements.txt` when the pins changed.
+pub fn ensure_venv() -> Result<()> {
+    let requirements = root().join("tests").join("requirements.txt");
+    let wanted = std::fs::read_to_string(&requirements).with_context(|| format!("cannot read {}", requirements.display()))?;
+    let stamp = venv().join(".installed-requirements");
+    if std::fs::read_to_string(&stamp).ok().as_deref() == Some(wanted.as_str()) && python().exists() {
+        return Ok(());
+    }
+    let host = std::env::var("PYTHON").unwrap_or_else(|_| "python3".into());
+    run(Command::new(&host).args(["-m", "venv"]).arg(venv()))?;
+    run(Command::new(python()).args(["-m", "pip", "install", "--quiet", "--upgrade", "pip"]))?;
+    run(Command::new(python()).args(["-m", "pip", "install", "--quiet", "-r"]).arg(&requirements))?;
+    std::fs::write(&stamp, wanted)?;
+    Ok(())
+}
+
+/// ecospy's shared library links Debian's libtbb12; install it when missing (CI runs as root).
+fn ensure_system_packages() -> Result<()> {
+    let have = Command::new("sh").args(["-c", "ldconfig -p | grep -q libtbb.so.12"]).status()?.success();
+    if have {
+        return Ok(());
+    }
+    eprintln!("xtask: libtbb12 (needed by ecospy) is missing; installing it with apt-get");
+    run(Command::new("apt-get").args(["update", "-qq"]))?;
+    run(Command::new("apt-get").args(["install", "-y", "-qq", "libtbb12"]))?;
+    Ok(())
+}
+
+/// Sets up the tools and runs pytest over `tests/`.
+pub fn run_tests() -> Result<()> {
+    ensure_system_packages()?;
+    ensure_venv()?;
+    let status = Command::new(python())
+        .args(["-m", "pytest", "-q", "-rA", "tests"])
+        .current_dir(root())
+        .status()
+        .context("cannot run pytest")?;
+    if !status.success() {
+        bail!("the Python tests failed ({status})");
+    }
+    Ok(())
+}
