@@ -10,7 +10,7 @@ use crate::gmv::gmv_control;
 use crate::history::SignalHistory;
 use crate::rgls::{Rgls, RglsConfig};
 use crate::scheme::Scheme;
-use crate::trajectory::QuinticTrajectory;
+use crate::trajectory::{QuinticTrajectory, RefSample};
 
 /// Which feedback law corrects the feedforward.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -305,8 +305,9 @@ impl AdaptiveController {
         self.state = ControllerState::initial(&self.config);
     }
 
-    /// Feedforward `u_d` and gravity factor at the reference `r` (time `t`).
-    fn feedforward(&self, r: &crate::trajectory::RefSample, t: f64) -> ([f64; 2], [f64; 2]) {
+    /// Feedforward `u_d` and gravity factor at the reference `r` (time `t`); `internal` says that `r` is the
+    /// configured trajectory at `t`, whose neighbourhood the complete compensation may then sample.
+    fn feedforward(&self, r: &RefSample, t: f64, internal: bool) -> ([f64; 2], [f64; 2]) {
         let c = &self.config;
         match c.feedforward {
             FeedforwardKind::None => ([0.0; 2], [1.0; 2]),
@@ -316,9 +317,13 @@ impl AdaptiveController {
                 let f = feedforward::gravity_factor(c.factor_rule, &c.params, r, &c.gamma_down);
                 ([u[0] * f[0], u[1] * f[1]], f)
             }
-            FeedforwardKind::Complete => {
+            FeedforwardKind::Complete if internal => {
                 let ff =
                     feedforward::complete(&c.params, &c.trajectory, r, t, c.pressure_rate_step);
+                (ff.u, [1.0; 2])
+            }
+            FeedforwardKind::Complete => {
+                let ff = feedforward::complete_local(&c.params, r, c.pressure_rate_step);
                 (ff.u, [1.0; 2])
             }
         }
@@ -326,14 +331,38 @@ impl AdaptiveController {
 
     /// Control sample `k` at `t_k = k T_s` for both joints. Samples must be taken in order `k = 0, 1, 2, …`;
     /// the estimator and the GMV memory advance by one sample per call.
+    pub fn sample(&mut self, k: u64, inputs: &ControllerInputs) -> ControllerOutputs {
+        let t = k as f64 * self.config.ts;
+        let r = self.config.trajectory.sample(t);
+        self.sample_from(k, inputs, &r, true)
+    }
+
+    /// Control sample `k` tracking an external reference `r` (`q_d`, `q̇_d`, `q̈_d` at `t_k`) instead of the
+    /// configured trajectory. `r.phase` selects the paper's gravity factor; the complete compensation takes `Ṗ_d`
+    /// from the local expansion of `r` ([`feedforward::complete_local`]). Same ordering rules as
+    /// [`AdaptiveController::sample`].
+    pub fn sample_with_reference(
+        &mut self,
+        k: u64,
+        inputs: &ControllerInputs,
+        r: &RefSample,
+    ) -> ControllerOutputs {
+        self.sample_from(k, inputs, r, false)
+    }
+
     #[allow(
         clippy::needless_range_loop,
         reason = "the joint index selects from several per-joint arrays"
     )]
-    pub fn sample(&mut self, k: u64, inputs: &ControllerInputs) -> ControllerOutputs {
+    fn sample_from(
+        &mut self,
+        k: u64,
+        inputs: &ControllerInputs,
+        r: &RefSample,
+        internal: bool,
+    ) -> ControllerOutputs {
         let t = k as f64 * self.config.ts;
-        let r = self.config.trajectory.sample(t);
-        let (u_ff, factor) = self.feedforward(&r, t);
+        let (u_ff, factor) = self.feedforward(r, t, internal);
         let act = &self.config.params.actuator;
         let mut out = ControllerOutputs {
             t,

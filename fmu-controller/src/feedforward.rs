@@ -131,10 +131,45 @@ pub fn complete(
     t: f64,
     h: f64,
 ) -> CompleteFeedforward {
-    let act = &params.actuator;
-    let p_d = inverse_dynamics_pressure(params, &reference.q, &reference.dq, &reference.ddq);
     let p_plus = desired_pressure(params, trajectory, t + h);
     let p_minus = desired_pressure(params, trajectory, t - h);
+    complete_with_neighbours(params, reference, p_plus, p_minus, h)
+}
+
+/// Reference at `t + dt` from the derivatives at `t`, by a third-order Taylor expansion.
+fn extrapolate(r: &RefSample, dt: f64) -> RefSample {
+    let mut out = *r;
+    for i in 0..2 {
+        let (dq, ddq, dddq) = (r.dq[i], r.ddq[i], r.dddq[i]);
+        out.q[i] = r.q[i] + dt * (dq + dt * (0.5 * ddq + dt * dddq / 6.0));
+        out.dq[i] = dq + dt * (ddq + 0.5 * dt * dddq);
+        out.ddq[i] = ddq + dt * dddq;
+    }
+    out
+}
+
+/// Complete compensation for a reference known only at the current instant (an external reference).
+///
+/// The future of the trajectory is unknown, so `Ṗ_d` is the central difference along the local Taylor expansion of
+/// `reference` (its jerk `dddq` included; an external reference that provides only `q`, `q̇`, `q̈` loses the jerk
+/// part of `Ṗ_d`, i.e. the `D(q) q⃛` term).
+pub fn complete_local(params: &RobotParams, reference: &RefSample, h: f64) -> CompleteFeedforward {
+    let pressure = |r: &RefSample| inverse_dynamics_pressure(params, &r.q, &r.dq, &r.ddq);
+    let p_plus = pressure(&extrapolate(reference, h));
+    let p_minus = pressure(&extrapolate(reference, -h));
+    complete_with_neighbours(params, reference, p_plus, p_minus, h)
+}
+
+/// The complete compensation given the desired pressures half a difference step `h` before and after.
+fn complete_with_neighbours(
+    params: &RobotParams,
+    reference: &RefSample,
+    p_plus: [f64; 2],
+    p_minus: [f64; 2],
+    h: f64,
+) -> CompleteFeedforward {
+    let act = &params.actuator;
+    let p_d = inverse_dynamics_pressure(params, &reference.q, &reference.dq, &reference.ddq);
     let kin = params.geometry.kinematics(&reference.q);
     let compliance = act.v_t / (4.0 * act.beta);
     let mut out = CompleteFeedforward {
@@ -174,6 +209,27 @@ mod tests {
         assert_eq!(paper_factor(phase::REST, &g), [1.0, 1.0]);
         assert_eq!(paper_factor(phase::SEGMENT_1, &g), [1.0, 0.8]);
         assert_eq!(paper_factor(phase::SEGMENT_2, &g), [0.7, 1.0]);
+    }
+
+    #[test]
+    fn local_complete_compensation_matches_the_trajectory_version() {
+        // With the jerk supplied, the Taylor expansion differs from the exact quintic only in O(h^4) terms.
+        let params = RobotParams::default();
+        let traj = QuinticTrajectory::default();
+        for t in [0.5, 0.7, 1.6] {
+            let r = traj.sample(t);
+            let exact = complete(&params, &traj, &r, t, PRESSURE_RATE_STEP);
+            let local = complete_local(&params, &r, PRESSURE_RATE_STEP);
+            for i in 0..2 {
+                assert!(
+                    (exact.u[i] - local.u[i]).abs() < 1e-9,
+                    "{t}: {exact:?} vs {local:?}"
+                );
+                assert!(
+                    (exact.dp_d[i] - local.dp_d[i]).abs() < 1e-6 * exact.dp_d[i].abs().max(1.0)
+                );
+            }
+        }
     }
 
     #[test]

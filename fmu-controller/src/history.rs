@@ -31,6 +31,20 @@ impl SignalHistory {
         self.du[0] = du;
     }
 
+    /// Number of errors pushed so far (at most 5).
+    pub fn filled(&self) -> usize {
+        usize::from(self.filled)
+    }
+
+    /// A history with the given contents, e.g. restored from a saved state; `filled` is clamped to 5.
+    pub fn from_parts(dq: [f64; 5], du: [f64; 4], filled: usize) -> Self {
+        Self {
+            dq,
+            du,
+            filled: filled.min(5) as u8,
+        }
+    }
+
     /// True once `δq(k…k−4)` are all measured values, i.e. from sample `k = 4` on, when the estimator starts.
     pub fn is_full(&self) -> bool {
         usize::from(self.filled) == self.dq.len()

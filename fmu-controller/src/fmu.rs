@@ -1,0 +1,412 @@
+//! The controller as an FMI 2.0 Co-Simulation FMU, `AdaptiveController` (the C symbols are emitted in the crate
+//! root by `fmi2_export::export_fmu!`).
+//!
+//! # Interface
+//!
+//! - Inputs: the measured joint angles `joint[i].q` (rad), and an optional external reference `ref_in[i].q`,
+//!   `ref_in[i].dq`, `ref_in[i].ddq`, read only when the Boolean parameter `reference.external` is true.
+//! - Outputs (all `discrete`, they change only at communication points): the saturated valve commands
+//!   `valve[i].u`, the reference in use `ref[i].q`, `ref[i].dq`, the tracking error `error[i] = q_d − q`, the
+//!   feedforward `ff[i].u`, the applied feedback `fb[i].du = valve[i].u − ff[i].u`, the gravity factor `factor[i]`
+//!   and the estimates `est[i].a1 … est[i].d2`.
+//! - Parameters: `scheme` (the eleven schemes of spec sec. 9) sets the defaults of `feedforward`, `factor_rule`
+//!   and `feedback`, each of which can override it; the design numbers of spec sec. 8 (`mu[i]`, `Kp[i]`,
+//!   `theta0[i].*`, …, start values equal to [`crate::design::design`] at the default robot, trajectory and
+//!   `Ts`, and *not* recomputed when those change); the trajectory `traj.*`; and the robot-fmi block of the
+//!   controller's own copy of the robot model (used by the feedforward and for `u_max`).
+//!
+//! # Sampling
+//!
+//! The controller samples at `t_k = t_start + k·Ts`, where `t_start` is the experiment's start time; its
+//! trajectory clock starts there too (`q_d` at `t_k` is the trajectory at `k·Ts`).
+//!
+//! - A DoStep that starts at a sample instant `t_k` (within 1e-9 relative) reads the inputs — the `q(t_k)` the
+//!   master set at that communication point — computes sample `k` ([`AdaptiveController::sample`]) and writes
+//!   the outputs. They become visible at the end of this DoStep, i.e. at the communication point `t_k + h`, and
+//!   are held until the DoStep that starts at `t_{k+1}`. A DoStep that starts between samples only holds.
+//! - The communication step may equal `Ts` or divide it. A DoStep whose interval would skip a sample (reach past
+//!   the next sample instant) is an error, because the controller would silently drop a measurement.
+//! - No output depends directly on an input set at the same communication point (`dependencies=""`): outputs
+//!   are computed inside DoStep from the inputs given before it. Hence:
+//!   - a Jacobi master with `h = Ts` hands `u(k)` to the plant at `t_{k+1}`, one sample late; with `h = Ts/m`
+//!     the delay is `Ts/m`;
+//!   - a Gauss–Seidel master that steps the controller *before* the plant in each macro step applies `u(k)` on
+//!     `[t_k, t_{k+1})`: exactly the zero-delay semantics of spec sec. 5.
+//! - `comp_delay = true` models a full-sample computation delay (spec sec. 5): the command outputs of sample `k`
+//!   (`valve`, `ff`, `fb`, `factor`) show the values computed at sample `k − 1` (idle values at `k = 0`); the
+//!   reference, error and estimates are those of sample `k`.
+//!
+//! # Initialization
+//!
+//! At the exit of initialization mode no sample has been taken: `valve`, `ff`, `fb` and `error` are 0, `factor`
+//! is 1, `ref` is the reference at `t_start` and `est` are the initial estimates `θ0`, `d0`. The plant starts at
+//! its leakage-holding equilibrium, so 0 V for the first communication step only adds the small start-up
+//! ripple of spec sec. 3. A parameter combination that the controller cannot run with is an error at the exit
+//! of initialization mode, naming the parameter.
+//!
+//! # State
+//!
+//! The FMU state holds the controller memory, the sample counter, the delayed command and the parameters the
+//! controller was built from (the configuration is rebuilt from them on restore), all bit for bit. DoStep does
+//! not allocate.
+
+mod codec;
+mod configure;
+mod table;
+
+pub use configure::{FmuOptions, configure};
+pub use table::{INFO, defaults, vr};
+
+use fmi2_export::instance::same_instant;
+use fmi2_export::{
+    CoSimModel, Context, ModelError, ModelInfo, StateError, StateReader, StateWriter, Values,
+};
+
+use crate::controller::{
+    AdaptiveController, ControllerConfig, ControllerInputs, ControllerOutputs, ControllerState,
+};
+use crate::scheme::Scheme;
+use crate::trajectory::RefSample;
+
+/// The command part of a sample's outputs: what `comp_delay` holds back by one sample.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Command {
+    /// `valve[i].u` (V).
+    pub u: [f64; 2],
+    /// `ff[i].u` (V).
+    pub u_ff: [f64; 2],
+    /// `fb[i].du` (V).
+    pub du: [f64; 2],
+    /// `factor[i]`.
+    pub factor: [f64; 2],
+}
+
+impl Command {
+    /// The command before the first sample: valves closed, no factor.
+    pub const IDLE: Command = Command {
+        u: [0.0; 2],
+        u_ff: [0.0; 2],
+        du: [0.0; 2],
+        factor: [1.0; 2],
+    };
+
+    fn of(out: &ControllerOutputs) -> Command {
+        Command {
+            u: out.u,
+            u_ff: out.u_ff,
+            du: out.du,
+            factor: out.factor,
+        }
+    }
+}
+
+/// The `AdaptiveController` FMU: the controller, its sampling clock and the parameters it was built from.
+#[derive(Debug, Clone)]
+pub struct AdaptiveControllerFmu {
+    controller: AdaptiveController,
+    options: FmuOptions,
+    /// Experiment start time, `t_0` of the sample grid.
+    t_start: f64,
+    /// Index `k` of the next sample to take.
+    next_sample: u64,
+    /// Command of the latest sample, shown one sample late under `comp_delay`.
+    previous_command: Command,
+    /// The store the controller was configured from (only its parameters matter), for rebuilding the
+    /// configuration when an FMU state is restored.
+    parameters: Values,
+}
+
+impl AdaptiveControllerFmu {
+    /// The controller inside (for tests and inspection).
+    pub fn controller(&self) -> &AdaptiveController {
+        &self.controller
+    }
+
+    /// The FMU options in effect.
+    pub fn options(&self) -> FmuOptions {
+        self.options
+    }
+
+    /// Index of the next sample.
+    pub fn next_sample(&self) -> u64 {
+        self.next_sample
+    }
+
+    /// Time of sample `k`.
+    fn sample_time(&self, k: u64) -> f64 {
+        self.t_start + k as f64 * self.controller.config.ts
+    }
+
+    /// The reference of sample `k`, from the inputs when it is external.
+    fn external_reference(&self, values: &Values, k: u64) -> RefSample {
+        let c = &self.controller.config;
+        let pair = |v: [u32; 2]| [values.real(v[0]), values.real(v[1])];
+        RefSample {
+            q: pair(vr::REF_IN_Q),
+            dq: pair(vr::REF_IN_DQ),
+            ddq: pair(vr::REF_IN_DDQ),
+            dddq: [0.0; 2],
+            // The paper rule is defined by the trajectory's timing, which the traj.* parameters still give.
+            phase: c.trajectory.sample(k as f64 * c.ts).phase,
+        }
+    }
+
+    fn write_outputs(values: &mut Values, out: &ControllerOutputs, cmd: &Command) {
+        for i in 0..2 {
+            values.set_real(vr::VALVE_U[i], cmd.u[i]);
+            values.set_real(vr::FF_U[i], cmd.u_ff[i]);
+            values.set_real(vr::FB_DU[i], cmd.du[i]);
+            values.set_real(vr::FACTOR[i], cmd.factor[i]);
+            values.set_real(vr::REF_Q[i], out.q_d[i]);
+            values.set_real(vr::REF_DQ[i], out.dq_d[i]);
+            values.set_real(vr::ERROR[i], out.error[i]);
+            let est = out.theta[i].iter().chain(&out.d[i]);
+            for (n, x) in est.enumerate() {
+                values.set_real(vr::EST[i] + n as u32, *x);
+            }
+        }
+    }
+}
+
+impl CoSimModel for AdaptiveControllerFmu {
+    const INFO: ModelInfo = INFO;
+
+    fn new() -> Self {
+        let config = ControllerConfig::for_scheme(Scheme::ModgeoGmv);
+        AdaptiveControllerFmu {
+            controller: AdaptiveController {
+                state: ControllerState::initial(&config),
+                config,
+            },
+            options: FmuOptions::default(),
+            t_start: 0.0,
+            next_sample: 0,
+            previous_command: Command::IDLE,
+            parameters: Values::from_start_values(&INFO),
+        }
+    }
+
+    fn initialize(&mut self, values: &mut Values, ctx: &Context<'_>) -> Result<(), ModelError> {
+        let (config, options) = configure(values)?;
+        self.controller =
+            AdaptiveController::new(config).map_err(|e| ModelError::error(e.to_string()))?;
+        self.options = options;
+        self.t_start = ctx.start_time;
+        self.next_sample = 0;
+        self.previous_command = Command::IDLE;
+        self.parameters = values.clone();
+
+        let r = if options.external_reference {
+            self.external_reference(values, 0)
+        } else {
+            config.trajectory.sample(0.0)
+        };
+        let before = ControllerOutputs {
+            q_d: r.q,
+            dq_d: r.dq,
+            ..self.controller.state.last
+        };
+        Self::write_outputs(values, &before, &Command::IDLE);
+        ctx.logger.event(&format!(
+            "initialized: feedforward {:?}, factor rule {:?}, feedback {:?}, Ts = {} s, external reference {}, \
+             computation delay {}",
+            config.feedforward,
+            config.factor_rule,
+            config.feedback,
+            config.ts,
+            options.external_reference,
+            options.comp_delay
+        ));
+        Ok(())
+    }
+
+    fn do_step(
+        &mut self,
+        values: &mut Values,
+        t: f64,
+        h: f64,
+        _ctx: &Context<'_>,
+    ) -> Result<(), ModelError> {
+        let k = self.next_sample;
+        let t_k = self.sample_time(k);
+        let at_sample = same_instant(t, t_k);
+        if !at_sample && t > t_k {
+            return Err(ModelError::error(format!(
+                "communication point t = {t} lies past the sample at t_k = {t_k} that was never taken"
+            )));
+        }
+        // The next sample instant this step must not pass.
+        let next = if at_sample {
+            self.sample_time(k + 1)
+        } else {
+            t_k
+        };
+        let end = t + h;
+        if end > next && !same_instant(end, next) {
+            return Err(ModelError::error(format!(
+                "communication step from t = {t} to {end} (h = {h}) skips the sample at t_k = {next} \
+                 (Ts = {}); use a step that divides Ts",
+                self.controller.config.ts
+            )));
+        }
+        if !at_sample {
+            return Ok(());
+        }
+
+        let inputs = ControllerInputs {
+            q: [values.real(vr::Q[0]), values.real(vr::Q[1])],
+        };
+        let out = if self.options.external_reference {
+            let r = self.external_reference(values, k);
+            self.controller.sample_with_reference(k, &inputs, &r)
+        } else {
+            self.controller.sample(k, &inputs)
+        };
+        let now = Command::of(&out);
+        let shown = if self.options.comp_delay {
+            self.previous_command
+        } else {
+            now
+        };
+        self.previous_command = now;
+        Self::write_outputs(values, &out, &shown);
+        self.next_sample = k + 1;
+        Ok(())
+    }
+
+    fn save_state(&self, w: &mut StateWriter) {
+        let p = &self.parameters;
+        w.f64s(&p.reals);
+        w.u64(p.integers.len() as u64);
+        for &i in &p.integers {
+            w.i32(i);
+        }
+        w.u64(p.booleans.len() as u64);
+        for &b in &p.booleans {
+            w.bool(b);
+        }
+        w.f64(self.t_start);
+        w.u64(self.next_sample);
+        let c = &self.previous_command;
+        for a in [c.u, c.u_ff, c.du, c.factor] {
+            w.f64(a[0]);
+            w.f64(a[1]);
+        }
+        codec::write_state(w, &self.controller.state);
+    }
+
+    fn load_state(&mut self, r: &mut StateReader<'_>) -> Result<(), StateError> {
+        let mut p = Values::from_start_values(&INFO);
+        r.f64s_into(&mut p.reals)?;
+        if r.u64()? != p.integers.len() as u64 {
+            return Err(StateError("integer count does not match this FMU".into()));
+        }
+        for i in p.integers.iter_mut() {
+            *i = r.i32()?;
+        }
+        if r.u64()? != p.booleans.len() as u64 {
+            return Err(StateError("boolean count does not match this FMU".into()));
+        }
+        for b in p.booleans.iter_mut() {
+            *b = r.bool()?;
+        }
+        let (config, options) = configure(&p)
+            .map_err(|e| StateError(format!("saved parameters are invalid: {}", e.message)))?;
+        let t_start = r.f64()?;
+        let next_sample = r.u64()?;
+        let mut pair = || -> Result<[f64; 2], StateError> { Ok([r.f64()?, r.f64()?]) };
+        let previous_command = Command {
+            u: pair()?,
+            u_ff: pair()?,
+            du: pair()?,
+            factor: pair()?,
+        };
+        let state = codec::read_state(r)?;
+        *self = AdaptiveControllerFmu {
+            controller: AdaptiveController { config, state },
+            options,
+            t_start,
+            next_sample,
+            previous_command,
+            parameters: p,
+        };
+        Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::table::{DEFAULT_SCHEME, SCHEME_ITEMS};
+    use super::*;
+    use crate::controller::FeedbackKind;
+    use crate::design::{DesignChoices, design};
+    use crate::feedforward::{FactorRule, FeedforwardKind};
+    use crate::trajectory::QuinticTrajectory;
+    use robot_model::RobotParams;
+
+    #[test]
+    fn table_is_consistent() {
+        INFO.check().expect("table");
+        assert_eq!(SCHEME_ITEMS.len(), Scheme::ALL.len());
+        for (s, (name, _)) in Scheme::ALL.iter().zip(SCHEME_ITEMS) {
+            assert_eq!(s.name(), *name);
+        }
+        assert_eq!(Scheme::ALL[DEFAULT_SCHEME as usize - 1], Scheme::ModgeoGmv);
+    }
+
+    #[test]
+    fn default_design_literals_equal_the_design_bit_for_bit() {
+        let traj = QuinticTrajectory::default();
+        let d = design(&RobotParams::default(), &traj, &DesignChoices::default());
+        for (i, d) in d.iter().enumerate() {
+            assert_eq!(defaults::MU[i].to_bits(), d.mu.to_bits());
+            assert_eq!(defaults::KP[i].to_bits(), d.k_p.to_bits());
+            assert_eq!(defaults::KI[i].to_bits(), d.k_i.to_bits());
+            assert_eq!(
+                defaults::THETA0[i].map(f64::to_bits),
+                d.theta0.map(f64::to_bits)
+            );
+        }
+        assert_eq!(defaults::Q_START, traj.q_start);
+        assert_eq!(defaults::Q_VIA, traj.q_via);
+    }
+
+    #[test]
+    fn default_parameters_configure_every_scheme_as_the_library_does() {
+        for (n, s) in Scheme::ALL.iter().enumerate() {
+            let mut values = Values::from_start_values(&INFO);
+            values.set_integer(vr::SCHEME, n as i32 + 1);
+            let (config, options) = configure(&values).expect("defaults are valid");
+            assert_eq!(config, ControllerConfig::for_scheme(*s), "{s}");
+            assert_eq!(options, FmuOptions::default());
+        }
+    }
+
+    #[test]
+    fn fine_grained_choices_override_the_scheme() {
+        let mut values = Values::from_start_values(&INFO);
+        values.set_integer(vr::FEEDBACK, 2);
+        values.set_integer(vr::FACTOR_RULE, 3);
+        let (config, _) = configure(&values).expect("valid");
+        assert_eq!(config.feedback, FeedbackKind::None);
+        assert_eq!(config.factor_rule, FactorRule::General);
+        assert_eq!(config.feedforward, FeedforwardKind::Modified);
+    }
+
+    #[test]
+    fn invalid_parameters_are_named() {
+        let cases: [(u32, f64, &str); 5] = [
+            (vr::TS, 0.0, "Ts"),
+            (vr::MU[1], -1.0, "mu[2]"),
+            (vr::LAMBDA, 0.0, "lambda"),
+            (vr::THETA0[0] + 2, 0.0, "theta0[1].b0"),
+            (vr::ROBOT + 20, 0.0, "cylinder.V_t"),
+        ];
+        for (vr, x, name) in cases {
+            let mut values = Values::from_start_values(&INFO);
+            values.set_real(vr, x);
+            let err = configure(&values).expect_err(name);
+            assert!(err.message.contains(name), "{name}: {}", err.message);
+        }
+    }
+}
