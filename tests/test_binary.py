@@ -40,5 +40,5 @@ def test_only_libc_family_dependencies(any_fmu, tmp_path):
     so = _extract_binary(any_fmu, tmp_path)
     out = subprocess.run(["ldd", str(so)], check=True, capture_output=True, text=True).stdout
     for line in out.splitlines():
-        lib = line.strip().split()[0]
+        lib = line.strip().split()[0].rsplit("/", 1)[-1]
         assert lib.startswith(LIBC_FAMILY), f"unexpected dependency {lib}"

@@ -18,7 +18,7 @@ def test_model_description_is_co_simulation_with_capabilities(any_fmu):
     assert cs.canHandleVariableCommunicationStepSize
     assert cs.canGetAndSetFMUstate and cs.canSerializeFMUstate
     assert not cs.canBeInstantiatedOnlyOncePerProcess
-    assert md.defaultExperiment.stopTime == 2.6 and md.defaultExperiment.stepSize == 0.002
+    assert float(md.defaultExperiment.stopTime) == 2.6 and float(md.defaultExperiment.stepSize) == 0.002
     # Every unit a variable uses is declared.
     units = {u.name for u in md.unitDefinitions}
     for v in md.modelVariables:
@@ -52,7 +52,8 @@ def test_controller_interface(controller_fmu):
 
 
 def test_plant_runs_standalone_to_its_stop_time(plant_fmu):
-    res = simulate_fmu(str(plant_fmu), fmi_type="CoSimulation", output=["joint[1].q", "joint[2].q", "cylinder[1].p"])
+    res = simulate_fmu(str(plant_fmu), fmi_type="CoSimulation", output_interval=0.002,
+                       output=["joint[1].q", "joint[2].q", "cylinder[1].p"])
     assert res["time"][-1] == 2.6
     # With no input the arm sags slowly from the start pose (leakage); nothing explodes.
     assert np.all(np.isfinite(res["joint[1].q"]))
@@ -61,7 +62,9 @@ def test_plant_runs_standalone_to_its_stop_time(plant_fmu):
 
 
 def test_controller_runs_standalone_to_its_stop_time(controller_fmu):
-    res = simulate_fmu(str(controller_fmu), fmi_type="CoSimulation", output=["valve[1].u", "ref[1].q", "error[1]"])
+    # fmpy would double the step to 4 ms (it keeps <= 1000 steps), which skips samples; 2 ms is Ts.
+    res = simulate_fmu(str(controller_fmu), fmi_type="CoSimulation", output_interval=0.002,
+                       output=["valve[1].u", "ref[1].q", "error[1]"])
     assert res["time"][-1] == 2.6
     assert np.all(np.isfinite(res["valve[1].u"]))
     assert np.max(np.abs(res["valve[1].u"])) <= 10.0
