@@ -1,1 +1,57 @@
-//! Placeholder.
+//! A fast, general FMI 2.0 Co-Simulation master.
+//!
+//! - [`Fmu`]: an `.fmu` opened once (unpacked, model description checked for FMI 2.0 and
+//!   Co-Simulation, `binaries/linux64/<modelIdentifier>.so` loaded), shared by its instances.
+//! - [`Slave`]: one instance, with calls by value reference and by name.
+//! - [`SystemBuilder`] → [`System`]: components, start values and connections, by name from code
+//!   or from a [`spec::SystemSpec`] (SSP, see [`ssp`]); every name is resolved once, so stepping
+//!   does no lookup, hashing or allocation.
+//! - [`Jacobi`], [`GaussSeidel`] ([`MasterAlgorithm`]) with per-component decimation
+//!   (multi-rate), on an integer tick clock `t = t0 + n*h`.
+//! - [`Simulation`]: initialization, the run, termination; [`CsvRecorder`] /
+//!   [`MemoryRecorder`] record chosen variables.
+//!
+//! ```no_run
+//! use orchestrator::{CsvRecorder, RecordOptions, Simulation, SimulationConfig, SystemBuilder};
+//! # fn main() -> Result<(), orchestrator::OrchestratorError> {
+//! let system = SystemBuilder::new()
+//!     .component("source", "source.fmu")
+//!     .component("gain", "gain.fmu")
+//!     .connect("source.y", "gain.u")
+//!     .build()?;
+//! let config = SimulationConfig { stop_time: Some(10.0), step_size: Some(1e-3), ..Default::default() };
+//! let mut recorder = CsvRecorder::create("out.csv".as_ref(), RecordOptions::default())?;
+//! Simulation::new(system, &config)?.run(&mut recorder)?;
+//! # Ok(()) }
+//! ```
+//!
+//! Architecture invariant: no `unsafe` here; every FMU call goes through `fmi2-import`.
+#![forbid(unsafe_code)]
+#![deny(missing_docs)]
+#![allow(
+    clippy::result_large_err,
+    reason = "errors carry names, paths and the FMU's message for the user; they are built only \
+              on the cold failure path, and an `Ok(())` costs the same whatever the error size"
+)]
+
+pub mod algorithm;
+pub mod error;
+pub mod fmu;
+pub mod record;
+pub mod run;
+pub mod slave;
+pub mod spec;
+pub mod ssp;
+pub mod system;
+
+pub use algorithm::{Algorithm, GaussSeidel, Jacobi, MasterAlgorithm};
+pub use error::{
+    BuildError, ConfigError, ErrorKind, FmuError, OrchestratorError, RecordError, SlaveError,
+    StepError,
+};
+pub use fmu::{Fmu, LogLevel, StderrLog, VariableInfo};
+pub use record::{CsvRecorder, MemoryRecorder, NoRecorder, RecordOptions, Recorder};
+pub use run::{RunSummary, Simulation, SimulationConfig};
+pub use slave::Slave;
+pub use spec::Value;
+pub use system::{Clock, Connection, FmuSource, System, SystemBuilder};

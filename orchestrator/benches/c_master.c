@@ -1,0 +1,117 @@
+/*
+ * The reference for the orchestrator benchmark: a plain C Jacobi loop over the chain
+ * source -> gain -> gain with exactly the calls the orchestrator makes per base step
+ * (2 fmi2SetReal, 3 fmi2DoStep, 2 fmi2GetReal), no recording.
+ *
+ * usage: c_master SOURCE.so GAIN.so RESOURCES_URI STEPS REPEATS
+ * prints one line per repeat: microseconds per step.
+ */
+#include <dlfcn.h>
+#include <stdarg.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <time.h>
+
+typedef void *fmi2Component;
+typedef struct {
+    void (*logger)(void *, const char *, int, const char *, const char *, ...);
+    void *(*allocateMemory)(size_t, size_t);
+    void (*freeMemory)(void *);
+    void *stepFinished;
+    void *componentEnvironment;
+} Callbacks;
+typedef fmi2Component (*InstantiateFn)(const char *, int, const char *, const char *, const Callbacks *, int, int);
+typedef int (*SetupFn)(fmi2Component, int, double, double, int, double);
+typedef int (*ComponentFn)(fmi2Component);
+typedef int (*RealFn)(fmi2Component, const unsigned *, size_t, double *);
+typedef int (*DoStepFn)(fmi2Component, double, double, int);
+
+typedef struct {
+    InstantiateFn instantiate;
+    SetupFn setup;
+    ComponentFn enter, exit_init;
+    RealFn get_real, set_real;
+    DoStepFn do_step;
+} Api;
+
+static void logger(void *env, const char *name, int status, const char *category, const char *message, ...) {
+    va_list args;
+    (void)env; (void)category;
+    va_start(args, message);
+    fprintf(stderr, "[%d] %s: ", status, name);
+    vfprintf(stderr, message, args);
+    fputc('\n', stderr);
+    va_end(args);
+}
+
+static void *symbol(void *lib, const char *name) {
+    void *address = dlsym(lib, name);
+    if (!address) { fprintf(stderr, "missing %s\n", name); exit(2); }
+    return address;
+}
+
+static Api load(const char *path) {
+    Api api;
+    void *lib = dlopen(path, RTLD_NOW | RTLD_LOCAL);
+    if (!lib) { fprintf(stderr, "%s\n", dlerror()); exit(2); }
+    api.instantiate = (InstantiateFn)symbol(lib, "fmi2Instantiate");
+    api.setup = (SetupFn)symbol(lib, "fmi2SetupExperiment");
+    api.enter = (ComponentFn)symbol(lib, "fmi2EnterInitializationMode");
+    api.exit_init = (ComponentFn)symbol(lib, "fmi2ExitInitializationMode");
+    api.get_real = (RealFn)symbol(lib, "fmi2GetReal");
+    api.set_real = (RealFn)symbol(lib, "fmi2SetReal");
+    api.do_step = (DoStepFn)symbol(lib, "fmi2DoStep");
+    return api;
+}
+
+static fmi2Component start(const Api *api, const char *name, const char *guid, const char *uri,
+                           const Callbacks *cb, double stop) {
+    fmi2Component c = api->instantiate(name, 1, guid, uri, cb, 0, 0);
+    if (!c) { fprintf(stderr, "instantiate %s failed\n", name); exit(3); }
+    if (api->setup(c, 0, 0.0, 0.0, 1, stop) || api->enter(c) || api->exit_init(c)) exit(3);
+    return c;
+}
+
+static double now(void) {
+    struct timespec ts;
+    clock_gettime(CLOCK_MONOTONIC, &ts);
+    return ts.tv_sec + ts.tv_nsec * 1e-9;
+}
+
+int main(int argc, char **argv) {
+    Callbacks cb = {logger, calloc, free, NULL, NULL};
+    const unsigned vr_u = 0, vr_y = 1;
+    long steps, repeats, r, n;
+    double h = 1e-3;
+    Api src_api, gain_api;
+    if (argc != 6) { fprintf(stderr, "usage: c_master SOURCE.so GAIN.so URI STEPS REPEATS\n"); return 2; }
+    src_api = load(argv[1]);
+    gain_api = load(argv[2]);
+    steps = atol(argv[4]);
+    repeats = atol(argv[5]);
+    for (r = 0; r < repeats; ++r) {
+        double stop = steps * h, t0, s = 0, y1 = 0, elapsed;
+        fmi2Component src = start(&src_api, "src", "{orchestrator-test-source}", argv[3], &cb, stop);
+        fmi2Component g1 = start(&gain_api, "g1", "{orchestrator-test-gain}", argv[3], &cb, stop);
+        fmi2Component g2 = start(&gain_api, "g2", "{orchestrator-test-gain}", argv[3], &cb, stop);
+        int status = 0;
+        status |= src_api.get_real(src, &vr_y, 1, &s);
+        status |= gain_api.get_real(g1, &vr_y, 1, &y1);
+        t0 = now();
+        for (n = 0; n < steps; ++n) {
+            double t = n * h;
+            status |= gain_api.set_real(g1, &vr_u, 1, &s);
+            status |= gain_api.set_real(g2, &vr_u, 1, &y1);
+            status |= src_api.do_step(src, t, h, 1);
+            status |= gain_api.do_step(g1, t, h, 1);
+            status |= gain_api.do_step(g2, t, h, 1);
+            status |= src_api.get_real(src, &vr_y, 1, &s);
+            status |= gain_api.get_real(g1, &vr_y, 1, &y1);
+            if (status) { fprintf(stderr, "FMU call failed at step %ld\n", n); return 3; }
+        }
+        elapsed = now() - t0;
+        printf("%.6f\n", elapsed * 1e6 / steps);
+        /* Instances are leaked on purpose: freeing is not part of the measurement. */
+    }
+    return 0;
+}

@@ -1,0 +1,337 @@
+//! Typed errors, grouped by who has to act: the user ([`ErrorKind::BadInput`]: a file, a name, a
+//! number is wrong) or the FMU ([`ErrorKind::FmuFailure`]: a call returned Error/Fatal/Discard).
+//! The CLI maps the kinds to exit codes.
+
+use std::io;
+use std::path::PathBuf;
+
+use fmi2_import::{FmiError, ImportError};
+use model_description::{BaseType, Causality, ParseError};
+
+use crate::spec::Origin;
+
+/// Who is to blame for an error; decides the CLI exit code.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum ErrorKind {
+    /// A file, name, option or number given by the user is wrong (exit code 2).
+    BadInput,
+    /// An FMU returned a failing status or broke its contract (exit code 3).
+    FmuFailure,
+    /// Anything else, e.g. the result file cannot be written (exit code 1).
+    Other,
+}
+
+/// `"file:line: "` for errors that came from a system file, empty for programmatic systems.
+pub(crate) fn at(origin: &Option<Origin>) -> String {
+    match origin {
+        Some(origin) if !origin.file.is_empty() => format!("{origin}: "),
+        _ => String::new(),
+    }
+}
+
+/// Opening an `.fmu`: unpacking, reading modelDescription.xml, checking it, loading the binary.
+#[derive(Debug, thiserror::Error)]
+pub enum FmuError {
+    /// The archive is unreadable or unsafe (corrupt zip, `..` entries, too large, ...).
+    #[error(transparent)]
+    Archive(#[from] ImportError),
+    /// modelDescription.xml is malformed or of an unsupported FMI version.
+    #[error("FMU {}: modelDescription.xml {source}", fmu.display())]
+    ModelDescription {
+        /// The `.fmu` file.
+        fmu: PathBuf,
+        /// Where and why parsing failed.
+        source: ParseError,
+    },
+    /// The FMU is well-formed but cannot be co-simulated here (Model Exchange only, ...).
+    #[error("FMU {}: {reason}", fmu.display())]
+    Unsupported {
+        /// The `.fmu` file.
+        fmu: PathBuf,
+        /// What is missing.
+        reason: String,
+    },
+    /// The shared library is missing, for another platform, or not loadable.
+    #[error(transparent)]
+    Load(FmiError),
+}
+
+/// Turning a system description into a runnable [`System`](crate::System).
+#[derive(Debug, thiserror::Error)]
+pub enum BuildError {
+    /// The system has no component.
+    #[error("the system has no components")]
+    Empty,
+    /// Two components share a name.
+    #[error("{}component name `{component}` is used twice", at(origin))]
+    DuplicateComponent {
+        /// The name.
+        component: String,
+        /// Where the second one was declared.
+        origin: Option<Origin>,
+    },
+    /// A component's FMU could not be opened.
+    #[error("{}component `{component}`: {source}", at(origin))]
+    Fmu {
+        /// The component.
+        component: String,
+        /// Where it was declared.
+        origin: Option<Origin>,
+        /// Why.
+        source: FmuError,
+    },
+    /// `fmi2Instantiate` failed (for example a GUID mismatch).
+    #[error("component `{component}`: {source}")]
+    Instantiate {
+        /// The component.
+        component: String,
+        /// The importer's error.
+        source: FmiError,
+    },
+    /// A decimation factor of 0.
+    #[error("{}component `{component}`: decimation must be at least 1", at(origin))]
+    InvalidDecimation {
+        /// The component.
+        component: String,
+        /// Where it was declared.
+        origin: Option<Origin>,
+    },
+    /// `instance.variable` names no component.
+    #[error("{}`{reference}` names no component of the system", at(origin))]
+    UnknownComponent {
+        /// The reference as written.
+        reference: String,
+        /// Where it was written.
+        origin: Option<Origin>,
+    },
+    /// The component has no variable of that name.
+    #[error("{}component `{component}` has no variable `{variable}`", at(origin))]
+    UnknownVariable {
+        /// The component.
+        component: String,
+        /// The variable name.
+        variable: String,
+        /// Where it was referenced.
+        origin: Option<Origin>,
+    },
+    /// A connection starts at something that is not an output, or ends at something that is not
+    /// an input.
+    #[error(
+        "{}connection {role} `{component}.{variable}` has causality {causality}, expected {expected}",
+        at(origin)
+    )]
+    WrongCausality {
+        /// `"source"` or `"destination"`.
+        role: &'static str,
+        /// The component.
+        component: String,
+        /// The variable.
+        variable: String,
+        /// Its causality.
+        causality: Causality,
+        /// What the role requires.
+        expected: &'static str,
+        /// Where the connection was declared.
+        origin: Option<Origin>,
+    },
+    /// Source and destination have different base types.
+    #[error(
+        "{}cannot connect {from} ({from_type:?}) to {to} ({to_type:?}): types differ",
+        at(origin)
+    )]
+    TypeMismatch {
+        /// `component.variable` of the source.
+        from: String,
+        /// Its type.
+        from_type: BaseType,
+        /// `component.variable` of the destination.
+        to: String,
+        /// Its type.
+        to_type: BaseType,
+        /// Where the connection was declared.
+        origin: Option<Origin>,
+    },
+    /// String connections are not exchanged by this master (they would allocate every step).
+    #[error(
+        "{}cannot connect {from} to {to}: String connections are not supported",
+        at(origin)
+    )]
+    StringConnection {
+        /// `component.variable` of the source.
+        from: String,
+        /// `component.variable` of the destination.
+        to: String,
+        /// Where the connection was declared.
+        origin: Option<Origin>,
+    },
+    /// An input is the destination of two connections.
+    #[error("{}input {input} is connected twice", at(origin))]
+    DuplicateInput {
+        /// `component.variable`.
+        input: String,
+        /// Where the second connection was declared.
+        origin: Option<Origin>,
+    },
+    /// A parameter value does not fit its variable.
+    #[error("{}parameter {reference}: {detail}", at(origin))]
+    InvalidParameter {
+        /// `component.variable`.
+        reference: String,
+        /// What is wrong.
+        detail: String,
+        /// Where it was given.
+        origin: Option<Origin>,
+    },
+    /// Gauss-Seidel cannot order a cycle of direct-feedthrough dependencies.
+    #[error("algebraic loop (direct feedthrough cycle): {}", cycle.join(" -> "))]
+    AlgebraicLoop {
+        /// The variables of the cycle, `component.variable`, first repeated at the end.
+        cycle: Vec<String>,
+    },
+}
+
+/// Timing that cannot be run.
+#[derive(Debug, thiserror::Error)]
+pub enum ConfigError {
+    /// Step size not positive or not finite.
+    #[error("step size {0} must be positive and finite")]
+    InvalidStep(f64),
+    /// Stop time before start time or not finite.
+    #[error("stop time {stop} must be finite and not before start time {start}")]
+    InvalidInterval {
+        /// Start time.
+        start: f64,
+        /// Stop time.
+        stop: f64,
+    },
+    /// `(stop - start) / step` is not an integer.
+    #[error(
+        "(stop - start) / step = ({stop} - {start}) / {step} = {ratio} is not an integer number of steps"
+    )]
+    NonIntegralSteps {
+        /// Start time.
+        start: f64,
+        /// Stop time.
+        stop: f64,
+        /// Base step.
+        step: f64,
+        /// The ratio found.
+        ratio: f64,
+    },
+    /// No step size given anywhere.
+    #[error(
+        "no step size: give --step (or a step size in the system or the FMU's DefaultExperiment)"
+    )]
+    MissingStep,
+}
+
+/// An FMU failed while the system was initialised or stepped.
+#[derive(Debug, thiserror::Error)]
+pub enum StepError {
+    /// A call returned Error/Fatal (or was refused); the importer's error names instance,
+    /// function, status and the message the FMU logged.
+    #[error("t = {time}: {source} [FMU {}]", fmu.display())]
+    Fmi {
+        /// The component (instance) name.
+        component: String,
+        /// Its `.fmu` file.
+        fmu: PathBuf,
+        /// Communication point at which the call was made.
+        time: f64,
+        /// The importer's error.
+        source: FmiError,
+    },
+    /// `fmi2DoStep` returned `fmi2Discard`; a fixed-step master without rollback cannot go on.
+    #[error(
+        "t = {time}: fmi2DoStep of instance `{component}` returned fmi2Discard (last successful time {last_successful_time:?}); fixed-step masters cannot repeat a step"
+    )]
+    Discard {
+        /// The component.
+        component: String,
+        /// Communication point at which the step started.
+        time: f64,
+        /// What the FMU reported.
+        last_successful_time: Option<f64>,
+    },
+}
+
+/// Calls by name on a [`Slave`](crate::Slave).
+#[derive(Debug, thiserror::Error)]
+pub enum SlaveError {
+    /// No such variable.
+    #[error("instance `{instance}` has no variable `{variable}`")]
+    UnknownVariable {
+        /// The instance.
+        instance: String,
+        /// The name asked for.
+        variable: String,
+    },
+    /// The value's type does not fit the variable.
+    #[error("instance `{instance}`: variable `{variable}` is {expected:?}, got a {given} value")]
+    TypeMismatch {
+        /// The instance.
+        instance: String,
+        /// The variable.
+        variable: String,
+        /// Its base type.
+        expected: BaseType,
+        /// The type of the value given.
+        given: &'static str,
+    },
+    /// The FMU call failed.
+    #[error(transparent)]
+    Fmi(#[from] FmiError),
+}
+
+/// Recording results.
+#[derive(Debug, thiserror::Error)]
+pub enum RecordError {
+    /// The result file cannot be created or written.
+    #[error("result file {}: {source}", path.display())]
+    Io {
+        /// The file.
+        path: PathBuf,
+        /// The I/O error.
+        source: io::Error,
+    },
+    /// A variable pattern matched nothing.
+    #[error("record pattern `{0}` matches no variable of the system")]
+    NoMatch(String),
+    /// Reading a recorded value from an FMU failed.
+    #[error(transparent)]
+    Step(#[from] StepError),
+}
+
+/// Everything the orchestrator library can fail with.
+#[derive(Debug, thiserror::Error)]
+pub enum OrchestratorError {
+    /// Opening an FMU.
+    #[error(transparent)]
+    Fmu(#[from] FmuError),
+    /// Building a system.
+    #[error(transparent)]
+    Build(#[from] BuildError),
+    /// Timing.
+    #[error(transparent)]
+    Config(#[from] ConfigError),
+    /// An FMU failed during the run.
+    #[error(transparent)]
+    Step(#[from] StepError),
+    /// Recording.
+    #[error(transparent)]
+    Record(#[from] RecordError),
+}
+
+impl OrchestratorError {
+    /// Who is to blame; see [`ErrorKind`].
+    pub fn kind(&self) -> ErrorKind {
+        match self {
+            Self::Fmu(_) | Self::Config(_) => ErrorKind::BadInput,
+            Self::Build(BuildError::Instantiate { .. }) => ErrorKind::FmuFailure,
+            Self::Build(_) => ErrorKind::BadInput,
+            Self::Step(_) | Self::Record(RecordError::Step(_)) => ErrorKind::FmuFailure,
+            Self::Record(RecordError::NoMatch(_)) => ErrorKind::BadInput,
+            Self::Record(RecordError::Io { .. }) => ErrorKind::Other,
+        }
+    }
+}

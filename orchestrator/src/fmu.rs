@@ -1,0 +1,259 @@
+//! One `.fmu` file, opened once and shared by all components that use it: the unpacked archive,
+//! the parsed and checked model description, the loaded library and a name index.
+
+use std::collections::HashMap;
+use std::fs;
+use std::io::Write;
+use std::path::{Path, PathBuf};
+use std::sync::Arc;
+
+use fmi2_import::{ExtractLimits, ExtractedFmu, Fmi2Library, LogSink, fmi2Status};
+use model_description::{BaseType, Causality, ModelDescription, ScalarVariable, Variability};
+
+use crate::error::FmuError;
+
+/// What the orchestrator needs to know about a variable to call the FMU.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct VariableInfo {
+    /// 0-based position in `<ModelVariables>` (the ScalarVariable index minus one).
+    pub index: usize,
+    /// Value reference.
+    pub vr: u32,
+    /// Base type used for get/set.
+    pub base_type: BaseType,
+    /// Causality.
+    pub causality: Causality,
+    /// Variability.
+    pub variability: Variability,
+}
+
+/// An opened FMU: unpacked, its description checked (FMI 2.0, Co-Simulation), its
+/// `binaries/linux64/<modelIdentifier>.so` loaded.
+///
+/// The unpacked directory lives as long as this value, and every [`Slave`](crate::Slave) holds an
+/// `Arc` of it, so the FMU's resources stay on disk while any instance exists.
+pub struct Fmu {
+    path: PathBuf,
+    description: ModelDescription,
+    model_identifier: String,
+    /// Built once; used only while a system is built, never per step.
+    by_name: HashMap<String, VariableInfo>,
+    library: Arc<Fmi2Library>,
+    extracted: ExtractedFmu,
+}
+
+impl std::fmt::Debug for Fmu {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("Fmu")
+            .field("path", &self.path)
+            .field("model", &self.description.model_name)
+            .finish_non_exhaustive()
+    }
+}
+
+/// Unpacks `path` and parses its model description without loading any binary (for `info`).
+pub fn read_model_description(path: &Path) -> Result<(ExtractedFmu, ModelDescription), FmuError> {
+    let extracted = ExtractedFmu::extract(path, &ExtractLimits::default())?;
+    let xml = extracted.model_description_xml()?;
+    let description =
+        ModelDescription::from_xml(&xml).map_err(|source| FmuError::ModelDescription {
+            fmu: path.to_path_buf(),
+            source,
+        })?;
+    Ok((extracted, description))
+}
+
+/// The platform directories under `binaries/` of an unpacked FMU, sorted.
+pub fn platforms(extracted: &ExtractedFmu) -> Vec<String> {
+    let mut found: Vec<String> = fs::read_dir(extracted.dir().join("binaries"))
+        .map(|entries| {
+            entries
+                .filter_map(Result::ok)
+                .filter(|entry| entry.path().is_dir())
+                .map(|entry| entry.file_name().to_string_lossy().into_owned())
+                .collect()
+        })
+        .unwrap_or_default();
+    found.sort();
+    found
+}
+
+impl Fmu {
+    /// Opens an FMU for co-simulation. Errors name the file: unreadable or unsafe archive,
+    /// malformed XML, FMI 1.0/3.0, no `<CoSimulation>`, no Linux binary, a library that does not
+    /// load or does not report FMI 2.0.
+    pub fn open(path: &Path) -> Result<Arc<Fmu>, FmuError> {
+        let (extracted, description) = read_model_description(path)?;
+        let unsupported = |reason: String| FmuError::Unsupported {
+            fmu: path.to_path_buf(),
+            reason,
+        };
+        let Some(co_simulation) = &description.co_simulation else {
+            return Err(unsupported(
+                "no <CoSimulation> element (a Model Exchange only FMU); this master runs \
+                 Co-Simulation FMUs"
+                    .to_owned(),
+            ));
+        };
+        let model_identifier = co_simulation.model_identifier.clone();
+        let binary = extracted.binary_path(&model_identifier);
+        if !binary.is_file() {
+            let present = platforms(&extracted);
+            let has = if present.is_empty() {
+                "no binaries at all".to_owned()
+            } else {
+                format!("binaries only for {}", present.join(", "))
+            };
+            return Err(unsupported(format!(
+                "no binary for this platform: binaries/linux64/{model_identifier}.so is missing \
+                 (the FMU has {has})"
+            )));
+        }
+        let library =
+            Fmi2Library::load_from_fmu(&extracted, &model_identifier).map_err(FmuError::Load)?;
+        let version = library.version();
+        if !version.starts_with("2.") {
+            return Err(unsupported(format!(
+                "fmi2GetVersion() returned \"{version}\", expected \"2.0\""
+            )));
+        }
+        let by_name = index_variables(&description);
+        Ok(Arc::new(Fmu {
+            path: path.to_path_buf(),
+            description,
+            model_identifier,
+            by_name,
+            library: Arc::new(library),
+            extracted,
+        }))
+    }
+
+    /// The `.fmu` file.
+    pub fn path(&self) -> &Path {
+        &self.path
+    }
+
+    /// The parsed model description.
+    pub fn description(&self) -> &ModelDescription {
+        &self.description
+    }
+
+    /// `CoSimulation/@modelIdentifier`.
+    pub fn model_identifier(&self) -> &str {
+        &self.model_identifier
+    }
+
+    /// The loaded library (shared by all instances).
+    pub fn library(&self) -> &Arc<Fmi2Library> {
+        &self.library
+    }
+
+    /// The `fmuResourceLocation` URI of the unpacked `resources/` directory.
+    pub fn resources_uri(&self) -> String {
+        self.extracted.resources_uri()
+    }
+
+    /// The variable called `name`.
+    pub fn variable(&self, name: &str) -> Option<VariableInfo> {
+        self.by_name.get(name).copied()
+    }
+
+    /// Every variable with its info, in declaration order.
+    pub fn variables(&self) -> impl Iterator<Item = (&ScalarVariable, VariableInfo)> {
+        self.description
+            .model_variables
+            .iter()
+            .enumerate()
+            .map(|(index, variable)| (variable, info(index, variable)))
+    }
+
+    /// The 0-based indices of the inputs `output` (0-based) depends on directly, from
+    /// `<ModelStructure><Outputs>`: `dependencies=""` gives none; a missing attribute (or an
+    /// output not listed) means every input.
+    pub fn output_dependencies(&self, output: usize) -> Vec<usize> {
+        let all_inputs = || {
+            self.variables()
+                .filter(|(_, info)| info.causality == Causality::Input)
+                .map(|(_, info)| info.index)
+                .collect()
+        };
+        let entry = self
+            .description
+            .model_structure
+            .outputs
+            .iter()
+            .find(|unknown| usize::try_from(unknown.index).ok() == Some(output + 1));
+        match entry.and_then(|unknown| unknown.dependencies.as_ref()) {
+            None => all_inputs(),
+            Some(list) => list
+                .iter()
+                .filter_map(|index| usize::try_from(*index).ok()?.checked_sub(1))
+                .filter(|index| {
+                    self.description
+                        .model_variables
+                        .get(*index)
+                        .is_some_and(|v| v.causality == Causality::Input)
+                })
+                .collect(),
+        }
+    }
+}
+
+fn info(index: usize, variable: &ScalarVariable) -> VariableInfo {
+    VariableInfo {
+        index,
+        vr: variable.value_reference,
+        base_type: variable.value.base_type(),
+        causality: variable.causality,
+        variability: variable.variability,
+    }
+}
+
+fn index_variables(description: &ModelDescription) -> HashMap<String, VariableInfo> {
+    description
+        .model_variables
+        .iter()
+        .enumerate()
+        .map(|(index, variable)| (variable.name.clone(), info(index, variable)))
+        .collect()
+}
+
+/// Which FMU messages reach standard error.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord)]
+pub enum LogLevel {
+    /// Every message, including `fmi2OK` ones.
+    All,
+    /// Warnings and worse (the default).
+    Warning,
+    /// Errors and fatal errors only.
+    Error,
+    /// Nothing (error messages still reach the returned errors).
+    Off,
+}
+
+/// The orchestrator's log: FMU messages as `[status] instance (category): message` lines on
+/// standard error, filtered by level.
+#[derive(Debug, Clone, Copy)]
+pub struct StderrLog {
+    /// Lowest level printed.
+    pub level: LogLevel,
+}
+
+impl LogSink for StderrLog {
+    fn log(&self, instance: &str, status: fmi2Status, category: &str, message: &str) {
+        let level = match status {
+            fmi2Status::fmi2OK | fmi2Status::fmi2Pending => LogLevel::All,
+            fmi2Status::fmi2Warning | fmi2Status::fmi2Discard => LogLevel::Warning,
+            _ => LogLevel::Error,
+        };
+        if level < self.level || self.level == LogLevel::Off {
+            return;
+        }
+        // A failed write to stderr has nowhere better to be reported.
+        let _ = writeln!(
+            std::io::stderr().lock(),
+            "[{}] {instance} ({category}): {message}",
+            status.name()
+        );
+    }
+}

@@ -1,0 +1,421 @@
+//! `orchestrator`: run FMI 2.0 co-simulations (an SSP system or a single FMU) and inspect FMUs.
+//!
+//! Exit codes: 0 success, 1 other failure (e.g. the result file cannot be written), 2 bad input
+//! or usage, 3 an FMU failed.
+#![forbid(unsafe_code)]
+
+use std::path::{Path, PathBuf};
+use std::process::ExitCode;
+use std::sync::Arc;
+
+use clap::{Parser, Subcommand, ValueEnum};
+use indicatif::{ProgressBar, ProgressStyle};
+use model_description::{ModelDescription, VariableValue};
+use orchestrator::fmu::{platforms, read_model_description};
+use orchestrator::spec::ExperimentSpec;
+use orchestrator::{
+    Algorithm, CsvRecorder, ErrorKind, Fmu, LogLevel, NoRecorder, OrchestratorError, RecordOptions,
+    Recorder, Simulation, SimulationConfig, StderrLog, SystemBuilder, ssp,
+};
+
+#[derive(Parser)]
+#[command(name = "orchestrator", version, about = "FMI 2.0 co-simulation master")]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Simulate a system (.ssp, .ssd, a directory with SystemStructure.ssd) or a single .fmu.
+    Run(RunArgs),
+    /// Show an FMU's model information, capabilities and variables.
+    Info {
+        /// The .fmu file.
+        fmu: PathBuf,
+    },
+}
+
+#[derive(clap::Args)]
+struct RunArgs {
+    /// The system: .ssp / .ssd / directory, or one .fmu (a one-component system named after the
+    /// file stem).
+    system: PathBuf,
+    /// Start time [default: from the system, else 0].
+    #[arg(long)]
+    start_time: Option<f64>,
+    /// Stop time [default: from the system, else 1].
+    #[arg(long)]
+    stop_time: Option<f64>,
+    /// Base communication step [default: from the system / DefaultExperiment].
+    #[arg(long)]
+    step: Option<f64>,
+    /// Master algorithm.
+    #[arg(long, value_enum, default_value_t = AlgorithmArg::Jacobi)]
+    algorithm: AlgorithmArg,
+    /// Result CSV file [default: <system stem>_out.csv].
+    #[arg(long, short)]
+    output: Option<PathBuf>,
+    /// Do not write a result file.
+    #[arg(long, conflicts_with = "output")]
+    no_output: bool,
+    /// Start value `instance.variable=value` (repeatable).
+    #[arg(long = "param", value_name = "INST.VAR=VALUE")]
+    params: Vec<String>,
+    /// Record only variables matching `instance.variable` patterns with `*` (repeatable)
+    /// [default: all outputs].
+    #[arg(long = "record", value_name = "PATTERN")]
+    record: Vec<String>,
+    /// Record every N-th step (the last step is always recorded).
+    #[arg(long, default_value_t = 1, value_parser = clap::value_parser!(u64).range(1..))]
+    record_every: u64,
+    /// Tolerance passed to fmi2SetupExperiment.
+    #[arg(long)]
+    tolerance: Option<f64>,
+    /// Which FMU log messages to print.
+    #[arg(long, value_enum, default_value_t = LogArg::Warning)]
+    log_level: LogArg,
+    /// Pass loggingOn=true to fmi2Instantiate.
+    #[arg(long)]
+    fmu_logging: bool,
+    /// No progress bar, no summary, FMU messages only at error level.
+    #[arg(long, short)]
+    quiet: bool,
+}
+
+#[derive(Clone, Copy, ValueEnum)]
+enum AlgorithmArg {
+    Jacobi,
+    GaussSeidel,
+}
+
+#[derive(Clone, Copy, ValueEnum)]
+enum LogArg {
+    All,
+    Warning,
+    Error,
+    Off,
+}
+
+/// A failure with its exit code.
+struct Failure {
+    code: u8,
+    message: String,
+}
+
+impl From<OrchestratorError> for Failure {
+    fn from(error: OrchestratorError) -> Self {
+        let code = match error.kind() {
+            ErrorKind::BadInput => 2,
+            ErrorKind::FmuFailure => 3,
+            ErrorKind::Other => 1,
+        };
+        Failure {
+            code,
+            message: error.to_string(),
+        }
+    }
+}
+
+fn bad_input(message: String) -> Failure {
+    Failure { code: 2, message }
+}
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    let result = match cli.command {
+        Command::Run(args) => run(&args),
+        Command::Info { fmu } => info(&fmu),
+    };
+    match result {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(failure) => {
+            eprintln!("error: {}", failure.message);
+            ExitCode::from(failure.code)
+        }
+    }
+}
+
+fn is_fmu(path: &Path) -> bool {
+    path.extension()
+        .and_then(|e| e.to_str())
+        .is_some_and(|e| e.eq_ignore_ascii_case("fmu"))
+}
+
+fn stem(path: &Path) -> String {
+    let stem = path
+        .file_stem()
+        .map(|s| s.to_string_lossy().into_owned())
+        .unwrap_or_default();
+    let cleaned: String = stem
+        .chars()
+        .map(|c| {
+            if c.is_alphanumeric() || c == '_' || c == '-' {
+                c
+            } else {
+                '_'
+            }
+        })
+        .collect();
+    if cleaned.is_empty() {
+        "model".to_owned()
+    } else {
+        cleaned
+    }
+}
+
+fn run(args: &RunArgs) -> Result<(), Failure> {
+    let level = if args.quiet {
+        LogLevel::Error
+    } else {
+        match args.log_level {
+            LogArg::All => LogLevel::All,
+            LogArg::Warning => LogLevel::Warning,
+            LogArg::Error => LogLevel::Error,
+            LogArg::Off => LogLevel::Off,
+        }
+    };
+    let log = Arc::new(StderrLog { level });
+
+    // The SSP archive (if any) holds the unpacked FMUs; it lives until the end of the run.
+    let (mut builder, _archive) = if is_fmu(&args.system) {
+        let fmu = Fmu::open(&args.system).map_err(OrchestratorError::from)?;
+        let experiment = fmu
+            .description()
+            .default_experiment
+            .map(|d| ExperimentSpec {
+                start_time: d.start_time,
+                stop_time: d.stop_time,
+                step_size: d.step_size,
+            })
+            .unwrap_or_default();
+        let name = stem(&args.system);
+        let builder = SystemBuilder::new()
+            .name(&name)
+            .component(&name, fmu)
+            .experiment(experiment);
+        (builder, None)
+    } else {
+        let (spec, archive) =
+            ssp::read_system(&args.system).map_err(|e| bad_input(e.to_string()))?;
+        (SystemBuilder::from_spec(&spec), archive)
+    };
+    for param in &args.params {
+        let Some((reference, value)) = param.split_once('=') else {
+            return Err(bad_input(format!(
+                "--param `{param}`: expected instance.variable=value"
+            )));
+        };
+        builder = builder.parameter_text(reference.trim(), value);
+    }
+    let system = builder
+        .log(log)
+        .fmu_logging(args.fmu_logging)
+        .build()
+        .map_err(OrchestratorError::from)?;
+
+    let config = SimulationConfig {
+        start_time: args.start_time,
+        stop_time: args.stop_time,
+        step_size: args.step,
+        algorithm: match args.algorithm {
+            AlgorithmArg::Jacobi => Algorithm::Jacobi,
+            AlgorithmArg::GaussSeidel => Algorithm::GaussSeidel,
+        },
+        tolerance: args.tolerance,
+        init_rounds: None,
+    };
+    let mut simulation = Simulation::new(system, &config)?;
+    let steps = simulation.clock().steps;
+
+    let output = if args.no_output {
+        None
+    } else {
+        Some(
+            args.output
+                .clone()
+                .unwrap_or_else(|| PathBuf::from(format!("{}_out.csv", stem(&args.system)))),
+        )
+    };
+    let mut csv;
+    let mut none = NoRecorder;
+    let recorder: &mut dyn Recorder = match &output {
+        Some(path) => {
+            let options = RecordOptions {
+                variables: args.record.clone(),
+                every: args.record_every,
+                ..RecordOptions::default()
+            };
+            csv = CsvRecorder::create(path, options).map_err(OrchestratorError::from)?;
+            &mut csv
+        }
+        None => &mut none,
+    };
+
+    let bar = if args.quiet {
+        ProgressBar::hidden()
+    } else {
+        let bar = ProgressBar::new(steps);
+        if let Ok(style) =
+            ProgressStyle::with_template("{bar:40} {pos}/{len} steps {elapsed_precise} eta {eta}")
+        {
+            bar.set_style(style);
+        }
+        bar
+    };
+    let started = std::time::Instant::now();
+    let result = simulation.run_with_progress(recorder, &mut |tick, _| bar.set_position(tick));
+    bar.finish_and_clear();
+    let summary = result?;
+    if !args.quiet {
+        let elapsed = started.elapsed().as_secs_f64();
+        eprintln!(
+            "{} steps to t = {} in {:.3} s ({:.3} us/step){}",
+            summary.steps,
+            summary.stop_time,
+            elapsed,
+            elapsed * 1e6 / (summary.steps.max(1) as f64),
+            output
+                .map(|p| format!(", results in {}", p.display()))
+                .unwrap_or_default()
+        );
+    }
+    Ok(())
+}
+
+fn info(path: &Path) -> Result<(), Failure> {
+    let (extracted, md) = read_model_description(path).map_err(OrchestratorError::from)?;
+    print!("{}", describe(&md, &platforms(&extracted)));
+    Ok(())
+}
+
+fn yes_no(flag: bool) -> &'static str {
+    if flag { "yes" } else { "no" }
+}
+
+fn describe(md: &ModelDescription, platforms: &[String]) -> String {
+    use std::fmt::Write;
+    let mut out = String::new();
+    let opt = |value: &Option<String>| value.clone().unwrap_or_else(|| "-".to_owned());
+    let _ = writeln!(out, "Model Info\n");
+    let _ = writeln!(out, "  FMI Version        {}", md.fmi_version);
+    let _ = writeln!(out, "  Model Name         {}", md.model_name);
+    let _ = writeln!(out, "  Description        {}", opt(&md.description));
+    let _ = writeln!(out, "  GUID               {}", md.guid);
+    let _ = writeln!(out, "  Generation Tool    {}", opt(&md.generation_tool));
+    let _ = writeln!(
+        out,
+        "  Generation Date    {}",
+        opt(&md.generation_date_and_time)
+    );
+    let _ = writeln!(out, "  Platforms          {}", platforms.join(", "));
+    let mut types = Vec::new();
+    if md.model_exchange.is_some() {
+        types.push("ModelExchange");
+    }
+    if md.co_simulation.is_some() {
+        types.push("CoSimulation");
+    }
+    let _ = writeln!(out, "  FMI Types          {}", types.join(", "));
+    if let Some(cs) = &md.co_simulation {
+        let _ = writeln!(out, "\nCo-Simulation Capabilities\n");
+        let _ = writeln!(
+            out,
+            "  Model Identifier                 {}",
+            cs.model_identifier
+        );
+        let _ = writeln!(
+            out,
+            "  Variable Communication Step      {}",
+            yes_no(cs.can_handle_variable_communication_step_size)
+        );
+        let _ = writeln!(
+            out,
+            "  Interpolate Inputs               {}",
+            yes_no(cs.can_interpolate_inputs)
+        );
+        let _ = writeln!(
+            out,
+            "  Max Output Derivative Order      {}",
+            cs.max_output_derivative_order
+        );
+        let _ = writeln!(
+            out,
+            "  Get/Set FMU State                {}",
+            yes_no(cs.can_get_and_set_fmu_state)
+        );
+        let _ = writeln!(
+            out,
+            "  Serialize FMU State              {}",
+            yes_no(cs.can_serialize_fmu_state)
+        );
+        let _ = writeln!(
+            out,
+            "  Directional Derivatives          {}",
+            yes_no(cs.provides_directional_derivative)
+        );
+        let _ = writeln!(
+            out,
+            "  Only One Instance per Process    {}",
+            yes_no(cs.can_be_instantiated_only_once_per_process)
+        );
+        let _ = writeln!(
+            out,
+            "  Needs Execution Tool             {}",
+            yes_no(cs.needs_execution_tool)
+        );
+    }
+    if let Some(de) = &md.default_experiment {
+        let number = |v: Option<f64>| v.map_or_else(|| "-".to_owned(), |x| x.to_string());
+        let _ = writeln!(out, "\nDefault Experiment\n");
+        let _ = writeln!(out, "  Start Time         {}", number(de.start_time));
+        let _ = writeln!(out, "  Stop Time          {}", number(de.stop_time));
+        let _ = writeln!(out, "  Tolerance          {}", number(de.tolerance));
+        let _ = writeln!(out, "  Step Size          {}", number(de.step_size));
+    }
+    let _ = writeln!(out, "\nVariables ({})\n", md.model_variables.len());
+    let _ = writeln!(
+        out,
+        "{:<30} {:>6} {:<20} {:<12} {:<11} {:<12} {:<10} Description",
+        "Name", "VR", "Causality", "Type", "Variability", "Start", "Unit"
+    );
+    for v in &md.model_variables {
+        let (start, unit) = match &v.value {
+            VariableValue::Real {
+                start,
+                unit,
+                declared_type,
+                ..
+            } => {
+                let unit = unit.clone().or_else(|| {
+                    declared_type
+                        .as_deref()
+                        .and_then(|t| md.simple_type(t))
+                        .and_then(|t| match &t.kind {
+                            model_description::SimpleTypeKind::Real { unit, .. } => unit.clone(),
+                            _ => None,
+                        })
+                });
+                (start.map(|x| x.to_string()), unit)
+            }
+            VariableValue::Integer { start, .. } | VariableValue::Enumeration { start, .. } => {
+                (start.map(|x| x.to_string()), None)
+            }
+            VariableValue::Boolean { start, .. } => (start.map(|x| x.to_string()), None),
+            VariableValue::String { start, .. } => (start.clone(), None),
+        };
+        let _ = writeln!(
+            out,
+            "{:<30} {:>6} {:<20} {:<12} {:<11} {:<12} {:<10} {}",
+            v.name,
+            v.value_reference,
+            v.causality.as_str(),
+            v.value.type_name(),
+            v.variability.as_str(),
+            start.unwrap_or_default(),
+            unit.unwrap_or_default(),
+            v.description.clone().unwrap_or_default()
+        );
+    }
+    out
+}

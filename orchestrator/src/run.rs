@@ -1,0 +1,262 @@
+//! Running a system: timing, initialization, the tick loop, recording and termination.
+
+use crate::algorithm::{Algorithm, MasterAlgorithm};
+use crate::error::{ConfigError, OrchestratorError, StepError};
+use crate::record::Recorder;
+use crate::spec::Value;
+use crate::system::{Clock, System};
+
+/// How to run a system. `None` fields fall back to the system's experiment, then to the
+/// defaults (start 0, stop 1; the step has no default).
+#[derive(Debug, Clone, Copy, Default)]
+pub struct SimulationConfig {
+    /// Start time `t0`.
+    pub start_time: Option<f64>,
+    /// Stop time; `(stop - t0) / step` must be an integer (within 1e-9 relative).
+    pub stop_time: Option<f64>,
+    /// Base communication step `h`.
+    pub step_size: Option<f64>,
+    /// Master algorithm.
+    pub algorithm: Algorithm,
+    /// Tolerance passed to `fmi2SetupExperiment` (none by default).
+    pub tolerance: Option<f64>,
+    /// Rounds of output → input propagation in initialization mode (default: the number of
+    /// components, enough for any acyclic chain).
+    pub init_rounds: Option<usize>,
+}
+
+impl SimulationConfig {
+    /// Resolves the timing against the system's experiment into an integer-tick clock.
+    pub fn clock(&self, system: &System) -> Result<Clock, ConfigError> {
+        let experiment = system.experiment();
+        let start = self.start_time.or(experiment.start_time).unwrap_or(0.0);
+        let stop = self.stop_time.or(experiment.stop_time).unwrap_or(1.0);
+        let step = self
+            .step_size
+            .or(experiment.step_size)
+            .ok_or(ConfigError::MissingStep)?;
+        if !(step.is_finite() && step > 0.0) {
+            return Err(ConfigError::InvalidStep(step));
+        }
+        if !(start.is_finite() && stop.is_finite() && stop >= start) {
+            return Err(ConfigError::InvalidInterval { start, stop });
+        }
+        let ratio = (stop - start) / step;
+        let steps = ratio.round();
+        if (ratio - steps).abs() > 1e-9 * ratio.max(1.0) || steps > u64::MAX as f64 {
+            return Err(ConfigError::NonIntegralSteps {
+                start,
+                stop,
+                step,
+                ratio,
+            });
+        }
+        Ok(Clock {
+            start,
+            step,
+            steps: steps as u64,
+            stop,
+        })
+    }
+}
+
+/// What a finished run did.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct RunSummary {
+    /// Base steps taken.
+    pub steps: u64,
+    /// Final time, `t0 + N * h`.
+    pub stop_time: f64,
+}
+
+/// A system together with its clock and master algorithm.
+pub struct Simulation {
+    system: System,
+    algorithm: Box<dyn MasterAlgorithm>,
+    tolerance: Option<f64>,
+    init_rounds: usize,
+    tick: u64,
+    initialized: bool,
+}
+
+impl std::fmt::Debug for Simulation {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("Simulation")
+            .field("system", &self.system.name())
+            .field("algorithm", &self.algorithm.name())
+            .field("clock", &self.system.clock())
+            .field("tick", &self.tick)
+            .finish_non_exhaustive()
+    }
+}
+
+impl Simulation {
+    /// Checks the timing and prepares the algorithm (Gauss-Seidel may report an algebraic loop).
+    pub fn new(mut system: System, config: &SimulationConfig) -> Result<Self, OrchestratorError> {
+        system.clock = config.clock(&system)?;
+        let algorithm = config.algorithm.instantiate(&system)?;
+        let init_rounds = config.init_rounds.unwrap_or(system.len()).max(1);
+        Ok(Self {
+            system,
+            algorithm,
+            tolerance: config.tolerance,
+            init_rounds,
+            tick: 0,
+            initialized: false,
+        })
+    }
+
+    /// The system.
+    pub fn system(&self) -> &System {
+        &self.system
+    }
+
+    /// The system, mutably (calls by name between steps).
+    pub fn system_mut(&mut self) -> &mut System {
+        &mut self.system
+    }
+
+    /// The time base.
+    pub fn clock(&self) -> Clock {
+        self.system.clock()
+    }
+
+    /// The current tick (0 before the first step, `N` at the end).
+    pub fn tick(&self) -> u64 {
+        self.tick
+    }
+
+    /// The current time `t0 + tick * h`.
+    pub fn time(&self) -> f64 {
+        self.system.clock().time(self.tick)
+    }
+
+    /// `fmi2SetupExperiment(tolerance, t0, stop)` on all components, the start values, enter
+    /// initialization mode, output → input propagation rounds, exit initialization mode and a
+    /// final publication of all outputs at `t0`.
+    pub fn initialize(&mut self) -> Result<(), StepError> {
+        let clock = self.system.clock();
+        let stop = clock.stop;
+        let n = self.system.len();
+        for c in 0..n {
+            let slave = &mut self.system.components[c].slave;
+            slave
+                .setup_experiment(self.tolerance, clock.start, Some(stop))
+                .map_err(|e| self.system.fmi_error(c, 0, e))?;
+        }
+        // Start values go in before initialization mode, where every FMU accepts them.
+        for p in 0..self.system.parameters.len() {
+            let parameter = &self.system.parameters[p];
+            let (c, vr) = (parameter.component, [parameter.vr]);
+            let value = parameter.value.clone();
+            let slave = &mut self.system.components[c].slave;
+            let result = match &value {
+                Value::Real(x) => slave.set_real(&vr, &[*x]),
+                Value::Integer(i) => slave.set_integer(&vr, &[*i]),
+                Value::Boolean(b) => slave.set_boolean(&vr, &[*b]),
+                Value::String(s) => slave.set_string(&vr, &[s.as_str()]),
+            };
+            result.map_err(|e| self.system.fmi_error(c, 0, e))?;
+        }
+        for c in 0..n {
+            let slave = &mut self.system.components[c].slave;
+            slave
+                .enter_initialization_mode()
+                .map_err(|e| self.system.fmi_error(c, 0, e))?;
+        }
+        for _ in 0..self.init_rounds {
+            for c in 0..n {
+                self.system.publish_outputs(c, 0)?;
+            }
+            for c in 0..n {
+                self.system.apply_inputs(c, 0)?;
+            }
+        }
+        for c in 0..n {
+            let slave = &mut self.system.components[c].slave;
+            slave
+                .exit_initialization_mode()
+                .map_err(|e| self.system.fmi_error(c, 0, e))?;
+        }
+        for c in 0..n {
+            self.system.components[c].local_tick = 0;
+            self.system.publish_outputs(c, 0)?;
+        }
+        self.tick = 0;
+        self.initialized = true;
+        Ok(())
+    }
+
+    /// One base step; `Ok(false)` once the stop time is reached (nothing is done then).
+    #[inline]
+    pub fn step(&mut self) -> Result<bool, StepError> {
+        if self.tick >= self.system.clock().steps {
+            return Ok(false);
+        }
+        self.algorithm.step(&mut self.system, self.tick)?;
+        self.tick += 1;
+        Ok(true)
+    }
+
+    /// `fmi2Terminate` on all components.
+    pub fn terminate(&mut self) -> Result<(), StepError> {
+        let tick = self.tick;
+        for c in 0..self.system.len() {
+            let slave = &mut self.system.components[c].slave;
+            slave
+                .terminate()
+                .map_err(|e| self.system.fmi_error(c, tick, e))?;
+        }
+        Ok(())
+    }
+
+    /// Initializes (if not done yet), runs to the stop time recording every tick, terminates.
+    pub fn run(&mut self, recorder: &mut dyn Recorder) -> Result<RunSummary, OrchestratorError> {
+        self.run_with_progress(recorder, &mut |_, _| {})
+    }
+
+    /// As [`Simulation::run`], calling `progress(tick, N)` about 200 times over the run.
+    ///
+    /// When an FMU fails, the recorder is finished (its rows so far stay on disk) before the
+    /// error is returned.
+    pub fn run_with_progress(
+        &mut self,
+        recorder: &mut dyn Recorder,
+        progress: &mut dyn FnMut(u64, u64),
+    ) -> Result<RunSummary, OrchestratorError> {
+        if !self.initialized {
+            self.initialize()?;
+        }
+        recorder.start(&mut self.system)?;
+        let steps = self.system.clock().steps;
+        let report_every = (steps / 200).max(1);
+        let outcome = self.loop_ticks(recorder, progress, steps, report_every);
+        let finished = recorder.finish();
+        outcome?;
+        finished?;
+        self.terminate()?;
+        Ok(RunSummary {
+            steps,
+            stop_time: self.time(),
+        })
+    }
+
+    fn loop_ticks(
+        &mut self,
+        recorder: &mut dyn Recorder,
+        progress: &mut dyn FnMut(u64, u64),
+        steps: u64,
+        report_every: u64,
+    ) -> Result<(), OrchestratorError> {
+        if self.tick == 0 {
+            recorder.record(&mut self.system, 0)?;
+        }
+        while self.step()? {
+            recorder.record(&mut self.system, self.tick)?;
+            if self.tick.is_multiple_of(report_every) {
+                progress(self.tick, steps);
+            }
+        }
+        Ok(())
+    }
+}

@@ -1,0 +1,660 @@
+//! The SSD reader: element tree -> [`SystemSpec`], with every reference checked.
+
+use std::collections::HashMap;
+use std::fs;
+use std::io::Read;
+use std::path::{Component as PathPart, Path, PathBuf};
+
+use super::SspError;
+use super::ssv::{self, Parameter, parse_real};
+use super::xml::{self, Element};
+use crate::spec::{ComponentSpec, ConnectionSpec, ExperimentSpec, Origin, SystemSpec};
+
+/// Largest SSD or SSV file read (they are a few kilobytes in practice).
+const MAX_DESCRIPTION_BYTES: u64 = 64 * 1024 * 1024;
+
+/// The only component type an orchestrator of FMUs can run.
+const FMU_TYPE: &str = "application/x-fmu-sharedlibrary";
+/// The only parameter binding type defined by SSP 1.0.
+const PARAMETER_SET_TYPE: &str = "application/x-ssp-parameter-set";
+/// Relative step-size hints this far from a whole multiple of the base step are rejected.
+const DECIMATION_TOLERANCE: f64 = 1e-9;
+
+/// Where the references of an SSD resolve to, and how files are named in messages.
+pub(crate) struct Place {
+    /// Absolute directory that relative references are resolved against.
+    pub(crate) dir: PathBuf,
+    /// `Some(archive)` when `dir` is an unpacked `.ssp`: references must stay inside `dir`, and
+    /// files are named `archive!/entry` in messages.
+    pub(crate) archive: Option<String>,
+}
+
+impl Place {
+    /// Resolves the URI reference `uri` (given on `line` of `file`) to an absolute path and the
+    /// name to use for it in messages.
+    fn resolve(&self, uri: &str, file: &str, line: usize) -> Result<(PathBuf, String), SspError> {
+        let err = |message: String| SspError::at(file, line, message);
+        if uri.contains(['#', '?']) {
+            return Err(err(format!(
+                "`{uri}`: URI fragments and queries are not supported"
+            )));
+        }
+        let path_part = if let Some(rest) = uri.strip_prefix("file://") {
+            // `file:///abs/path` (empty authority) is the only file URI form accepted.
+            if !rest.starts_with('/') {
+                return Err(err(format!(
+                    "`{uri}`: only file:///absolute/path URIs are supported"
+                )));
+            }
+            rest
+        } else if let Some(colon) = uri.find(':')
+            && !uri[..colon].contains('/')
+        {
+            return Err(err(format!(
+                "`{uri}`: URI scheme `{}` is not supported (use a relative path)",
+                &uri[..colon]
+            )));
+        } else {
+            uri
+        };
+        let decoded = percent_decode(path_part)
+            .ok_or_else(|| err(format!("`{uri}`: invalid percent-encoding")))?;
+        let relative = Path::new(&decoded);
+        if self.archive.is_some()
+            && (relative.is_absolute() || relative.components().any(|c| c == PathPart::ParentDir))
+        {
+            return Err(err(format!(
+                "`{uri}` points outside the archive (absolute paths and `..` are not allowed in \
+                 an .ssp)"
+            )));
+        }
+        let resolved = self.dir.join(relative);
+        let label = match &self.archive {
+            Some(archive) => format!("{archive}!/{}", decoded.trim_start_matches("./")),
+            None => resolved.display().to_string(),
+        };
+        Ok((resolved, label))
+    }
+}
+
+/// Decodes `%XX` escapes; `None` if an escape is malformed or the result is not UTF-8.
+fn percent_decode(text: &str) -> Option<String> {
+    let bytes = text.as_bytes();
+    let mut out = Vec::with_capacity(bytes.len());
+    let mut i = 0;
+    while i < bytes.len() {
+        if bytes[i] == b'%' {
+            let hex = bytes.get(i + 1..i + 3)?;
+            let hex = std::str::from_utf8(hex).ok()?;
+            out.push(u8::from_str_radix(hex, 16).ok()?);
+            i += 3;
+        } else {
+            out.push(bytes[i]);
+            i += 1;
+        }
+    }
+    String::from_utf8(out).ok()
+}
+
+/// Reads a text file of at most [`MAX_DESCRIPTION_BYTES`]; `label` names it in errors.
+pub(crate) fn read_text(path: &Path, label: &str) -> Result<String, SspError> {
+    let io_err = |e: std::io::Error| SspError::at(label, 0, format!("cannot read: {e}"));
+    let file = fs::File::open(path).map_err(io_err)?;
+    let mut bytes = Vec::new();
+    file.take(MAX_DESCRIPTION_BYTES + 1)
+        .read_to_end(&mut bytes)
+        .map_err(io_err)?;
+    if bytes.len() as u64 > MAX_DESCRIPTION_BYTES {
+        return Err(SspError::at(
+            label,
+            0,
+            format!("larger than {MAX_DESCRIPTION_BYTES} bytes"),
+        ));
+    }
+    String::from_utf8(bytes).map_err(|e| {
+        SspError::at(
+            label,
+            0,
+            format!(
+                "not UTF-8 (invalid byte at offset {})",
+                e.utf8_error().valid_up_to()
+            ),
+        )
+    })
+}
+
+/// Reads the `.ssd` at `path`. Component sources and `.ssv` files are resolved relative to its
+/// directory; the sources in the result are absolute.
+pub fn read_ssd(path: &Path) -> Result<SystemSpec, SspError> {
+    let label = path.display().to_string();
+    let absolute = std::path::absolute(path)
+        .map_err(|e| SspError::at(&label, 0, format!("cannot resolve the path: {e}")))?;
+    let dir = absolute
+        .parent()
+        .map_or_else(|| PathBuf::from("/"), Path::to_path_buf);
+    let text = read_text(path, &label)?;
+    parse_ssd(&text, &label, &Place { dir, archive: None })
+}
+
+/// A connector declared on a component.
+struct Connector {
+    kind: String,
+    /// Local name of the type element (`Real`, `Integer`, ...), if one is given.
+    ty: Option<String>,
+    line: usize,
+}
+
+/// A component while the system is being read.
+struct Draft {
+    spec: ComponentSpec,
+    connectors: HashMap<String, Connector>,
+    /// `osp:StepSizeHint` value and its line.
+    step_hint: Option<(f64, usize)>,
+}
+
+/// Turns the text of an SSD (named `file` in messages) into a system.
+pub(crate) fn parse_ssd(text: &str, file: &str, place: &Place) -> Result<SystemSpec, SspError> {
+    let root = xml::parse(text, file)?;
+    if root.name != "SystemStructureDescription" {
+        return Err(SspError::at(
+            file,
+            root.line,
+            format!(
+                "the root element is <{}>, expected <ssd:SystemStructureDescription>",
+                root.name
+            ),
+        ));
+    }
+    ssv::check_version(&root, file, "SSP")?;
+    let system = root.child("System").ok_or_else(|| {
+        SspError::at(
+            file,
+            root.line,
+            "<ssd:SystemStructureDescription> has no <ssd:System>".to_owned(),
+        )
+    })?;
+    let name = root
+        .attr("name")
+        .or_else(|| system.attr("name"))
+        .unwrap_or_default()
+        .to_owned();
+
+    let mut drafts: Vec<Draft> = Vec::new();
+    let mut index: HashMap<String, usize> = HashMap::new();
+    for element in system.child("Elements").map_or(&[][..], |e| &e.children) {
+        match element.name.as_str() {
+            "Component" => {
+                let draft = read_component(element, file, place)?;
+                if let Some(&first) = index.get(&draft.spec.name) {
+                    return Err(SspError::at(
+                        file,
+                        element.line,
+                        format!(
+                            "duplicate component name `{}` (first declared on line {})",
+                            draft.spec.name, drafts[first].spec.origin.line
+                        ),
+                    ));
+                }
+                index.insert(draft.spec.name.clone(), drafts.len());
+                drafts.push(draft);
+            }
+            "System" => {
+                return Err(SspError::at(
+                    file,
+                    element.line,
+                    "nested systems are not supported (flatten the system)".to_owned(),
+                ));
+            }
+            "SignalDictionaryReference" => {
+                return Err(SspError::at(
+                    file,
+                    element.line,
+                    "signal dictionaries are not supported".to_owned(),
+                ));
+            }
+            _ => {}
+        }
+    }
+    if drafts.is_empty() {
+        return Err(SspError::at(
+            file,
+            system.line,
+            "the system declares no components".to_owned(),
+        ));
+    }
+
+    // System-level bindings name `<component>.<variable>`; they go before the component's own
+    // bindings so that those override them.
+    let mut system_parameters = Vec::new();
+    read_bindings(system, file, place, &mut system_parameters)?;
+    let mut inherited: Vec<Vec<Parameter>> = drafts.iter().map(|_| Vec::new()).collect();
+    for (full_name, value, origin) in system_parameters {
+        let owner = drafts
+            .iter()
+            .enumerate()
+            .filter(|(_, d)| {
+                full_name
+                    .strip_prefix(d.spec.name.as_str())
+                    .is_some_and(|rest| rest.len() > 1 && rest.starts_with('.'))
+            })
+            .max_by_key(|(_, d)| d.spec.name.len())
+            .map(|(i, d)| (i, d.spec.name.len()));
+        let Some((owner, name_len)) = owner else {
+            return Err(SspError {
+                message: format!(
+                    "system parameter `{full_name}` does not start with a component name \
+                     followed by `.`"
+                ),
+                origin,
+            });
+        };
+        let variable = full_name[name_len + 1..].to_owned();
+        inherited[owner].push((variable, value, origin));
+    }
+    for (draft, mut parameters) in drafts.iter_mut().zip(inherited) {
+        parameters.append(&mut draft.spec.parameters);
+        draft.spec.parameters = parameters;
+    }
+
+    let connections = read_connections(system, file, &drafts, &index)?;
+    let experiment = read_experiment(&root, system, file)?;
+    apply_step_hints(&mut drafts, experiment.step_size, file)?;
+
+    Ok(SystemSpec {
+        name,
+        components: drafts.into_iter().map(|d| d.spec).collect(),
+        connections,
+        experiment,
+    })
+}
+
+fn read_component(element: &Element, file: &str, place: &Place) -> Result<Draft, SspError> {
+    let line = element.line;
+    let err = |message: String| SspError::at(file, line, message);
+    let name = element.required("name", file)?;
+    if name.is_empty() {
+        return Err(err("a component name must not be empty".to_owned()));
+    }
+    if let Some(ty) = element.attr("type")
+        && ty.trim() != FMU_TYPE
+    {
+        return Err(err(format!(
+            "component `{name}` has type `{ty}`; only FMUs ({FMU_TYPE}) are supported"
+        )));
+    }
+    if element
+        .attr("implementation")
+        .is_some_and(|i| i.trim() == "ModelExchange")
+    {
+        return Err(err(format!(
+            "component `{name}` asks for model exchange; only co-simulation is supported"
+        )));
+    }
+    let uri = element.required("source", file)?;
+    let (source, label) = place.resolve(uri, file, line)?;
+    if !source.is_file() {
+        return Err(err(format!(
+            "component `{name}`: source file {label} does not exist"
+        )));
+    }
+
+    let mut connectors: HashMap<String, Connector> = HashMap::new();
+    for connector in element
+        .child("Connectors")
+        .into_iter()
+        .flat_map(|c| c.children_named("Connector"))
+    {
+        let connector_name = connector.required("name", file)?;
+        let kind = connector.required("kind", file)?;
+        let ty = connector
+            .children
+            .iter()
+            .map(|c| c.name.as_str())
+            .find(|n| {
+                matches!(
+                    *n,
+                    "Real" | "Integer" | "Boolean" | "String" | "Enumeration" | "Binary"
+                )
+            })
+            .map(str::to_owned);
+        let previous = connectors.insert(
+            connector_name.to_owned(),
+            Connector {
+                kind: kind.trim().to_owned(),
+                ty,
+                line: connector.line,
+            },
+        );
+        if let Some(previous) = previous {
+            return Err(SspError::at(
+                file,
+                connector.line,
+                format!(
+                    "component `{name}` declares connector `{connector_name}` twice (first on \
+                     line {})",
+                    previous.line
+                ),
+            ));
+        }
+    }
+
+    let mut parameters = Vec::new();
+    read_bindings(element, file, place, &mut parameters)?;
+
+    let step_hint = osp_annotations(element)
+        .into_iter()
+        .flat_map(|a| a.children_named("StepSizeHint"))
+        .next()
+        .map(|hint| -> Result<(f64, usize), SspError> {
+            let value = parse_real(hint.required("value", file)?, file, hint.line)?;
+            Ok((value, hint.line))
+        })
+        .transpose()?;
+
+    Ok(Draft {
+        spec: ComponentSpec {
+            name: name.to_owned(),
+            source,
+            parameters,
+            decimation: 1,
+            origin: Origin {
+                file: file.to_owned(),
+                line,
+            },
+        },
+        connectors,
+        step_hint,
+    })
+}
+
+/// The `ssc:Annotation` elements of `owner` whose type is `annotation_type`.
+fn annotations<'a>(owner: &'a Element, annotation_type: &'a str) -> Vec<&'a Element> {
+    owner
+        .child("Annotations")
+        .into_iter()
+        .flat_map(|a| a.children_named("Annotation"))
+        .filter(|a| a.attr("type").is_some_and(|t| t.trim() == annotation_type))
+        .collect()
+}
+
+fn osp_annotations(owner: &Element) -> Vec<&Element> {
+    annotations(owner, "com.opensimulationplatform")
+}
+
+/// Appends the parameters of every `ssd:ParameterBinding` of `owner` to `out`.
+fn read_bindings(
+    owner: &Element,
+    file: &str,
+    place: &Place,
+    out: &mut Vec<Parameter>,
+) -> Result<(), SspError> {
+    for binding in owner
+        .child("ParameterBindings")
+        .into_iter()
+        .flat_map(|b| b.children_named("ParameterBinding"))
+    {
+        let line = binding.line;
+        let err = |message: String| SspError::at(file, line, message);
+        if let Some(ty) = binding.attr("type")
+            && ty.trim() != PARAMETER_SET_TYPE
+        {
+            return Err(err(format!(
+                "parameter binding type `{ty}` is not supported (only {PARAMETER_SET_TYPE})"
+            )));
+        }
+        if binding.child("ParameterMapping").is_some() {
+            return Err(err("parameter mappings are not supported".to_owned()));
+        }
+        if binding
+            .attr("sourceBase")
+            .is_some_and(|b| b.trim() == "component")
+        {
+            return Err(err(
+                "sourceBase=\"component\" is not supported (sources must be relative to the SSD)"
+                    .to_owned(),
+            ));
+        }
+        let prefix = binding.attr("prefix").unwrap_or_default();
+        let inline = binding.child("ParameterValues");
+        let source = binding.attr("source");
+        if source.is_none() && inline.is_none() {
+            return Err(err(
+                "parameter binding has neither a `source` nor <ssd:ParameterValues>".to_owned(),
+            ));
+        }
+        if let Some(uri) = source {
+            let (path, label) = place.resolve(uri, file, line)?;
+            if !path.is_file() {
+                return Err(err(format!("parameter file {label} does not exist")));
+            }
+            let text = read_text(&path, &label)?;
+            let set = xml::parse(&text, &label)?;
+            ssv::read_parameter_set(&set, &label, prefix, out)?;
+        }
+        if let Some(values) = inline {
+            let set = values.children.first().ok_or_else(|| {
+                SspError::at(
+                    file,
+                    values.line,
+                    "<ssd:ParameterValues> holds no <ssv:ParameterSet>".to_owned(),
+                )
+            })?;
+            ssv::read_parameter_set(set, file, prefix, out)?;
+        }
+    }
+    Ok(())
+}
+
+fn read_connections(
+    system: &Element,
+    file: &str,
+    drafts: &[Draft],
+    index: &HashMap<String, usize>,
+) -> Result<Vec<ConnectionSpec>, SspError> {
+    let mut connections = Vec::new();
+    // Each input may be driven by one connection: (component, connector) -> line.
+    let mut fed: HashMap<(String, String), usize> = HashMap::new();
+    for connection in system
+        .child("Connections")
+        .into_iter()
+        .flat_map(|c| c.children_named("Connection"))
+    {
+        let line = connection.line;
+        let err = |message: String| SspError::at(file, line, message);
+        let (Some(start_element), Some(end_element)) = (
+            connection.attr("startElement"),
+            connection.attr("endElement"),
+        ) else {
+            return Err(err(
+                "connections to the system's own connectors (no startElement or endElement) are \
+                 not supported"
+                    .to_owned(),
+            ));
+        };
+        let start_connector = connection.required("startConnector", file)?;
+        let end_connector = connection.required("endConnector", file)?;
+        let lookup = |element: &str, connector: &str, end: &str| {
+            let draft = index
+                .get(element)
+                .map(|&i| &drafts[i])
+                .ok_or_else(|| err(format!("connection {end} unknown component `{element}`")))?;
+            draft.connectors.get(connector).ok_or_else(|| {
+                err(format!(
+                    "component `{element}` declares no connector `{connector}` (connectors \
+                     used in connections must be declared in its <ssd:Connectors>)"
+                ))
+            })
+        };
+        let start = lookup(start_element, start_connector, "from")?;
+        let end = lookup(end_element, end_connector, "to")?;
+        if start.kind != "output" {
+            return Err(err(format!(
+                "connection starts at `{start_element}.{start_connector}`, which is declared \
+                 with kind `{}` on line {}; a connection must start at an output",
+                start.kind, start.line
+            )));
+        }
+        if end.kind != "input" {
+            return Err(err(format!(
+                "connection ends at `{end_element}.{end_connector}`, which is declared with kind \
+                 `{}` on line {}; a connection must end at an input",
+                end.kind, end.line
+            )));
+        }
+        if let (Some(a), Some(b)) = (&start.ty, &end.ty)
+            && a != b
+        {
+            return Err(err(format!(
+                "connection joins `{start_element}.{start_connector}` ({a}) to \
+                 `{end_element}.{end_connector}` ({b}): the types differ"
+            )));
+        }
+        let key = (end_element.to_owned(), end_connector.to_owned());
+        if let Some(first) = fed.insert(key, line) {
+            return Err(err(format!(
+                "input `{end_element}.{end_connector}` is already fed by the connection on line \
+                 {first}"
+            )));
+        }
+        connections.push(ConnectionSpec {
+            from: (start_element.to_owned(), start_connector.to_owned()),
+            to: (end_element.to_owned(), end_connector.to_owned()),
+            origin: Origin {
+                file: file.to_owned(),
+                line,
+            },
+        });
+    }
+    Ok(connections)
+}
+
+fn read_experiment(
+    root: &Element,
+    system: &Element,
+    file: &str,
+) -> Result<ExperimentSpec, SspError> {
+    let mut experiment = ExperimentSpec::default();
+    let time = |element: &Element, key: &str| -> Result<Option<f64>, SspError> {
+        element
+            .attr(key)
+            .map(|t| {
+                let value = parse_real(t, file, element.line)?;
+                if value.is_finite() {
+                    Ok(value)
+                } else {
+                    Err(SspError::at(
+                        file,
+                        element.line,
+                        format!("{key} must be finite, not {t}"),
+                    ))
+                }
+            })
+            .transpose()
+    };
+    // (step, line) from each annotation style, to check that they agree.
+    let mut osp_step = None;
+    if let Some(default) = root.child("DefaultExperiment") {
+        experiment.start_time = time(default, "startTime")?;
+        experiment.stop_time = time(default, "stopTime")?;
+        if let (Some(start), Some(stop)) = (experiment.start_time, experiment.stop_time)
+            && stop < start
+        {
+            return Err(SspError::at(
+                file,
+                default.line,
+                format!("stopTime {stop} lies before startTime {start}"),
+            ));
+        }
+        let mut found = Vec::new();
+        for annotation in osp_annotations(default) {
+            annotation.descendants_named("FixedStepAlgorithm", &mut found);
+        }
+        if let Some(algorithm) = found.first() {
+            let step = parse_real(
+                algorithm.required("baseStepSize", file)?,
+                file,
+                algorithm.line,
+            )?;
+            osp_step = Some((step, algorithm.line));
+        }
+    }
+    let mut found = Vec::new();
+    for annotation in annotations(system, "org.openmodelica") {
+        annotation.descendants_named("FixedStepMaster", &mut found);
+    }
+    let oms_step = match found.first() {
+        Some(master) => match master.attr("stepSize") {
+            Some(step) => Some((parse_real(step, file, master.line)?, master.line)),
+            None => None,
+        },
+        None => None,
+    };
+    let step = match (osp_step, oms_step) {
+        (Some((a, line_a)), Some((b, line_b))) if (a - b).abs() > 1e-12 * a.abs().max(b.abs()) => {
+            return Err(SspError::at(
+                file,
+                line_b,
+                format!(
+                    "the OpenModelica step size {b} disagrees with the OSP baseStepSize {a} on \
+                     line {line_a}"
+                ),
+            ));
+        }
+        (Some(step), _) | (None, Some(step)) => Some(step),
+        (None, None) => None,
+    };
+    if let Some((step, line)) = step {
+        if !(step.is_finite() && step > 0.0) {
+            return Err(SspError::at(
+                file,
+                line,
+                format!("the step size must be positive and finite, not {step}"),
+            ));
+        }
+        experiment.step_size = Some(step);
+    }
+    Ok(experiment)
+}
+
+/// Turns each component's `osp:StepSizeHint` into a decimation factor of the base step.
+fn apply_step_hints(drafts: &mut [Draft], base: Option<f64>, file: &str) -> Result<(), SspError> {
+    for draft in drafts {
+        let Some((hint, line)) = draft.step_hint else {
+            continue;
+        };
+        let err = |message: String| SspError::at(file, line, message);
+        let Some(base) = base else {
+            return Err(err(format!(
+                "component `{}` has a step size hint but the system gives no base step size",
+                draft.spec.name
+            )));
+        };
+        let ratio = hint / base;
+        let whole = ratio.round();
+        if !(ratio.is_finite() && whole >= 1.0 && whole <= f64::from(u32::MAX))
+            || (ratio - whole).abs() > DECIMATION_TOLERANCE * whole
+        {
+            return Err(err(format!(
+                "component `{}`: step size hint {hint} is not a whole multiple of the base step \
+                 {base}",
+                draft.spec.name
+            )));
+        }
+        // In range: checked just above.
+        draft.spec.decimation = whole as u32;
+    }
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::percent_decode;
+
+    #[test]
+    fn percent_decoding() {
+        assert_eq!(percent_decode("a%20b/c.fmu").as_deref(), Some("a b/c.fmu"));
+        assert_eq!(percent_decode("plain").as_deref(), Some("plain"));
+        assert_eq!(percent_decode("bad%2"), None);
+        assert_eq!(percent_decode("bad%zz"), None);
+    }
+}

@@ -1,0 +1,178 @@
+//! `ssv:ParameterSet` (inline in an SSD or as a separate `.ssv` file) and value parsing shared
+//! with the SSD reader.
+
+use super::SspError;
+use super::xml::Element;
+use crate::spec::{Origin, Value};
+
+/// One parameter as read: full variable name (prefix applied), value, where it was given.
+pub(crate) type Parameter = (String, Value, Origin);
+
+/// Accepts the SSP versions this reader understands.
+pub(crate) fn check_version(element: &Element, file: &str, what: &str) -> Result<(), SspError> {
+    let version = element.required("version", file)?;
+    match version.trim() {
+        "1.0" | "2.0" => Ok(()),
+        other => Err(SspError::at(
+            file,
+            element.line,
+            format!("{what} version `{other}` is not supported (expected 1.0 or 2.0)"),
+        )),
+    }
+}
+
+/// Appends the parameters of the `ssv:ParameterSet` `set` (found in `file`) to `out`, each name
+/// prefixed with `prefix`.
+pub(crate) fn read_parameter_set(
+    set: &Element,
+    file: &str,
+    prefix: &str,
+    out: &mut Vec<Parameter>,
+) -> Result<(), SspError> {
+    if set.name != "ParameterSet" {
+        return Err(SspError::at(
+            file,
+            set.line,
+            format!("expected <ssv:ParameterSet>, found <{}>", set.name),
+        ));
+    }
+    check_version(set, file, "parameter set")?;
+    set.required("name", file)?;
+    let parameters = set.child("Parameters").ok_or_else(|| {
+        SspError::at(
+            file,
+            set.line,
+            "<ssv:ParameterSet> lacks its <ssv:Parameters> element".to_owned(),
+        )
+    })?;
+    for parameter in parameters.children_named("Parameter") {
+        let name = parameter.required("name", file)?;
+        let value = parameter_value(parameter, name, file)?;
+        out.push((
+            format!("{prefix}{name}"),
+            value,
+            Origin {
+                file: file.to_owned(),
+                line: parameter.line,
+            },
+        ));
+    }
+    Ok(())
+}
+
+/// The value of one `ssv:Parameter`: its first child of a known type.
+fn parameter_value(parameter: &Element, name: &str, file: &str) -> Result<Value, SspError> {
+    for typed in &parameter.children {
+        let line = typed.line;
+        let text = || typed.required("value", file);
+        let value = match typed.name.as_str() {
+            "Real" | "Float64" | "Float32" => Value::Real(parse_real(text()?, file, line)?),
+            "Integer" | "Int8" | "UInt8" | "Int16" | "UInt16" | "Int32" | "UInt32" | "Int64"
+            | "UInt64" => Value::Integer(parse_integer(text()?, file, line)?),
+            "Boolean" => Value::Boolean(parse_boolean(text()?, file, line)?),
+            "String" => Value::String(text()?.to_owned()),
+            "Enumeration" => {
+                let item = text()?;
+                match item.trim().parse::<i32>() {
+                    Ok(number) => Value::Integer(number),
+                    Err(_) => {
+                        return Err(SspError::at(
+                            file,
+                            line,
+                            format!(
+                                "parameter `{name}`: enumeration value `{item}` is an item name; \
+                                 only numeric enumeration values are supported (give the item's \
+                                 integer value, e.g. <ssv:Integer value=\"2\"/>)"
+                            ),
+                        ));
+                    }
+                }
+            }
+            "Binary" => {
+                return Err(SspError::at(
+                    file,
+                    line,
+                    format!("parameter `{name}`: binary values are not supported"),
+                ));
+            }
+            // Annotations and anything a later SSP version adds around the value.
+            _ => continue,
+        };
+        return Ok(value);
+    }
+    Err(SspError::at(
+        file,
+        parameter.line,
+        format!(
+            "parameter `{name}` has no value of a supported type \
+             (ssv:Real, ssv:Integer, ssv:Boolean, ssv:String, ssv:Enumeration)"
+        ),
+    ))
+}
+
+/// Parses an `xs:double`, which spells the special values `INF`, `-INF` and `NaN`.
+pub(crate) fn parse_real(text: &str, file: &str, line: usize) -> Result<f64, SspError> {
+    let trimmed = text.trim();
+    let special = match trimmed {
+        "INF" | "+INF" => Some(f64::INFINITY),
+        "-INF" => Some(f64::NEG_INFINITY),
+        "NaN" => Some(f64::NAN),
+        _ => None,
+    };
+    if let Some(value) = special {
+        return Ok(value);
+    }
+    // Rust also accepts `inf`, `infinity` and `nan` in any case, which xs:double does not.
+    let is_decimal = trimmed
+        .bytes()
+        .all(|b| b.is_ascii_digit() || matches!(b, b'+' | b'-' | b'.' | b'e' | b'E'));
+    match trimmed.parse::<f64>() {
+        Ok(value) if is_decimal => Ok(value),
+        _ => Err(SspError::at(
+            file,
+            line,
+            format!("`{text}` is not a real number"),
+        )),
+    }
+}
+
+/// Parses an integer that must fit FMI 2.0's 32-bit `fmi2Integer`.
+fn parse_integer(text: &str, file: &str, line: usize) -> Result<i32, SspError> {
+    let trimmed = text.trim();
+    trimmed.parse::<i32>().map_err(|_| {
+        let reason = if trimmed.parse::<i128>().is_ok() {
+            "is out of the 32-bit range of FMI 2.0 integers"
+        } else {
+            "is not an integer"
+        };
+        SspError::at(file, line, format!("`{text}` {reason}"))
+    })
+}
+
+/// Parses an `xs:boolean`.
+fn parse_boolean(text: &str, file: &str, line: usize) -> Result<bool, SspError> {
+    match text.trim() {
+        "true" | "1" => Ok(true),
+        "false" | "0" => Ok(false),
+        _ => Err(SspError::at(
+            file,
+            line,
+            format!("`{text}` is not a boolean (expected true, false, 1 or 0)"),
+        )),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::parse_real;
+
+    #[test]
+    fn reals_follow_xs_double() {
+        assert_eq!(parse_real(" 1.5e-3 ", "f", 1), Ok(1.5e-3));
+        assert_eq!(parse_real("-INF", "f", 1), Ok(f64::NEG_INFINITY));
+        assert!(parse_real("NaN", "f", 1).is_ok_and(f64::is_nan));
+        for bad in ["inf", "nan", "1,5", "", "0x10", "infinity"] {
+            assert!(parse_real(bad, "f", 1).is_err(), "{bad:?} accepted");
+        }
+    }
+}

@@ -1,0 +1,1033 @@
+//! Systems of connected components: a builder (by name, from code or from a [`SystemSpec`]) and
+//! the resolved, runnable [`System`] in which every name has become an index or a value
+//! reference and every buffer of the stepping path has its final size.
+
+use std::collections::HashMap;
+use std::ops::Range;
+use std::path::{Path, PathBuf};
+use std::sync::Arc;
+
+use fmi2_import::{FmiError, LogSink, StepOutcome};
+use model_description::{BaseType, Causality};
+
+use crate::error::{BuildError, StepError};
+use crate::fmu::{Fmu, LogLevel, StderrLog, VariableInfo};
+use crate::slave::{Slave, value_type_name};
+use crate::spec::{ExperimentSpec, Origin, SystemSpec, Value};
+
+/// Where a component's FMU comes from: a file (opened once per distinct path) or an FMU already
+/// opened (shared, e.g. across the systems of a parameter sweep).
+#[derive(Debug, Clone)]
+pub enum FmuSource {
+    /// An `.fmu` file.
+    Path(PathBuf),
+    /// An opened FMU.
+    Loaded(Arc<Fmu>),
+}
+
+impl From<&str> for FmuSource {
+    fn from(path: &str) -> Self {
+        Self::Path(PathBuf::from(path))
+    }
+}
+
+impl From<&Path> for FmuSource {
+    fn from(path: &Path) -> Self {
+        Self::Path(path.to_path_buf())
+    }
+}
+
+impl From<PathBuf> for FmuSource {
+    fn from(path: PathBuf) -> Self {
+        Self::Path(path)
+    }
+}
+
+impl From<&PathBuf> for FmuSource {
+    fn from(path: &PathBuf) -> Self {
+        Self::Path(path.clone())
+    }
+}
+
+impl From<Arc<Fmu>> for FmuSource {
+    fn from(fmu: Arc<Fmu>) -> Self {
+        Self::Loaded(fmu)
+    }
+}
+
+impl From<&Arc<Fmu>> for FmuSource {
+    fn from(fmu: &Arc<Fmu>) -> Self {
+        Self::Loaded(Arc::clone(fmu))
+    }
+}
+
+#[derive(Debug)]
+struct ComponentDecl {
+    name: String,
+    source: FmuSource,
+    decimation: u32,
+    origin: Option<Origin>,
+}
+
+#[derive(Debug)]
+enum ParameterValue {
+    Typed(Value),
+    /// Text to be parsed according to the variable's type (command-line `--param`).
+    Text(String),
+}
+
+#[derive(Debug)]
+struct ParameterDecl {
+    reference: Reference,
+    value: ParameterValue,
+    origin: Option<Origin>,
+}
+
+/// `instance.variable` as one string, or already split (from a [`SystemSpec`]).
+#[derive(Debug, Clone)]
+enum Reference {
+    Dotted(String),
+    Split(String, String),
+}
+
+impl Reference {
+    fn text(&self) -> String {
+        match self {
+            Self::Dotted(text) => text.clone(),
+            Self::Split(component, variable) => format!("{component}.{variable}"),
+        }
+    }
+}
+
+#[derive(Debug)]
+struct ConnectionDecl {
+    from: Reference,
+    to: Reference,
+    origin: Option<Origin>,
+}
+
+/// Builds a [`System`]; nothing is opened or checked before [`SystemBuilder::build`].
+///
+/// ```no_run
+/// use orchestrator::{SystemBuilder, Value};
+/// # fn main() -> Result<(), orchestrator::BuildError> {
+/// let system = SystemBuilder::new()
+///     .component("source", "source.fmu")
+///     .component("gain", "gain.fmu")
+///     .decimation(2)
+///     .parameter("gain.k", Value::Real(2.0))
+///     .connect("source.y", "gain.u")
+///     .build()?;
+/// # Ok(()) }
+/// ```
+pub struct SystemBuilder {
+    name: String,
+    components: Vec<ComponentDecl>,
+    parameters: Vec<ParameterDecl>,
+    connections: Vec<ConnectionDecl>,
+    experiment: ExperimentSpec,
+    log: Arc<dyn LogSink>,
+    logging_on: bool,
+}
+
+impl std::fmt::Debug for SystemBuilder {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("SystemBuilder")
+            .field("name", &self.name)
+            .field("components", &self.components)
+            .field("connections", &self.connections)
+            .finish_non_exhaustive()
+    }
+}
+
+impl Default for SystemBuilder {
+    fn default() -> Self {
+        Self::new()
+    }
+}
+
+impl SystemBuilder {
+    /// An empty system called `system`; FMU messages of level warning and above go to stderr.
+    pub fn new() -> Self {
+        Self {
+            name: "system".to_owned(),
+            components: Vec::new(),
+            parameters: Vec::new(),
+            connections: Vec::new(),
+            experiment: ExperimentSpec::default(),
+            log: Arc::new(StderrLog {
+                level: LogLevel::Warning,
+            }),
+            logging_on: false,
+        }
+    }
+
+    /// The builder of a system read from a file; errors will name the spec's origins.
+    pub fn from_spec(spec: &SystemSpec) -> Self {
+        let mut builder = Self::new().name(&spec.name);
+        builder.experiment = spec.experiment;
+        for component in &spec.components {
+            builder.components.push(ComponentDecl {
+                name: component.name.clone(),
+                source: FmuSource::Path(component.source.clone()),
+                decimation: component.decimation,
+                origin: Some(component.origin.clone()),
+            });
+            for (variable, value, origin) in &component.parameters {
+                builder.parameters.push(ParameterDecl {
+                    reference: Reference::Split(component.name.clone(), variable.clone()),
+                    value: ParameterValue::Typed(value.clone()),
+                    origin: Some(origin.clone()),
+                });
+            }
+        }
+        for connection in &spec.connections {
+            builder.connections.push(ConnectionDecl {
+                from: Reference::Split(connection.from.0.clone(), connection.from.1.clone()),
+                to: Reference::Split(connection.to.0.clone(), connection.to.1.clone()),
+                origin: Some(connection.origin.clone()),
+            });
+        }
+        builder
+    }
+
+    /// Sets the system name.
+    pub fn name(mut self, name: &str) -> Self {
+        name.clone_into(&mut self.name);
+        self
+    }
+
+    /// Adds a component (an instance of an FMU) called `name`.
+    pub fn component(mut self, name: &str, fmu: impl Into<FmuSource>) -> Self {
+        self.components.push(ComponentDecl {
+            name: name.to_owned(),
+            source: fmu.into(),
+            decimation: 1,
+            origin: None,
+        });
+        self
+    }
+
+    /// Sets the decimation of the component added last: it steps every `factor` base steps with
+    /// a step of `factor * h`. Ignored if no component was added yet.
+    pub fn decimation(mut self, factor: u32) -> Self {
+        if let Some(last) = self.components.last_mut() {
+            last.decimation = factor;
+        }
+        self
+    }
+
+    /// A start value, applied before initialization: `reference` is `instance.variable`.
+    pub fn parameter(mut self, reference: &str, value: Value) -> Self {
+        self.parameters.push(ParameterDecl {
+            reference: Reference::Dotted(reference.to_owned()),
+            value: ParameterValue::Typed(value),
+            origin: None,
+        });
+        self
+    }
+
+    /// A start value given as text, parsed by the variable's type (`1.5`, `3`, `true`/`false`/
+    /// `1`/`0`, any text for strings).
+    pub fn parameter_text(mut self, reference: &str, text: &str) -> Self {
+        self.parameters.push(ParameterDecl {
+            reference: Reference::Dotted(reference.to_owned()),
+            value: ParameterValue::Text(text.to_owned()),
+            origin: None,
+        });
+        self
+    }
+
+    /// Connects output `from` to input `to` (both `instance.variable`).
+    pub fn connect(mut self, from: &str, to: &str) -> Self {
+        self.connections.push(ConnectionDecl {
+            from: Reference::Dotted(from.to_owned()),
+            to: Reference::Dotted(to.to_owned()),
+            origin: None,
+        });
+        self
+    }
+
+    /// Sets the default experiment (start, stop, step) of the system.
+    pub fn experiment(mut self, experiment: ExperimentSpec) -> Self {
+        self.experiment = experiment;
+        self
+    }
+
+    /// Where FMU log messages go (default: [`StderrLog`] at [`LogLevel::Warning`]).
+    pub fn log(mut self, sink: Arc<dyn LogSink>) -> Self {
+        self.log = sink;
+        self
+    }
+
+    /// The `loggingOn` argument of `fmi2Instantiate` (default `false`).
+    pub fn fmu_logging(mut self, on: bool) -> Self {
+        self.logging_on = on;
+        self
+    }
+
+    /// Opens the FMUs (each distinct file once), instantiates the components and resolves every
+    /// name to an index or value reference.
+    pub fn build(self) -> Result<System, BuildError> {
+        if self.components.is_empty() {
+            return Err(BuildError::Empty);
+        }
+        let mut index: HashMap<&str, usize> = HashMap::new();
+        let mut opened: HashMap<PathBuf, Arc<Fmu>> = HashMap::new();
+        let mut components = Vec::with_capacity(self.components.len());
+        for (position, decl) in self.components.iter().enumerate() {
+            if index.insert(decl.name.as_str(), position).is_some() {
+                return Err(BuildError::DuplicateComponent {
+                    component: decl.name.clone(),
+                    origin: decl.origin.clone(),
+                });
+            }
+            if decl.decimation == 0 {
+                return Err(BuildError::InvalidDecimation {
+                    component: decl.name.clone(),
+                    origin: decl.origin.clone(),
+                });
+            }
+            let fmu = match &decl.source {
+                FmuSource::Loaded(fmu) => Arc::clone(fmu),
+                FmuSource::Path(path) => {
+                    let key = path.canonicalize().unwrap_or_else(|_| path.clone());
+                    match opened.get(&key) {
+                        Some(fmu) => Arc::clone(fmu),
+                        None => {
+                            let fmu = Fmu::open(path).map_err(|source| BuildError::Fmu {
+                                component: decl.name.clone(),
+                                origin: decl.origin.clone(),
+                                source,
+                            })?;
+                            opened.insert(key, Arc::clone(&fmu));
+                            fmu
+                        }
+                    }
+                }
+            };
+            let slave =
+                Slave::instantiate(&fmu, &decl.name, Arc::clone(&self.log), self.logging_on)
+                    .map_err(|source| BuildError::Instantiate {
+                        component: decl.name.clone(),
+                        source,
+                    })?;
+            components.push(Component {
+                slave,
+                decimation: decl.decimation,
+                ports: Ports::default(),
+                local_tick: 0,
+            });
+        }
+
+        let resolver = Resolver {
+            index: &index,
+            components: &components,
+        };
+        let mut parameters = Vec::with_capacity(self.parameters.len());
+        for decl in &self.parameters {
+            let (component, info) = resolver.resolve(&decl.reference, &decl.origin)?;
+            let value = typed_value(&decl.value, info.base_type).map_err(|detail| {
+                BuildError::InvalidParameter {
+                    reference: decl.reference.text(),
+                    detail,
+                    origin: decl.origin.clone(),
+                }
+            })?;
+            parameters.push(Parameter {
+                component,
+                vr: info.vr,
+                value,
+            });
+        }
+
+        let mut connections: Vec<Connection> = Vec::with_capacity(self.connections.len());
+        for decl in &self.connections {
+            let connection = resolver.connection(decl)?;
+            if connections
+                .iter()
+                .any(|c| c.dst == connection.dst && c.dst_var == connection.dst_var)
+            {
+                return Err(BuildError::DuplicateInput {
+                    input: decl.to.text(),
+                    origin: decl.origin.clone(),
+                });
+            }
+            connections.push(connection);
+        }
+
+        let mut system = System {
+            name: self.name,
+            components,
+            real: Exchange::default(),
+            integer: Exchange::default(),
+            boolean: Exchange::default(),
+            connections,
+            parameters,
+            experiment: self.experiment,
+            clock: Clock {
+                start: 0.0,
+                step: 1.0,
+                steps: 0,
+                stop: 0.0,
+            },
+        };
+        system.prepare_exchanges();
+        Ok(system)
+    }
+}
+
+fn typed_value(value: &ParameterValue, base_type: BaseType) -> Result<Value, String> {
+    match value {
+        ParameterValue::Typed(value) => match (base_type, value) {
+            (BaseType::Real, Value::Real(_))
+            | (BaseType::Integer, Value::Integer(_))
+            | (BaseType::Boolean, Value::Boolean(_))
+            | (BaseType::String, Value::String(_)) => Ok(value.clone()),
+            (BaseType::Real, Value::Integer(i)) => Ok(Value::Real(f64::from(*i))),
+            (expected, given) => Err(format!(
+                "the variable is {expected:?} but the value is {}",
+                value_type_name(given)
+            )),
+        },
+        ParameterValue::Text(text) => {
+            let text = text.trim();
+            match base_type {
+                BaseType::Real => text
+                    .parse::<f64>()
+                    .map(Value::Real)
+                    .map_err(|_| format!("`{text}` is not a Real number")),
+                BaseType::Integer => text
+                    .parse::<i32>()
+                    .map(Value::Integer)
+                    .map_err(|_| format!("`{text}` is not an Integer")),
+                BaseType::Boolean => match text {
+                    "true" | "1" => Ok(Value::Boolean(true)),
+                    "false" | "0" => Ok(Value::Boolean(false)),
+                    _ => Err(format!("`{text}` is not a Boolean (true/false/1/0)")),
+                },
+                BaseType::String => Ok(Value::String(text.to_owned())),
+            }
+        }
+    }
+}
+
+struct Resolver<'a> {
+    index: &'a HashMap<&'a str, usize>,
+    components: &'a [Component],
+}
+
+impl Resolver<'_> {
+    /// `instance.variable` → (component index, variable). Variable names may contain dots, so
+    /// every dot is tried as the separator, left to right.
+    fn resolve(
+        &self,
+        reference: &Reference,
+        origin: &Option<Origin>,
+    ) -> Result<(usize, VariableInfo), BuildError> {
+        let lookup = |component: &str, variable: &str| {
+            let position = *self.index.get(component)?;
+            let info = self.components[position].slave.fmu().variable(variable);
+            Some((position, info))
+        };
+        let unknown_variable = |component: &str, variable: &str| BuildError::UnknownVariable {
+            component: component.to_owned(),
+            variable: variable.to_owned(),
+            origin: origin.clone(),
+        };
+        match reference {
+            Reference::Split(component, variable) => match lookup(component, variable) {
+                Some((position, Some(info))) => Ok((position, info)),
+                Some((_, None)) => Err(unknown_variable(component, variable)),
+                None => Err(BuildError::UnknownComponent {
+                    reference: reference.text(),
+                    origin: origin.clone(),
+                }),
+            },
+            Reference::Dotted(text) => {
+                let mut first_known: Option<(&str, &str)> = None;
+                for (dot, _) in text.match_indices('.') {
+                    let (component, variable) = (&text[..dot], &text[dot + 1..]);
+                    match lookup(component, variable) {
+                        Some((position, Some(info))) => return Ok((position, info)),
+                        Some((_, None)) if first_known.is_none() => {
+                            first_known = Some((component, variable));
+                        }
+                        _ => {}
+                    }
+                }
+                match first_known {
+                    Some((component, variable)) => Err(unknown_variable(component, variable)),
+                    None => Err(BuildError::UnknownComponent {
+                        reference: text.clone(),
+                        origin: origin.clone(),
+                    }),
+                }
+            }
+        }
+    }
+
+    fn connection(&self, decl: &ConnectionDecl) -> Result<Connection, BuildError> {
+        let (src, from) = self.resolve(&decl.from, &decl.origin)?;
+        let (dst, to) = self.resolve(&decl.to, &decl.origin)?;
+        let name = |component: usize, info: &VariableInfo| {
+            self.components[component]
+                .slave
+                .fmu()
+                .description()
+                .model_variables[info.index]
+                .name
+                .clone()
+        };
+        let causality_error =
+            |role, component: usize, info: &VariableInfo, expected| BuildError::WrongCausality {
+                role,
+                component: self.components[component].slave.name().to_owned(),
+                variable: name(component, info),
+                causality: info.causality,
+                expected,
+                origin: decl.origin.clone(),
+            };
+        if from.causality != Causality::Output {
+            return Err(causality_error("source", src, &from, "output"));
+        }
+        if to.causality != Causality::Input {
+            return Err(causality_error("destination", dst, &to, "input"));
+        }
+        if from.base_type != to.base_type {
+            return Err(BuildError::TypeMismatch {
+                from: decl.from.text(),
+                from_type: from.base_type,
+                to: decl.to.text(),
+                to_type: to.base_type,
+                origin: decl.origin.clone(),
+            });
+        }
+        if from.base_type == BaseType::String {
+            return Err(BuildError::StringConnection {
+                from: decl.from.text(),
+                to: decl.to.text(),
+                origin: decl.origin.clone(),
+            });
+        }
+        Ok(Connection {
+            src,
+            src_var: from.index,
+            src_vr: from.vr,
+            dst,
+            dst_var: to.index,
+            dst_vr: to.vr,
+            ty: from.base_type,
+        })
+    }
+}
+
+/// A resolved connection from an output to an input.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Connection {
+    /// Source component index.
+    pub src: usize,
+    /// Source variable, 0-based index in its model description.
+    pub src_var: usize,
+    /// Source value reference.
+    pub src_vr: u32,
+    /// Destination component index.
+    pub dst: usize,
+    /// Destination variable, 0-based index in its model description.
+    pub dst_var: usize,
+    /// Destination value reference.
+    pub dst_vr: u32,
+    /// Base type (Real, Integer or Boolean).
+    pub ty: BaseType,
+}
+
+/// A start value resolved to (component, value reference).
+#[derive(Debug, Clone, PartialEq)]
+pub(crate) struct Parameter {
+    pub(crate) component: usize,
+    pub(crate) vr: u32,
+    pub(crate) value: Value,
+}
+
+/// A `u32` range into the exchange buffers (`Copy`, unlike `Range`).
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub(crate) struct Span {
+    start: u32,
+    end: u32,
+}
+
+impl Span {
+    #[inline]
+    fn range(self) -> Range<usize> {
+        self.start as usize..self.end as usize
+    }
+
+    #[inline]
+    fn is_empty(self) -> bool {
+        self.start == self.end
+    }
+}
+
+/// A component's slices of the exchange buffers, per base type.
+#[derive(Debug, Clone, Copy, Default)]
+pub(crate) struct Ports {
+    real_out: Span,
+    real_in: Span,
+    integer_out: Span,
+    integer_in: Span,
+    boolean_out: Span,
+    boolean_in: Span,
+}
+
+/// One operation of a tick plan (see [`System::execute`]); the component index and its span
+/// of the exchange buffers are resolved when the algorithm is created.
+#[derive(Debug, Clone, Copy)]
+pub(crate) enum Op {
+    SetReal(u32, Span),
+    SetInteger(u32, Span),
+    SetBoolean(u32, Span),
+    Step(u32),
+    GetReal(u32, Span),
+    GetInteger(u32, Span),
+    GetBoolean(u32, Span),
+}
+
+/// Disjoint borrows of the three exchanges next to a borrowed component.
+pub(crate) struct Exchanges<'a> {
+    real: &'a mut Exchange<f64>,
+    integer: &'a mut Exchange<i32>,
+    boolean: &'a mut Exchange<bool>,
+}
+
+/// One component of a running system.
+#[derive(Debug)]
+pub(crate) struct Component {
+    pub(crate) slave: Slave,
+    pub(crate) decimation: u32,
+    ports: Ports,
+    /// The tick the FMU's own time corresponds to (the end of its last step).
+    pub(crate) local_tick: u64,
+}
+
+/// The scalar types exchanged over connections, with their get/set calls.
+pub(crate) trait Scalar: Copy + Default {
+    fn get(slave: &mut Slave, vrs: &[u32], out: &mut [Self]) -> Result<(), FmiError>;
+    fn set(slave: &mut Slave, vrs: &[u32], values: &[Self]) -> Result<(), FmiError>;
+}
+
+impl Scalar for f64 {
+    #[inline]
+    fn get(slave: &mut Slave, vrs: &[u32], out: &mut [Self]) -> Result<(), FmiError> {
+        slave.get_real(vrs, out)
+    }
+    #[inline]
+    fn set(slave: &mut Slave, vrs: &[u32], values: &[Self]) -> Result<(), FmiError> {
+        slave.set_real(vrs, values)
+    }
+}
+
+impl Scalar for i32 {
+    #[inline]
+    fn get(slave: &mut Slave, vrs: &[u32], out: &mut [Self]) -> Result<(), FmiError> {
+        slave.get_integer(vrs, out)
+    }
+    #[inline]
+    fn set(slave: &mut Slave, vrs: &[u32], values: &[Self]) -> Result<(), FmiError> {
+        slave.set_integer(vrs, values)
+    }
+}
+
+impl Scalar for bool {
+    #[inline]
+    fn get(slave: &mut Slave, vrs: &[u32], out: &mut [Self]) -> Result<(), FmiError> {
+        slave.get_boolean(vrs, out)
+    }
+    #[inline]
+    fn set(slave: &mut Slave, vrs: &[u32], values: &[Self]) -> Result<(), FmiError> {
+        slave.set_boolean(vrs, values)
+    }
+}
+
+/// The connections of one base type as flat buffers: the distinct source outputs grouped by
+/// component (one `get` per component), the inputs grouped by component (one `set` per
+/// component), and for every input the position of its source value.
+#[derive(Debug)]
+pub(crate) struct Exchange<T> {
+    out_vrs: Vec<u32>,
+    /// The latest published output values (the last communication point, or newer under
+    /// Gauss-Seidel for components already stepped).
+    out_values: Vec<T>,
+    in_vrs: Vec<u32>,
+    in_values: Vec<T>,
+    gather: Vec<u32>,
+}
+
+impl<T> Default for Exchange<T> {
+    fn default() -> Self {
+        Self {
+            out_vrs: Vec::new(),
+            out_values: Vec::new(),
+            in_vrs: Vec::new(),
+            in_values: Vec::new(),
+            gather: Vec::new(),
+        }
+    }
+}
+
+impl<T: Scalar> Exchange<T> {
+    /// Lays out the buffers for `connections` (all of this type); returns the per-component
+    /// (out, in) spans.
+    fn prepare(&mut self, connections: &[&Connection], components: usize) -> Vec<(Span, Span)> {
+        let mut spans = vec![(Span::default(), Span::default()); components];
+        // Distinct (component, vr) sources, grouped by component in component order.
+        let mut sources: Vec<(usize, u32)> = Vec::new();
+        for (component, span) in spans.iter_mut().enumerate() {
+            span.0.start = sources.len() as u32;
+            for connection in connections.iter().filter(|c| c.src == component) {
+                if !sources.contains(&(component, connection.src_vr)) {
+                    sources.push((component, connection.src_vr));
+                }
+            }
+            span.0.end = sources.len() as u32;
+        }
+        self.out_vrs = sources.iter().map(|(_, vr)| *vr).collect();
+        self.out_values = vec![T::default(); sources.len()];
+        for (component, span) in spans.iter_mut().enumerate() {
+            span.1.start = self.in_vrs.len() as u32;
+            for connection in connections.iter().filter(|c| c.dst == component) {
+                let source = sources
+                    .iter()
+                    .position(|s| *s == (connection.src, connection.src_vr))
+                    .unwrap_or_default();
+                self.in_vrs.push(connection.dst_vr);
+                self.gather.push(source as u32);
+            }
+            span.1.end = self.in_vrs.len() as u32;
+        }
+        self.in_values = vec![T::default(); self.in_vrs.len()];
+        spans
+    }
+
+    /// Sets the inputs in `span` from the published outputs.
+    #[inline]
+    fn apply(&mut self, slave: &mut Slave, span: Span) -> Result<(), FmiError> {
+        if span.is_empty() {
+            return Ok(());
+        }
+        let range = span.range();
+        for (value, source) in self.in_values[range.clone()]
+            .iter_mut()
+            .zip(&self.gather[range.clone()])
+        {
+            *value = self.out_values[*source as usize];
+        }
+        T::set(slave, &self.in_vrs[range.clone()], &self.in_values[range])
+    }
+
+    /// Reads the outputs in `span` into the published values.
+    #[inline]
+    fn publish(&mut self, slave: &mut Slave, span: Span) -> Result<(), FmiError> {
+        if span.is_empty() {
+            return Ok(());
+        }
+        let range = span.range();
+        T::get(
+            slave,
+            &self.out_vrs[range.clone()],
+            &mut self.out_values[range],
+        )
+    }
+}
+
+/// Integer-tick time base: tick `n` is `start + n * step`; the run has `steps` ticks and its
+/// last tick is exactly `stop` (not `start + N * step`, which may differ in the last bit).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Clock {
+    /// Start time `t0`.
+    pub start: f64,
+    /// Base step `h`.
+    pub step: f64,
+    /// Number of base steps `N`.
+    pub steps: u64,
+    /// Stop time.
+    pub stop: f64,
+}
+
+impl Clock {
+    /// `t0 + n * h`, and exactly `stop` at `n = N`.
+    #[inline]
+    pub fn time(&self, tick: u64) -> f64 {
+        if tick >= self.steps {
+            self.stop
+        } else {
+            self.start + tick as f64 * self.step
+        }
+    }
+}
+
+/// A runnable system: instantiated components, resolved connections, sized buffers.
+#[derive(Debug)]
+pub struct System {
+    name: String,
+    pub(crate) components: Vec<Component>,
+    real: Exchange<f64>,
+    integer: Exchange<i32>,
+    boolean: Exchange<bool>,
+    connections: Vec<Connection>,
+    pub(crate) parameters: Vec<Parameter>,
+    experiment: ExperimentSpec,
+    pub(crate) clock: Clock,
+}
+
+impl System {
+    fn prepare_exchanges(&mut self) {
+        let n = self.components.len();
+        let of_type =
+            |ty| -> Vec<&Connection> { self.connections.iter().filter(|c| c.ty == ty).collect() };
+        let real = self.real.prepare(&of_type(BaseType::Real), n);
+        let integer = self.integer.prepare(&of_type(BaseType::Integer), n);
+        let boolean = self.boolean.prepare(&of_type(BaseType::Boolean), n);
+        for (c, component) in self.components.iter_mut().enumerate() {
+            component.ports = Ports {
+                real_out: real[c].0,
+                real_in: real[c].1,
+                integer_out: integer[c].0,
+                integer_in: integer[c].1,
+                boolean_out: boolean[c].0,
+                boolean_in: boolean[c].1,
+            };
+        }
+    }
+
+    /// The system name.
+    pub fn name(&self) -> &str {
+        &self.name
+    }
+
+    /// The default experiment given by the description (if any).
+    pub fn experiment(&self) -> &ExperimentSpec {
+        &self.experiment
+    }
+
+    /// Number of components.
+    pub fn len(&self) -> usize {
+        self.components.len()
+    }
+
+    /// Whether the system has no component (never true for a built system).
+    pub fn is_empty(&self) -> bool {
+        self.components.is_empty()
+    }
+
+    /// The component at `index`.
+    pub fn slave(&self, index: usize) -> Option<&Slave> {
+        self.components.get(index).map(|c| &c.slave)
+    }
+
+    /// The component at `index`, mutably (for calls by name between runs or in tests).
+    pub fn slave_mut(&mut self, index: usize) -> Option<&mut Slave> {
+        self.components.get_mut(index).map(|c| &mut c.slave)
+    }
+
+    /// The index of the component called `name`.
+    pub fn component_index(&self, name: &str) -> Option<usize> {
+        self.components.iter().position(|c| c.slave.name() == name)
+    }
+
+    /// The decimation factor of component `index`.
+    pub fn decimation(&self, index: usize) -> Option<u32> {
+        self.components.get(index).map(|c| c.decimation)
+    }
+
+    /// The resolved connections, in declaration order.
+    pub fn connections(&self) -> &[Connection] {
+        &self.connections
+    }
+
+    /// The time base of the current run.
+    pub fn clock(&self) -> Clock {
+        self.clock
+    }
+
+    /// Whether component `index`'s own time equals the system time at `tick` (always true
+    /// without decimation); only then are its outputs current.
+    #[inline]
+    pub fn is_synchronized(&self, index: usize, tick: u64) -> bool {
+        self.components
+            .get(index)
+            .is_some_and(|c| c.local_tick == tick)
+    }
+
+    /// Sets component `c`'s connected inputs from the published outputs.
+    #[inline]
+    pub(crate) fn apply_inputs(&mut self, c: usize, tick: u64) -> Result<(), StepError> {
+        let component = &mut self.components[c];
+        let ports = component.ports;
+        let slave = &mut component.slave;
+        let result = self
+            .real
+            .apply(slave, ports.real_in)
+            .and_then(|()| self.integer.apply(slave, ports.integer_in))
+            .and_then(|()| self.boolean.apply(slave, ports.boolean_in));
+        result.map_err(|source| self.fmi_error(c, tick, source))
+    }
+
+    /// Reads component `c`'s connected outputs into the published values.
+    #[inline]
+    pub(crate) fn publish_outputs(&mut self, c: usize, tick: u64) -> Result<(), StepError> {
+        let component = &mut self.components[c];
+        let ports = component.ports;
+        let slave = &mut component.slave;
+        let result = self
+            .real
+            .publish(slave, ports.real_out)
+            .and_then(|()| self.integer.publish(slave, ports.integer_out))
+            .and_then(|()| self.boolean.publish(slave, ports.boolean_out));
+        result.map_err(|source| self.fmi_error(c, tick, source))
+    }
+
+    /// Appends to `plan` the operations that set component `c`'s inputs (only non-empty ones).
+    pub(crate) fn input_ops(&self, c: usize, plan: &mut Vec<Op>) {
+        let ports = self.components[c].ports;
+        let c = c as u32;
+        for (span, op) in [
+            (ports.real_in, Op::SetReal as fn(u32, Span) -> Op),
+            (ports.integer_in, Op::SetInteger),
+            (ports.boolean_in, Op::SetBoolean),
+        ] {
+            if !span.is_empty() {
+                plan.push(op(c, span));
+            }
+        }
+    }
+
+    /// Appends to `plan` the operations that publish component `c`'s outputs.
+    pub(crate) fn output_ops(&self, c: usize, plan: &mut Vec<Op>) {
+        let ports = self.components[c].ports;
+        let c = c as u32;
+        for (span, op) in [
+            (ports.real_out, Op::GetReal as fn(u32, Span) -> Op),
+            (ports.integer_out, Op::GetInteger),
+            (ports.boolean_out, Op::GetBoolean),
+        ] {
+            if !span.is_empty() {
+                plan.push(op(c, span));
+            }
+        }
+    }
+
+    /// Runs one tick's `plan`: input operations of components that start a step at `tick`, their
+    /// steps, and output operations of components whose step ends at `tick + 1`. One flat loop
+    /// with no empty calls keeps the per-tick cost near a hand-written loop.
+    #[inline]
+    pub(crate) fn execute(&mut self, plan: &[Op], tick: u64) -> Result<(), StepError> {
+        for &op in plan {
+            let result = match op {
+                Op::SetReal(c, span) => {
+                    self.set_op(c, span, tick, |s, slave, span| s.real.apply(slave, span))
+                }
+                Op::SetInteger(c, span) => {
+                    self.set_op(c, span, tick, |s, slave, span| s.integer.apply(slave, span))
+                }
+                Op::SetBoolean(c, span) => {
+                    self.set_op(c, span, tick, |s, slave, span| s.boolean.apply(slave, span))
+                }
+                Op::Step(c) => {
+                    if self.components[c as usize].local_tick == tick {
+                        self.step_component(c as usize, tick)?;
+                    }
+                    Ok(())
+                }
+                Op::GetReal(c, span) => {
+                    self.get_op(c, span, tick, |s, slave, span| s.real.publish(slave, span))
+                }
+                Op::GetInteger(c, span) => self.get_op(c, span, tick, |s, slave, span| {
+                    s.integer.publish(slave, span)
+                }),
+                Op::GetBoolean(c, span) => self.get_op(c, span, tick, |s, slave, span| {
+                    s.boolean.publish(slave, span)
+                }),
+            };
+            if let Err((c, at, source)) = result {
+                return Err(self.fmi_error(c, at, source));
+            }
+        }
+        Ok(())
+    }
+
+    #[inline(always)]
+    fn set_op(
+        &mut self,
+        c: u32,
+        span: Span,
+        tick: u64,
+        apply: impl FnOnce(&mut Exchanges<'_>, &mut Slave, Span) -> Result<(), FmiError>,
+    ) -> Result<(), (usize, u64, FmiError)> {
+        let component = &mut self.components[c as usize];
+        if component.local_tick != tick {
+            return Ok(());
+        }
+        let mut exchanges = Exchanges {
+            real: &mut self.real,
+            integer: &mut self.integer,
+            boolean: &mut self.boolean,
+        };
+        apply(&mut exchanges, &mut component.slave, span).map_err(|e| (c as usize, tick, e))
+    }
+
+    #[inline(always)]
+    fn get_op(
+        &mut self,
+        c: u32,
+        span: Span,
+        tick: u64,
+        publish: impl FnOnce(&mut Exchanges<'_>, &mut Slave, Span) -> Result<(), FmiError>,
+    ) -> Result<(), (usize, u64, FmiError)> {
+        let component = &mut self.components[c as usize];
+        if component.local_tick != tick + 1 {
+            return Ok(());
+        }
+        let mut exchanges = Exchanges {
+            real: &mut self.real,
+            integer: &mut self.integer,
+            boolean: &mut self.boolean,
+        };
+        publish(&mut exchanges, &mut component.slave, span).map_err(|e| (c as usize, tick + 1, e))
+    }
+
+    /// `fmi2DoStep` of component `c` from tick `tick` over `min(decimation, N - tick)` base
+    /// steps (the last step of a decimated component is shortened to end exactly at stop).
+    #[inline]
+    pub(crate) fn step_component(&mut self, c: usize, tick: u64) -> Result<(), StepError> {
+        let clock = self.clock;
+        let component = &mut self.components[c];
+        let ticks = u64::from(component.decimation).min(clock.steps.saturating_sub(tick));
+        let t = clock.time(tick);
+        match component.slave.do_step(t, ticks as f64 * clock.step) {
+            Ok(StepOutcome::Ok) => {
+                component.local_tick = tick + ticks;
+                Ok(())
+            }
+            Ok(StepOutcome::Discard {
+                last_successful_time,
+                ..
+            }) => Err(StepError::Discard {
+                component: component.slave.name().to_owned(),
+                time: t,
+                last_successful_time,
+            }),
+            Err(source) => Err(self.fmi_error(c, tick, source)),
+        }
+    }
+
+    #[cold]
+    pub(crate) fn fmi_error(&self, c: usize, tick: u64, source: FmiError) -> StepError {
+        let slave = &self.components[c].slave;
+        StepError::Fmi {
+            component: slave.name().to_owned(),
+            fmu: slave.fmu().path().to_path_buf(),
+            time: self.clock.time(tick),
+            source,
+        }
+    }
+}

@@ -1,0 +1,267 @@
+/*
+ * Three tiny FMI 2.0 Co-Simulation models for the orchestrator tests and benchmark, selected at
+ * compile time with -DMODEL_SOURCE, -DMODEL_GAIN or -DMODEL_INTEGRATOR (one .so each).
+ *
+ * Value references (a model declares only the ones it uses in its modelDescription.xml):
+ *   0 u        Real input          (gain, integrator)
+ *   1 y        Real output         source: k*sin(time) + y0      (no inputs)
+ *                                  gain: hold ? 0 : k*u + offset (direct feedthrough of u, offset, hold)
+ *                                  integrator: y0 + integral of k*u (explicit Euler, no feedthrough)
+ *   2 k        Real parameter (1)
+ *   3 fail_at  Real parameter (-1) fmi2DoStep returns fmi2Error, with a logged message, once t >= fail_at >= 0
+ *   4 steps    Integer output      number of fmi2DoStep calls
+ *   5 positive Boolean output      y > 0
+ *   6 hold     Boolean input       (gain, integrator)
+ *   7 offset   Integer input       (gain)
+ *   8 last_h   Real output         the last communication step size
+ *   9 y0       Real parameter (0)
+ */
+#include <math.h>
+#include <stddef.h>
+#include <stdlib.h>
+#include <string.h>
+
+typedef void *fmi2Component;
+typedef void *fmi2ComponentEnvironment;
+typedef void *fmi2FMUstate;
+typedef unsigned int fmi2ValueReference;
+typedef double fmi2Real;
+typedef int fmi2Integer;
+typedef int fmi2Boolean;
+typedef char fmi2Char;
+typedef const fmi2Char *fmi2String;
+typedef char fmi2Byte;
+typedef enum { fmi2OK, fmi2Warning, fmi2Discard, fmi2Error, fmi2Fatal, fmi2Pending } fmi2Status;
+typedef enum { fmi2ModelExchange, fmi2CoSimulation } fmi2Type;
+typedef enum { fmi2DoStepStatus, fmi2PendingStatus, fmi2LastSuccessfulTime, fmi2Terminated } fmi2StatusKind;
+typedef void (*fmi2CallbackLogger)(fmi2ComponentEnvironment, fmi2String, fmi2Status, fmi2String, fmi2String, ...);
+typedef struct {
+    fmi2CallbackLogger logger;
+    void *(*allocateMemory)(size_t, size_t);
+    void (*freeMemory)(void *);
+    void (*stepFinished)(fmi2ComponentEnvironment, fmi2Status);
+    fmi2ComponentEnvironment componentEnvironment;
+} fmi2CallbackFunctions;
+
+#if defined(MODEL_SOURCE)
+#define GUID "{orchestrator-test-source}"
+#elif defined(MODEL_GAIN)
+#define GUID "{orchestrator-test-gain}"
+#elif defined(MODEL_INTEGRATOR)
+#define GUID "{orchestrator-test-integrator}"
+#else
+#error "define MODEL_SOURCE, MODEL_GAIN or MODEL_INTEGRATOR"
+#endif
+
+typedef struct {
+    double time, u, state, k, fail_at, last_h, y0;
+    int steps, hold, offset;
+} Data;
+
+typedef struct {
+    Data d;
+    fmi2CallbackFunctions cb;
+    char name[64];
+} Model;
+
+#define M ((Model *)c)
+
+static double output_y(const Model *m) {
+#if defined(MODEL_SOURCE)
+    return m->d.k * sin(m->d.time) + m->d.y0;
+#elif defined(MODEL_GAIN)
+    return m->d.hold ? 0.0 : m->d.k * m->d.u + m->d.offset;
+#else
+    return m->d.state;
+#endif
+}
+
+static fmi2Status bad_vr(fmi2Component c, const char *what, fmi2ValueReference vr) {
+    M->cb.logger(M->cb.componentEnvironment, M->name, fmi2Error, "logStatusError",
+                 "no %s variable with value reference %u", what, vr);
+    return fmi2Error;
+}
+
+const char *fmi2GetTypesPlatform(void) { return "default"; }
+const char *fmi2GetVersion(void) { return "2.0"; }
+fmi2Status fmi2SetDebugLogging(fmi2Component c, fmi2Boolean on, size_t n, const fmi2String cats[]) {
+    (void)c; (void)on; (void)n; (void)cats;
+    return fmi2OK;
+}
+
+fmi2Component fmi2Instantiate(fmi2String name, fmi2Type type, fmi2String guid, fmi2String resources,
+                              const fmi2CallbackFunctions *f, fmi2Boolean visible, fmi2Boolean loggingOn) {
+    Model *m;
+    (void)resources; (void)visible; (void)loggingOn;
+    if (f == NULL || f->logger == NULL || f->allocateMemory == NULL) return NULL;
+    if (type != fmi2CoSimulation || guid == NULL || strcmp(guid, GUID) != 0) {
+        f->logger(f->componentEnvironment, name, fmi2Error, "logStatusError", "bad type or GUID %s", guid ? guid : "");
+        return NULL;
+    }
+    m = f->allocateMemory(1, sizeof(Model));
+    if (!m) return NULL;
+    m->cb = *f;
+    strncpy(m->name, name ? name : "", sizeof m->name - 1);
+    m->d.k = 1.0;
+    m->d.fail_at = -1.0;
+    return m;
+}
+
+void fmi2FreeInstance(fmi2Component c) { if (c) M->cb.freeMemory(c); }
+
+fmi2Status fmi2SetupExperiment(fmi2Component c, fmi2Boolean tolDefined, fmi2Real tol, fmi2Real start,
+                               fmi2Boolean stopDefined, fmi2Real stop) {
+    (void)tolDefined; (void)tol; (void)stopDefined; (void)stop;
+    M->d.time = start;
+    return fmi2OK;
+}
+
+fmi2Status fmi2EnterInitializationMode(fmi2Component c) { M->d.state = M->d.y0; return fmi2OK; }
+fmi2Status fmi2ExitInitializationMode(fmi2Component c) { (void)c; return fmi2OK; }
+fmi2Status fmi2Terminate(fmi2Component c) { (void)c; return fmi2OK; }
+fmi2Status fmi2Reset(fmi2Component c) { (void)c; return fmi2Error; }
+
+fmi2Status fmi2GetReal(fmi2Component c, const fmi2ValueReference vr[], size_t n, fmi2Real v[]) {
+    size_t i;
+    for (i = 0; i < n; ++i) {
+        switch (vr[i]) {
+        case 0: v[i] = M->d.u; break;
+        case 1: v[i] = output_y(M); break;
+        case 2: v[i] = M->d.k; break;
+        case 3: v[i] = M->d.fail_at; break;
+        case 8: v[i] = M->d.last_h; break;
+        case 9: v[i] = M->d.y0; break;
+        default: return bad_vr(c, "Real", vr[i]);
+        }
+    }
+    return fmi2OK;
+}
+
+fmi2Status fmi2SetReal(fmi2Component c, const fmi2ValueReference vr[], size_t n, const fmi2Real v[]) {
+    size_t i;
+    for (i = 0; i < n; ++i) {
+        switch (vr[i]) {
+        case 0: M->d.u = v[i]; break;
+        case 2: M->d.k = v[i]; break;
+        case 3: M->d.fail_at = v[i]; break;
+        case 9: M->d.y0 = v[i]; break;
+        default: return bad_vr(c, "settable Real", vr[i]);
+        }
+    }
+    return fmi2OK;
+}
+
+fmi2Status fmi2GetInteger(fmi2Component c, const fmi2ValueReference vr[], size_t n, fmi2Integer v[]) {
+    size_t i;
+    for (i = 0; i < n; ++i) {
+        if (vr[i] == 4) v[i] = M->d.steps;
+        else if (vr[i] == 7) v[i] = M->d.offset;
+        else return bad_vr(c, "Integer", vr[i]);
+    }
+    return fmi2OK;
+}
+
+fmi2Status fmi2SetInteger(fmi2Component c, const fmi2ValueReference vr[], size_t n, const fmi2Integer v[]) {
+    size_t i;
+    for (i = 0; i < n; ++i) {
+        if (vr[i] == 7) M->d.offset = v[i];
+        else return bad_vr(c, "settable Integer", vr[i]);
+    }
+    return fmi2OK;
+}
+
+fmi2Status fmi2GetBoolean(fmi2Component c, const fmi2ValueReference vr[], size_t n, fmi2Boolean v[]) {
+    size_t i;
+    for (i = 0; i < n; ++i) {
+        if (vr[i] == 5) v[i] = output_y(M) > 0.0;
+        else if (vr[i] == 6) v[i] = M->d.hold;
+        else return bad_vr(c, "Boolean", vr[i]);
+    }
+    return fmi2OK;
+}
+
+fmi2Status fmi2SetBoolean(fmi2Component c, const fmi2ValueReference vr[], size_t n, const fmi2Boolean v[]) {
+    size_t i;
+    for (i = 0; i < n; ++i) {
+        if (vr[i] == 6) M->d.hold = v[i] != 0;
+        else return bad_vr(c, "settable Boolean", vr[i]);
+    }
+    return fmi2OK;
+}
+
+fmi2Status fmi2GetString(fmi2Component c, const fmi2ValueReference vr[], size_t n, fmi2String v[]) {
+    (void)v;
+    return n ? bad_vr(c, "String", vr[0]) : fmi2OK;
+}
+fmi2Status fmi2SetString(fmi2Component c, const fmi2ValueReference vr[], size_t n, const fmi2String v[]) {
+    (void)v;
+    return n ? bad_vr(c, "String", vr[0]) : fmi2OK;
+}
+
+fmi2Status fmi2GetFMUstate(fmi2Component c, fmi2FMUstate *s) {
+    if (*s == NULL) *s = malloc(sizeof(Data));
+    if (*s == NULL) return fmi2Error;
+    memcpy(*s, &M->d, sizeof(Data));
+    return fmi2OK;
+}
+fmi2Status fmi2SetFMUstate(fmi2Component c, fmi2FMUstate s) {
+    if (s == NULL) return fmi2Error;
+    memcpy(&M->d, s, sizeof(Data));
+    return fmi2OK;
+}
+fmi2Status fmi2FreeFMUstate(fmi2Component c, fmi2FMUstate *s) { (void)c; free(*s); *s = NULL; return fmi2OK; }
+fmi2Status fmi2SerializedFMUstateSize(fmi2Component c, fmi2FMUstate s, size_t *size) {
+    (void)c; (void)s; (void)size;
+    return fmi2Error;
+}
+fmi2Status fmi2SerializeFMUstate(fmi2Component c, fmi2FMUstate s, fmi2Byte out[], size_t size) {
+    (void)c; (void)s; (void)out; (void)size;
+    return fmi2Error;
+}
+fmi2Status fmi2DeSerializeFMUstate(fmi2Component c, const fmi2Byte in[], size_t size, fmi2FMUstate *s) {
+    (void)c; (void)in; (void)size; (void)s;
+    return fmi2Error;
+}
+fmi2Status fmi2GetDirectionalDerivative(fmi2Component c, const fmi2ValueReference u[], size_t nu,
+                                        const fmi2ValueReference k[], size_t nk, const fmi2Real dk[],
+                                        fmi2Real du[]) {
+    (void)c; (void)u; (void)nu; (void)k; (void)nk; (void)dk; (void)du;
+    return fmi2Error;
+}
+fmi2Status fmi2SetRealInputDerivatives(fmi2Component c, const fmi2ValueReference vr[], size_t n,
+                                       const fmi2Integer order[], const fmi2Real v[]) {
+    (void)c; (void)vr; (void)n; (void)order; (void)v;
+    return fmi2Error;
+}
+fmi2Status fmi2GetRealOutputDerivatives(fmi2Component c, const fmi2ValueReference vr[], size_t n,
+                                        const fmi2Integer order[], fmi2Real v[]) {
+    (void)c; (void)vr; (void)n; (void)order; (void)v;
+    return fmi2Error;
+}
+
+fmi2Status fmi2DoStep(fmi2Component c, fmi2Real t, fmi2Real h, fmi2Boolean noSetPrior) {
+    (void)noSetPrior;
+    if (M->d.fail_at >= 0 && t >= M->d.fail_at - 1e-12) {
+        M->cb.logger(M->cb.componentEnvironment, M->name, fmi2Error, "logStatusError",
+                     "injected failure at t=%g", t);
+        return fmi2Error;
+    }
+#if defined(MODEL_INTEGRATOR)
+    if (!M->d.hold) M->d.state += M->d.k * M->d.u * h;
+#endif
+    M->d.time = t + h;
+    M->d.last_h = h;
+    M->d.steps += 1;
+    return fmi2OK;
+}
+
+fmi2Status fmi2CancelStep(fmi2Component c) { (void)c; return fmi2Error; }
+fmi2Status fmi2GetStatus(fmi2Component c, const fmi2StatusKind s, fmi2Status *v) { (void)c; (void)s; (void)v; return fmi2Discard; }
+fmi2Status fmi2GetRealStatus(fmi2Component c, const fmi2StatusKind s, fmi2Real *v) {
+    if (s != fmi2LastSuccessfulTime) return fmi2Discard;
+    *v = M->d.time;
+    return fmi2OK;
+}
+fmi2Status fmi2GetIntegerStatus(fmi2Component c, const fmi2StatusKind s, fmi2Integer *v) { (void)c; (void)s; (void)v; return fmi2Discard; }
+fmi2Status fmi2GetBooleanStatus(fmi2Component c, const fmi2StatusKind s, fmi2Boolean *v) { (void)c; (void)s; *v = 0; return fmi2OK; }
+fmi2Status fmi2GetStringStatus(fmi2Component c, const fmi2StatusKind s, fmi2String *v) { (void)c; (void)s; (void)v; return fmi2Discard; }

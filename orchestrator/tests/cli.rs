@@ -1,0 +1,226 @@
+//! The `orchestrator` binary: run, info, exit codes.
+
+mod support;
+
+use std::fs;
+use std::path::Path;
+use std::process::{Command, Output};
+
+use support::*;
+
+fn orchestrator(args: &[&str], cwd: &Path) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_orchestrator"))
+        .args(args)
+        .current_dir(cwd)
+        .output()
+        .expect("run orchestrator")
+}
+
+fn stderr(output: &Output) -> String {
+    String::from_utf8_lossy(&output.stderr).into_owned()
+}
+
+#[test]
+fn run_single_fmu_writes_csv() {
+    let dir = tempfile::tempdir().expect("dir");
+    write_fmu(dir.path(), Model::Source);
+    let output = orchestrator(
+        &[
+            "run",
+            "source.fmu",
+            "--stop-time",
+            "1",
+            "--step",
+            "0.1",
+            "--output",
+            "out.csv",
+            "--param",
+            "source.k=2",
+            "--param",
+            "source.y0=0.5",
+            "--quiet",
+        ],
+        dir.path(),
+    );
+    assert_eq!(output.status.code(), Some(0), "{}", stderr(&output));
+    let text = fs::read_to_string(dir.path().join("out.csv")).expect("csv");
+    let lines: Vec<&str> = text.lines().collect();
+    assert_eq!(
+        lines[0],
+        "time,source.y,source.steps,source.positive,source.last_h"
+    );
+    assert_eq!(lines.len(), 12);
+    let last: Vec<f64> = lines[11]
+        .split(',')
+        .map(|v| v.parse().expect("number"))
+        .collect();
+    assert_eq!(last[0], 1.0);
+    assert_eq!(last[1], 2.0 * 1.0f64.sin() + 0.5);
+    assert_eq!(last[2], 10.0);
+    assert_eq!(last[3], 1.0);
+}
+
+#[test]
+fn run_uses_the_default_experiment_and_records_patterns() {
+    let dir = tempfile::tempdir().expect("dir");
+    write_fmu(dir.path(), Model::Source);
+    let output = orchestrator(
+        &[
+            "run",
+            "source.fmu",
+            "--record",
+            "*.steps",
+            "--record-every",
+            "5",
+        ],
+        dir.path(),
+    );
+    assert_eq!(output.status.code(), Some(0), "{}", stderr(&output));
+    // DefaultExperiment: stop 1, step 0.1; default output file <stem>_out.csv.
+    let text = fs::read_to_string(dir.path().join("source_out.csv")).expect("csv");
+    assert_eq!(text, "time,source.steps\n0.0,0\n0.5,5\n1.0,10\n");
+    assert!(stderr(&output).contains("10 steps"), "{}", stderr(&output));
+}
+
+#[test]
+fn exit_codes_distinguish_bad_input_from_fmu_failure() {
+    let dir = tempfile::tempdir().expect("dir");
+    write_fmu(dir.path(), Model::Gain);
+    fs::write(dir.path().join("corrupt.fmu"), b"not a zip").expect("write");
+
+    let output = orchestrator(&["run", "corrupt.fmu", "--quiet"], dir.path());
+    assert_eq!(output.status.code(), Some(2));
+    assert!(
+        stderr(&output).contains("corrupt.fmu"),
+        "{}",
+        stderr(&output)
+    );
+
+    let output = orchestrator(&["run", "gain.fmu", "--step", "0.3", "--quiet"], dir.path());
+    assert_eq!(output.status.code(), Some(2), "{}", stderr(&output));
+
+    let output = orchestrator(
+        &["run", "gain.fmu", "--param", "gain.nothing=1"],
+        dir.path(),
+    );
+    assert_eq!(output.status.code(), Some(2));
+    assert!(
+        stderr(&output).contains("no variable `nothing`"),
+        "{}",
+        stderr(&output)
+    );
+
+    let output = orchestrator(&["run", "gain.fmu", "--frobnicate"], dir.path());
+    assert_eq!(output.status.code(), Some(2));
+
+    let output = orchestrator(
+        &[
+            "run",
+            "gain.fmu",
+            "--param",
+            "gain.fail_at=0.5",
+            "-o",
+            "partial.csv",
+            "--quiet",
+        ],
+        dir.path(),
+    );
+    assert_eq!(output.status.code(), Some(3), "{}", stderr(&output));
+    let message = stderr(&output);
+    assert!(
+        message.contains("fmi2DoStep") && message.contains("injected failure"),
+        "{message}"
+    );
+    let text = fs::read_to_string(dir.path().join("partial.csv")).expect("partial csv");
+    assert_eq!(text.lines().count(), 1 + 6, "{text}");
+}
+
+#[test]
+fn info_lists_capabilities_and_variables() {
+    let dir = tempfile::tempdir().expect("dir");
+    write_fmu(dir.path(), Model::Gain);
+    let output = orchestrator(&["info", "gain.fmu"], dir.path());
+    assert_eq!(output.status.code(), Some(0), "{}", stderr(&output));
+    let text = String::from_utf8_lossy(&output.stdout);
+    for part in [
+        "FMI Version        2.0",
+        "CoSimulation",
+        "linux64",
+        "Get/Set FMU State                yes",
+        "fail_at",
+        "offset",
+        "Integer",
+    ] {
+        assert!(text.contains(part), "`{part}` missing:\n{text}");
+    }
+    let output = orchestrator(&["info", "missing.fmu"], dir.path());
+    assert_eq!(output.status.code(), Some(2));
+}
+
+#[test]
+fn run_ssd_system_with_gauss_seidel() {
+    use orchestrator::spec::{
+        ComponentSpec, ConnectionSpec, ExperimentSpec, Origin, SystemSpec, Value,
+    };
+    let dir = tempfile::tempdir().expect("dir");
+    let component = |name: &str, model: Model, parameters| ComponentSpec {
+        name: name.to_owned(),
+        source: write_fmu(dir.path(), model),
+        parameters,
+        decimation: 1,
+        origin: Origin::default(),
+    };
+    let spec = SystemSpec {
+        name: "chain".to_owned(),
+        components: vec![
+            component("src", Model::Source, vec![]),
+            component(
+                "g1",
+                Model::Gain,
+                vec![("k".to_owned(), Value::Real(2.0), Origin::default())],
+            ),
+        ],
+        connections: vec![ConnectionSpec {
+            from: ("src".to_owned(), "y".to_owned()),
+            to: ("g1".to_owned(), "u".to_owned()),
+            origin: Origin::default(),
+        }],
+        experiment: ExperimentSpec {
+            start_time: Some(0.0),
+            stop_time: Some(0.5),
+            step_size: Some(0.1),
+        },
+    };
+    let ssd = orchestrator::ssp::write_ssd(&spec, dir.path(), &|_, _| None);
+    fs::write(dir.path().join("chain.ssd"), ssd).expect("write ssd");
+    let output = orchestrator(
+        &[
+            "run",
+            "chain.ssd",
+            "--algorithm",
+            "gauss-seidel",
+            "--record",
+            "*.y",
+            "-o",
+            "gs.csv",
+            "--quiet",
+        ],
+        dir.path(),
+    );
+    assert_eq!(output.status.code(), Some(0), "{}", stderr(&output));
+    let text = fs::read_to_string(dir.path().join("gs.csv")).expect("csv");
+    let rows: Vec<Vec<f64>> = text
+        .lines()
+        .skip(1)
+        .map(|l| l.split(',').map(|v| v.parse().expect("number")).collect())
+        .collect();
+    assert_eq!(text.lines().next(), Some("time,src.y,g1.y"));
+    assert_eq!(rows.len(), 6);
+    for row in &rows {
+        assert_eq!(
+            row[2],
+            2.0 * row[1],
+            "Gauss-Seidel: no lag through the gain"
+        );
+    }
+}

@@ -1,0 +1,82 @@
+//! The stepping path allocates nothing: 1000 ticks under a counting global allocator, for both
+//! algorithms, with Real, Integer and Boolean connections and a decimated component, and with
+//! CSV recording of every output.
+
+mod support;
+
+use std::alloc::System;
+
+use orchestrator::{
+    Algorithm, CsvRecorder, RecordOptions, Recorder, Simulation, SimulationConfig, SystemBuilder,
+};
+use stats_alloc::{INSTRUMENTED_SYSTEM, Region, StatsAlloc};
+use support::*;
+
+#[global_allocator]
+static GLOBAL: &StatsAlloc<System> = &INSTRUMENTED_SYSTEM;
+
+// One test function only: the counter is process-wide, and parallel tests would disturb it.
+#[test]
+fn ticks_do_not_allocate() {
+    let dir = tempfile::tempdir().expect("dir");
+    let src = write_fmu(dir.path(), Model::Source);
+    let gain = write_fmu(dir.path(), Model::Gain);
+    let int = write_fmu(dir.path(), Model::Integrator);
+    for algorithm in [Algorithm::Jacobi, Algorithm::GaussSeidel] {
+        let system = SystemBuilder::new()
+            .component("src", &src)
+            .component("g1", &gain)
+            .component("int", &int)
+            .decimation(3)
+            .component("g2", &gain)
+            .connect("src.y", "g1.u")
+            .connect("g1.y", "int.u")
+            .connect("int.y", "g2.u")
+            .connect("src.steps", "g2.offset")
+            .connect("src.positive", "g1.hold")
+            .build()
+            .expect("build");
+        let config = SimulationConfig {
+            stop_time: Some(10.0),
+            step_size: Some(1e-3),
+            algorithm,
+            ..SimulationConfig::default()
+        };
+        let mut simulation = Simulation::new(system, &config).expect("simulation");
+        simulation.initialize().expect("init");
+        let mut csv = CsvRecorder::create(&dir.path().join("out.csv"), RecordOptions::default())
+            .expect("csv");
+        csv.start(simulation.system_mut()).expect("start");
+
+        let probe = Region::new(GLOBAL);
+        drop(std::hint::black_box(Box::new(1u64)));
+        assert!(
+            probe.change().allocations > 0,
+            "the counting allocator is not active"
+        );
+
+        let region = Region::new(GLOBAL);
+        for _ in 0..1000 {
+            assert!(simulation.step().expect("step"));
+        }
+        let stepping = region.change();
+        assert_eq!(
+            stepping.allocations, 0,
+            "{algorithm:?}: {stepping:?} in 1000 ticks"
+        );
+        assert_eq!(stepping.reallocations, 0, "{algorithm:?}");
+
+        let region = Region::new(GLOBAL);
+        for _ in 0..1000 {
+            simulation.step().expect("step");
+            let tick = simulation.tick();
+            csv.record(simulation.system_mut(), tick).expect("record");
+        }
+        let recording = region.change();
+        assert_eq!(
+            recording.allocations, 0,
+            "{algorithm:?} with CSV: {recording:?}"
+        );
+        assert_eq!(simulation.tick(), 2000);
+    }
+}

@@ -1,0 +1,267 @@
+//! Test and benchmark fixtures: the C models of tests/c_fmu/models.c compiled on the fly and
+//! zipped into `.fmu` files with hand-written model descriptions, plus raw `fmi2-import`
+//! instances for the hand-written reference loops.
+#![allow(
+    dead_code,
+    reason = "each test binary uses a different part of the fixtures"
+)]
+
+use std::fs;
+use std::io::{Cursor, Write};
+use std::path::{Path, PathBuf};
+use std::process::Command;
+use std::sync::{Arc, OnceLock};
+
+use fmi2_import::{ExtractLimits, ExtractedFmu, Fmi2Library, Instance, StderrSink};
+use zip::write::SimpleFileOptions;
+use zip::{CompressionMethod, ZipWriter};
+
+pub const VR_U: u32 = 0;
+pub const VR_Y: u32 = 1;
+pub const VR_K: u32 = 2;
+pub const VR_FAIL_AT: u32 = 3;
+pub const VR_STEPS: u32 = 4;
+pub const VR_POSITIVE: u32 = 5;
+pub const VR_HOLD: u32 = 6;
+pub const VR_OFFSET: u32 = 7;
+pub const VR_LAST_H: u32 = 8;
+pub const VR_Y0: u32 = 9;
+
+/// The test models.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Model {
+    /// y = k*sin(t) + y0, no inputs.
+    Source,
+    /// y = k*u + offset (0 while hold), direct feedthrough declared.
+    Gain,
+    /// The gain binary with no `dependencies` attribute (depends on all inputs).
+    GainNoDeps,
+    /// y = y0 + integral k*u, `dependencies=""`.
+    Integrator,
+}
+
+impl Model {
+    pub fn identifier(self) -> &'static str {
+        match self {
+            Model::Source => "source",
+            Model::Gain | Model::GainNoDeps => "gain",
+            Model::Integrator => "integrator",
+        }
+    }
+
+    fn define(self) -> &'static str {
+        match self {
+            Model::Source => "-DMODEL_SOURCE",
+            Model::Gain | Model::GainNoDeps => "-DMODEL_GAIN",
+            Model::Integrator => "-DMODEL_INTEGRATOR",
+        }
+    }
+
+    fn file_stem(self) -> &'static str {
+        match self {
+            Model::GainNoDeps => "gain_nodeps",
+            other => other.identifier(),
+        }
+    }
+
+    pub fn guid(self) -> String {
+        format!("{{orchestrator-test-{}}}", self.identifier())
+    }
+}
+
+/// Compiles models.c for `model` once per process (`cc -O2 -shared -fPIC`).
+pub fn library(model: Model) -> &'static Path {
+    static SOURCE: OnceLock<PathBuf> = OnceLock::new();
+    static GAIN: OnceLock<PathBuf> = OnceLock::new();
+    static INTEGRATOR: OnceLock<PathBuf> = OnceLock::new();
+    let cell = match model {
+        Model::Source => &SOURCE,
+        Model::Gain | Model::GainNoDeps => &GAIN,
+        Model::Integrator => &INTEGRATOR,
+    };
+    cell.get_or_init(|| {
+        let source = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/c_fmu/models.c");
+        let out_dir = Path::new(env!("CARGO_TARGET_TMPDIR")).join("orchestrator-models");
+        fs::create_dir_all(&out_dir).expect("create model output directory");
+        let name = model.identifier();
+        let staging = out_dir.join(format!("{name}.{}.so", std::process::id()));
+        let status = Command::new("cc")
+            .args([
+                "-O2",
+                "-shared",
+                "-fPIC",
+                "-Wall",
+                "-Wextra",
+                model.define(),
+            ])
+            .arg("-o")
+            .arg(&staging)
+            .arg(&source)
+            .arg("-lm")
+            .status()
+            .expect("run cc");
+        assert!(status.success(), "cc failed on {}", source.display());
+        let target = out_dir.join(format!("{name}.so"));
+        fs::rename(&staging, &target).expect("rename compiled model");
+        target
+    })
+}
+
+fn real(name: &str, vr: u32, causality: &str, variability: &str, extra: &str) -> String {
+    format!(
+        r#"    <ScalarVariable name="{name}" valueReference="{vr}" causality="{causality}" variability="{variability}"{extra}><Real{}/></ScalarVariable>
+"#,
+        if causality == "output" {
+            ""
+        } else {
+            r#" start="0""#
+        }
+    )
+}
+
+/// The modelDescription.xml of `model` with the given `fmiVersion` and interface element.
+pub fn model_description_with(model: Model, fmi_version: &str, interface: &str) -> String {
+    let id = model.identifier();
+    let guid = model.guid();
+    let mut vars = String::new();
+    let parameter = |name: &str, vr: u32, start: &str| {
+        format!(
+            r#"    <ScalarVariable name="{name}" valueReference="{vr}" causality="parameter" variability="fixed" initial="exact"><Real start="{start}"/></ScalarVariable>
+"#
+        )
+    };
+    let with_inputs = model != Model::Source;
+    if with_inputs {
+        vars += &real("u", VR_U, "input", "continuous", "");
+    }
+    vars += &real("y", VR_Y, "output", "continuous", "");
+    vars += &parameter("k", VR_K, "1");
+    vars += &parameter("fail_at", VR_FAIL_AT, "-1");
+    vars += &format!(
+        r#"    <ScalarVariable name="steps" valueReference="{VR_STEPS}" causality="output" variability="discrete"><Integer/></ScalarVariable>
+    <ScalarVariable name="positive" valueReference="{VR_POSITIVE}" causality="output" variability="discrete"><Boolean/></ScalarVariable>
+"#
+    );
+    if with_inputs {
+        vars += &format!(
+            r#"    <ScalarVariable name="hold" valueReference="{VR_HOLD}" causality="input" variability="discrete"><Boolean start="false"/></ScalarVariable>
+    <ScalarVariable name="offset" valueReference="{VR_OFFSET}" causality="input" variability="discrete"><Integer start="0"/></ScalarVariable>
+"#
+        );
+    }
+    vars += &real("last_h", VR_LAST_H, "output", "discrete", "");
+    vars += &parameter("y0", VR_Y0, "0");
+    // 1-based indices in the order above.
+    let (y, steps, positive, last_h, inputs) = if with_inputs {
+        (2, 5, 6, 9, "1 7 8")
+    } else {
+        (1, 4, 5, 6, "")
+    };
+    let feedthrough = match model {
+        Model::Gain => format!(r#" dependencies="{inputs}""#),
+        Model::GainNoDeps => String::new(),
+        Model::Source | Model::Integrator => r#" dependencies="""#.to_owned(),
+    };
+    format!(
+        r#"<?xml version="1.0" encoding="UTF-8"?>
+<fmiModelDescription fmiVersion="{fmi_version}" modelName="{id}" guid="{guid}" generationTool="orchestrator tests">
+  <{interface} modelIdentifier="{id}" canHandleVariableCommunicationStepSize="true" canGetAndSetFMUstate="true"/>
+  <DefaultExperiment startTime="0" stopTime="1" stepSize="0.1"/>
+  <ModelVariables>
+{vars}  </ModelVariables>
+  <ModelStructure>
+    <Outputs>
+      <Unknown index="{y}"{feedthrough}/>
+      <Unknown index="{steps}" dependencies=""/>
+      <Unknown index="{positive}"{feedthrough}/>
+      <Unknown index="{last_h}" dependencies=""/>
+    </Outputs>
+  </ModelStructure>
+</fmiModelDescription>
+"#
+    )
+}
+
+/// The regular FMI 2.0 Co-Simulation description of `model`.
+pub fn model_description(model: Model) -> String {
+    model_description_with(model, "2.0", "CoSimulation")
+}
+
+/// Writes a zip with the given (name, content) entries, deflated.
+pub fn write_zip(path: &Path, entries: &[(&str, &[u8])]) {
+    let mut zip = ZipWriter::new(Cursor::new(Vec::new()));
+    let options = SimpleFileOptions::default().compression_method(CompressionMethod::Deflated);
+    for (name, content) in entries {
+        zip.start_file(*name, options).expect("start zip entry");
+        zip.write_all(content).expect("write zip entry");
+    }
+    let bytes = zip.finish().expect("finish zip").into_inner();
+    fs::write(path, bytes).expect("write .fmu");
+}
+
+/// A well-formed `.fmu` of `model` in `dir`, named `<model>.fmu`.
+pub fn write_fmu(dir: &Path, model: Model) -> PathBuf {
+    let binary = fs::read(library(model)).expect("read compiled model");
+    let path = dir.join(format!("{}.fmu", model.file_stem()));
+    let description = model_description(model);
+    let binary_entry = format!("binaries/linux64/{}.so", model.identifier());
+    write_zip(
+        &path,
+        &[
+            ("modelDescription.xml", description.as_bytes()),
+            (&binary_entry, &binary),
+        ],
+    );
+    path
+}
+
+/// A raw importer instance (no orchestrator code involved), for the reference loops.
+pub struct Raw {
+    pub instance: Instance,
+    _fmu: ExtractedFmu,
+}
+
+/// Instantiates `model` from its `.fmu` with `fmi2-import` only.
+pub fn raw(fmu: &Path, model: Model, name: &str) -> Raw {
+    let extracted = ExtractedFmu::extract(fmu, &ExtractLimits::default()).expect("extract");
+    let lib = Arc::new(Fmi2Library::load_from_fmu(&extracted, model.identifier()).expect("load"));
+    let instance = Instance::instantiate(
+        lib,
+        name,
+        &model.guid(),
+        &extracted.resources_uri(),
+        false,
+        false,
+        Arc::new(StderrSink),
+    )
+    .expect("instantiate");
+    Raw {
+        instance,
+        _fmu: extracted,
+    }
+}
+
+/// `fmi2SetupExperiment(t0, stop)`, start values, enter initialization mode.
+pub fn raw_enter(raw: &mut Raw, start: f64, stop: f64, parameters: &[(u32, f64)]) {
+    raw.instance
+        .setup_experiment(None, start, Some(stop))
+        .expect("setup");
+    for (vr, value) in parameters {
+        raw.instance.set_real(&[*vr], &[*value]).expect("parameter");
+    }
+    raw.instance.enter_initialization_mode().expect("enter");
+}
+
+pub fn get(raw: &mut Raw, vr: u32) -> f64 {
+    let mut out = [0.0];
+    raw.instance.get_real(&[vr], &mut out).expect("get");
+    out[0]
+}
+
+pub fn set(raw: &mut Raw, vr: u32, value: f64) {
+    raw.instance.set_real(&[vr], &[value]).expect("set");
+}
+
+pub fn step(raw: &mut Raw, t: f64, h: f64) {
+    raw.instance.do_step(t, h, true).expect("step");
+}
