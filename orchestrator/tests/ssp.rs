@@ -701,14 +701,15 @@ fn the_paper_system_parses() {
     fs::copy(&paper, &copy).expect("copy paper.ssd");
     let spec = read_ssd(&copy).expect("paper.ssd");
     let names: Vec<_> = spec.components.iter().map(|c| c.name.as_str()).collect();
-    assert_eq!(names, ["plant", "controller"]);
+    // The controller comes first so that Gauss-Seidel steps it before the plant (zero-delay sampling).
+    assert_eq!(names, ["controller", "plant"]);
     assert!(
-        spec.components[0]
+        spec.components[1]
             .source
             .ends_with("resources/HydraulicRobot.fmu")
     );
     assert!(
-        spec.components[1]
+        spec.components[0]
             .source
             .ends_with("resources/AdaptiveController.fmu")
     );
