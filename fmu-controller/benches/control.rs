@@ -81,6 +81,8 @@ fn main() {
         "modgeo_GMVfixed",
         "modgeo_GMV",
         "complete_GMV",
+        "aff_GMVfixed",
+        "aff_GMV",
     ] {
         match bench_scheme(name) {
             Some(ns) => println!("  {name:<25} {ns:8.1} ns/sample"),

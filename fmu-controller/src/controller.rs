@@ -2,6 +2,7 @@
 
 use robot_model::RobotParams;
 
+use crate::adaptive_feedforward::{AffConfig, Direction, FactorEstimator};
 use crate::baseline::{PidGains, PidState, p_control};
 use crate::design::{DesignChoices, JointDesign, design};
 use crate::error::ControllerError;
@@ -79,6 +80,8 @@ pub struct ControllerConfig {
     pub feedback: FeedbackKind,
     /// Per-joint feedback settings.
     pub joints: [JointSettings; 2],
+    /// Learned feedforward factors; when enabled they multiply the feedforward above.
+    pub aff: AffConfig,
 }
 
 impl ControllerConfig {
@@ -114,6 +117,10 @@ impl ControllerConfig {
                 JointSettings::from(&joints[0]),
                 JointSettings::from(&joints[1]),
             ],
+            aff: AffConfig {
+                enabled: scheme.adaptive_feedforward(),
+                ..AffConfig::default()
+            },
         }
     }
 
@@ -146,6 +153,14 @@ impl ControllerConfig {
             "segment_durations",
             "must be finite and > 0",
         )?;
+        check(
+            self.trajectory.cycles >= 1,
+            "trajectory.cycles",
+            "must be >= 1",
+        )?;
+        if let Some((name, reason)) = self.aff.problem() {
+            return Err(ControllerError::InvalidParameter { name, reason });
+        }
         check(
             self.gamma_down.iter().all(|g| g.is_finite()),
             "gamma_down",
@@ -220,7 +235,8 @@ pub struct ControllerOutputs {
     pub dq_d: [f64; 2],
     /// Tracking error `δq = q_d − q` (rad).
     pub error: [f64; 2],
-    /// Gravity factor applied to the geometric feedforward (1 unless modified).
+    /// Factor applied to the scheme's base feedforward: the gravity factor (1 unless modified) times the
+    /// learned factor in use (1 unless [`AffConfig::enabled`]).
     pub factor: [f64; 2],
     /// Feedforward `u_d` (V), including the factor.
     pub u_ff: [f64; 2],
@@ -234,6 +250,10 @@ pub struct ControllerOutputs {
     pub theta: [[f64; 4]; 2],
     /// Current noise estimates `d̂` per joint.
     pub d: [[f64; 2]; 2],
+    /// Learned feedforward factors `[γ_down, γ_up]` per joint after this sample's update (1 when disabled).
+    pub aff: [[f64; 2]; 2],
+    /// Per joint: the estimate `b̂0` sits on a bound of its protection (always false without estimation).
+    pub b0_on_bound: [bool; 2],
 }
 
 /// Memory of one joint's feedback.
@@ -245,6 +265,8 @@ pub struct JointState {
     pub estimator: Rgls,
     /// PID integral and last error.
     pub pid: PidState,
+    /// Learned feedforward factors (stay at 1 unless [`AffConfig::enabled`]).
+    pub factors: FactorEstimator,
 }
 
 /// Complete controller memory: a plain `Copy` value, so it can be saved and restored bit for bit.
@@ -263,11 +285,13 @@ impl ControllerState {
             history: SignalHistory::default(),
             estimator: Rgls::new(s.theta0, s.d0, &s.rgls),
             pid: PidState::default(),
+            factors: FactorEstimator::new(&config.aff),
         };
         let mut last = ControllerOutputs::default();
         for i in 0..2 {
             last.theta[i] = config.joints[i].theta0;
             last.d[i] = config.joints[i].d0;
+            last.aff[i] = FactorEstimator::new(&config.aff).gamma;
         }
         Self {
             joints: [joint(&config.joints[0]), joint(&config.joints[1])],
@@ -305,8 +329,9 @@ impl AdaptiveController {
         self.state = ControllerState::initial(&self.config);
     }
 
-    /// Feedforward `u_d` and gravity factor at the reference `r` (time `t`); `internal` says that `r` is the
-    /// configured trajectory at `t`, whose neighbourhood the complete compensation may then sample.
+    /// The scheme's feedforward `u_d` and gravity factor at the reference `r` (time `t`), before any learned
+    /// factor (this is the `u_base` the factors are learned on); `internal` says that `r` is the configured
+    /// trajectory at `t`, whose neighbourhood the complete compensation may then sample.
     fn feedforward(&self, r: &RefSample, t: f64, internal: bool) -> ([f64; 2], [f64; 2]) {
         let c = &self.config;
         match c.feedforward {
@@ -362,7 +387,27 @@ impl AdaptiveController {
         internal: bool,
     ) -> ControllerOutputs {
         let t = k as f64 * self.config.ts;
-        let (u_ff, factor) = self.feedforward(r, t, internal);
+        let (u_base, rule_factor) = self.feedforward(r, t, internal);
+        let aff = self.config.aff;
+        // Directions for the learned factors, from the general rule of sec. 6.2 at the reference.
+        let directions = if aff.enabled {
+            let gravity = self.config.params.arm.terms(&r.q, &r.dq).g;
+            [
+                Direction::of(gravity[0], r.dq[0]),
+                Direction::of(gravity[1], r.dq[1]),
+            ]
+        } else {
+            [Direction::Up; 2]
+        };
+        let mut factor = rule_factor;
+        let mut u_ff = u_base;
+        if aff.enabled {
+            for i in 0..2 {
+                let gamma = self.state.joints[i].factors.factor(directions[i]);
+                factor[i] *= gamma;
+                u_ff[i] *= gamma;
+            }
+        }
         let act = &self.config.params.actuator;
         let mut out = ControllerOutputs {
             t,
@@ -409,12 +454,24 @@ impl AdaptiveController {
             if adaptive {
                 joint.history.push_input(applied);
             }
+            if aff.enabled {
+                // u(k) answers for u_base(k) of the same sample; the new factor applies from sample k + 1.
+                joint
+                    .factors
+                    .update(&aff, directions[i], u_base[i], u, act.u_max);
+            }
             out.error[i] = error;
             out.du_request[i] = request;
             out.du[i] = applied;
             out.u[i] = u;
             out.theta[i] = joint.estimator.theta();
             out.d[i] = joint.estimator.d();
+            out.aff[i] = joint.factors.gamma;
+            out.b0_on_bound[i] = self.config.feedback == FeedbackKind::Gmv
+                && settings
+                    .rgls
+                    .b0_bounds
+                    .is_some_and(|b| b.is_on_bound(out.theta[i][2]));
         }
         self.state.last = out;
         out
@@ -499,5 +556,115 @@ mod tests {
             saved.joints[0].estimator.theta(),
             ctl.config.joints[0].theta0
         );
+    }
+
+    /// A joint seen as an integrator whose velocity per volt is the feedforward's nominal one divided by a
+    /// direction-dependent flow-gain factor: the ideal learned factors are then exactly those.
+    fn run_on_integrator_plant(
+        scheme: Scheme,
+        cycles: u32,
+        truth: [[f64; 2]; 2],
+    ) -> AdaptiveController {
+        let mut config = ControllerConfig::for_scheme(scheme);
+        config.trajectory.cycles = cycles;
+        let mut ctl = AdaptiveController::new(config).expect("valid");
+        let params = ctl.config.params;
+        let act = params.actuator;
+        let mut q = ctl.config.trajectory.q_start;
+        let samples = (ctl.config.trajectory.duration() / ctl.config.ts).round() as u64;
+        for k in 0..samples {
+            let out = ctl.sample(k, &ControllerInputs { q });
+            let gravity = params.arm.terms(&out.q_d, &out.dq_d).g;
+            for i in 0..2 {
+                let r = feedforward::moment_arm(&params.geometry.cylinders[i], q[i]);
+                let n = Direction::of(gravity[i], out.dq_d[i]) as usize;
+                q[i] += ctl.config.ts * out.u[i] / (act.k_g() * act.area * r * truth[i][n]);
+            }
+        }
+        ctl
+    }
+
+    #[test]
+    fn learned_factors_converge_to_the_plants_flow_gain_factors() {
+        let truth = [[0.72, 1.07], [0.78, 0.93]];
+        let ctl = run_on_integrator_plant(Scheme::AffGmvFixed, 3, truth);
+        for (i, (joint, want)) in ctl.state.joints.iter().zip(truth).enumerate() {
+            for (n, (gamma, want)) in joint.factors.gamma.iter().zip(want).enumerate() {
+                assert!(
+                    (gamma - want).abs() < 0.02,
+                    "joint {i}, direction {n}: {gamma} vs {want}"
+                );
+            }
+        }
+        assert_eq!(ctl.state.last.aff[0], ctl.state.joints[0].factors.gamma);
+    }
+
+    #[test]
+    fn learned_factors_stay_at_one_while_disabled_or_without_feedback() {
+        let truth = [[0.72, 1.07], [0.78, 0.93]];
+        for scheme in [Scheme::ModgeoGmvFixed, Scheme::FfGeo] {
+            let mut config = ControllerConfig::for_scheme(scheme);
+            config.aff.enabled = scheme == Scheme::FfGeo;
+            let ctl = run_on_integrator_plant(scheme, 1, truth);
+            for j in &ctl.state.joints {
+                assert_eq!(j.factors.gamma, [1.0, 1.0], "{scheme}");
+            }
+            // Open loop, the applied command is the feedforward: nothing to learn even when enabled.
+            let mut open = AdaptiveController::new(config).expect("valid");
+            let r = open.config.trajectory.sample(0.7);
+            let out = open.sample(350, &ControllerInputs { q: r.q });
+            assert_eq!(out.aff, [[1.0, 1.0]; 2]);
+        }
+    }
+
+    #[test]
+    fn the_updated_factor_applies_from_the_next_sample() {
+        let mut ctl = AdaptiveController::from_scheme_name("aff_GMVfixed").expect("scheme");
+        let ts = ctl.config.ts;
+        // Mid segment 1: joint 1 moves up, joint 2 down; lag the measurement so that the feedback adds.
+        let mut previous: Option<ControllerOutputs> = None;
+        for k in 300..340u64 {
+            let r = ctl.config.trajectory.sample(k as f64 * ts);
+            let q = [r.q[0] - 0.01, r.q[1] + 0.01];
+            let out = ctl.sample(k, &ControllerInputs { q });
+            let u_geo = feedforward::geometric(&ctl.config.params, &r);
+            let used = previous.map_or([[1.0; 2]; 2], |p| p.aff);
+            assert_eq!(out.u_ff, [used[0][1] * u_geo[0], used[1][0] * u_geo[1]]);
+            assert_eq!(out.factor, [used[0][1], used[1][0]]);
+            previous = Some(out);
+        }
+        let last = previous.expect("samples ran");
+        // Both joints lag behind their motion, so the feedback adds to the feedforward's magnitude: the factor of
+        // the active direction (up for joint 1, down for joint 2) grew, the other one did not move.
+        assert!(
+            last.aff[0][1] > 1.0 && last.aff[0][0] == 1.0,
+            "{:?}",
+            last.aff
+        );
+        assert!(
+            last.aff[1][0] > 1.0 && last.aff[1][1] == 1.0,
+            "{:?}",
+            last.aff
+        );
+    }
+
+    #[test]
+    fn b0_on_bound_flags_an_active_protection_of_the_adaptive_estimator_only() {
+        let truth = [[0.72, 1.07], [0.78, 0.93]];
+        let nominal = run_on_integrator_plant(Scheme::ModgeoGmv, 1, truth);
+        assert_eq!(nominal.state.last.b0_on_bound, [false, false]);
+        for (scheme, flagged) in [(Scheme::ModgeoGmv, true), (Scheme::ModgeoGmvFixed, false)] {
+            let mut config = ControllerConfig::for_scheme(scheme);
+            // A degenerate range [|b0|, |b0|]: b0 sits on both bounds whenever it is estimated.
+            for j in &mut config.joints {
+                if let Some(b) = &mut j.rgls.b0_bounds {
+                    b.max_abs = b.min_abs;
+                }
+            }
+            let mut ctl = AdaptiveController::new(config).expect("valid");
+            let r = ctl.config.trajectory.sample(0.0);
+            let out = ctl.sample(0, &ControllerInputs { q: r.q });
+            assert_eq!(out.b0_on_bound, [flagged; 2], "{scheme}");
+        }
     }
 }

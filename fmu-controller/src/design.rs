@@ -168,6 +168,8 @@ pub fn design(
             }),
             d_max: choices.d_max,
             estimate_noise: true,
+            constant_trace: false,
+            hold_b: false,
         };
         JointDesign {
             velocity_gain,

@@ -8,9 +8,12 @@
 //! - Outputs (all `discrete`, they change only at communication points): the saturated valve commands
 //!   `valve[i].u`, the reference in use `ref[i].q`, `ref[i].dq`, the tracking error `error[i] = q_d − q`, the
 //!   feedforward `ff[i].u`, the applied feedback `fb[i].du = valve[i].u − ff[i].u`, the gravity factor `factor[i]`
-//!   and the estimates `est[i].a1 … est[i].d2`.
-//! - Parameters: `scheme` (the eleven schemes of spec sec. 9) sets the defaults of `feedforward`, `factor_rule`
-//!   and `feedback`, each of which can override it; the design numbers of spec sec. 8 (`mu[i]`, `Kp[i]`,
+//!   the estimates `est[i].a1 … est[i].d2`, the learned feedforward factors `aff[i].down`, `aff[i].up` and the
+//!   Boolean flags `est[i].b0_on_bound`.
+//! - Parameters: `scheme` (the eleven schemes of spec sec. 9, then `aff_GMVfixed` and `aff_GMV`) sets the
+//!   defaults of `feedforward`, `factor_rule`, `feedback` and `aff.enabled`, each of which can override it; the
+//!   learned-factor settings `aff.*` ([`crate::adaptive_feedforward`]); the RGLS safeguards
+//!   `rgls.constant_trace`, `rgls.hold_b`; the number of trajectory repetitions `traj.cycles`; the design numbers of spec sec. 8 (`mu[i]`, `Kp[i]`,
 //!   `theta0[i].*`, …, start values equal to [`crate::design::design`] at the default robot, trajectory and
 //!   `Ts`, and *not* recomputed when those change); the trajectory `traj.*`; and the robot-fmi block of the
 //!   controller's own copy of the robot model (used by the feedforward and for `u_max`).
@@ -164,6 +167,9 @@ impl AdaptiveControllerFmu {
             for (n, x) in est.enumerate() {
                 values.set_real(vr::EST[i] + n as u32, *x);
             }
+            values.set_real(vr::AFF_DOWN[i], out.aff[i][0]);
+            values.set_real(vr::AFF_UP[i], out.aff[i][1]);
+            values.set_boolean(vr::B0_ON_BOUND[i], out.b0_on_bound[i]);
         }
     }
 }

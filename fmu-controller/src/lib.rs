@@ -7,7 +7,9 @@
 //! - [`history`], [`rgls`], [`gmv`]: ARAR model, recursive generalised least squares and the GMV law (sec. 7).
 //! - [`baseline`]: P and PID (sec. 8).
 //! - [`design`]: initial estimates, μ, covariances and gains from the plant parameters (sec. 8).
-//! - [`scheme`], [`controller`]: the eleven schemes and one control sample for both joints (sec. 5, 9).
+//! - [`adaptive_feedforward`]: learned per-direction feedforward factors (not in \[Z\]; issue 9).
+//! - [`scheme`], [`controller`]: the eleven schemes, the learned-factor variants and one control sample for both
+//!   joints (sec. 5, 9).
 //! - [`fmu`]: the FMU: variable table, sampling at `T_s` inside `fmi2DoStep`, FMU state.
 //!
 //! Units inside the adaptive loop: `δq` in mrad, `δu` in V. Everything else is SI.
@@ -16,6 +18,7 @@
 //! crate itself contains no unsafe code.
 #![forbid(unsafe_code)]
 
+pub mod adaptive_feedforward;
 pub mod baseline;
 pub mod controller;
 pub mod design;
@@ -28,6 +31,7 @@ pub mod rgls;
 pub mod scheme;
 pub mod trajectory;
 
+pub use adaptive_feedforward::{AffConfig, Direction, FactorEstimator};
 pub use controller::{
     AdaptiveController, ControllerConfig, ControllerInputs, ControllerOutputs, ControllerState,
     FeedbackKind, JointSettings, JointState,

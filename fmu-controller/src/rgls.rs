@@ -70,11 +70,23 @@ impl<const N: usize> Rls<N> {
         }
         let tr = self.trace();
         if tr > trace_max {
-            let scale = trace_max / tr;
-            for row in &mut self.p {
-                for v in row.iter_mut() {
-                    *v *= scale;
-                }
+            self.scale(trace_max / tr);
+        }
+    }
+
+    /// Rescale the covariance to trace `target` (the constant-trace algorithm); a zero or non-finite trace is
+    /// left alone, since no scale could fix it.
+    pub fn set_trace(&mut self, target: f64) {
+        let tr = self.trace();
+        if tr > 0.0 && tr.is_finite() {
+            self.scale(target / tr);
+        }
+    }
+
+    fn scale(&mut self, factor: f64) {
+        for row in &mut self.p {
+            for v in row.iter_mut() {
+                *v *= factor;
             }
         }
     }
@@ -95,6 +107,13 @@ impl B0Bounds {
     /// Project `b0` onto the allowed set: `|b0| ← clip(sign·b0, min, max)`, `b0 = sign·|b0|`.
     pub fn project(&self, b0: f64) -> f64 {
         self.sign * (self.sign * b0).clamp(self.min_abs, self.max_abs)
+    }
+
+    /// Whether `b0` sits on a bound of the allowed set (or outside it): the projection of step 4 is active, a
+    /// sign that the data push the estimate away from what the bounds allow (spec sec. 11.3).
+    pub fn is_on_bound(&self, b0: f64) -> bool {
+        let m = self.sign * b0;
+        m <= self.min_abs || m >= self.max_abs
     }
 }
 
@@ -117,6 +136,26 @@ pub struct RglsConfig {
     pub d_max: f64,
     /// Estimate the noise model `D̂` (RGLS). `false` gives plain RLS: `D̂` stays at its initial value.
     pub estimate_noise: bool,
+    /// Safeguard against drift (not part of \[Z\]): both loops run with `λ = 1` and their covariance is rescaled
+    /// to its initial trace after every update (constant-trace algorithm), instead of `λ`, `λ_d` and the trace
+    /// bound. The gain stays alive without the exponential wind-up that forgetting causes in unexcited
+    /// directions.
+    pub constant_trace: bool,
+    /// Safeguard against drift (not part of \[Z\]): hold `B = [b0, b1]` at its initial value and estimate only
+    /// `A` (their prior variances are taken as 0). Smooth closed-loop data do not identify `B` (sec. 11.3).
+    pub hold_b: bool,
+}
+
+impl RglsConfig {
+    /// Initial process covariance in effect: `p0`, with the `B` entries zeroed under [`RglsConfig::hold_b`].
+    pub fn process_p0(&self) -> [f64; 4] {
+        let mut p0 = self.p0;
+        if self.hold_b {
+            p0[2] = 0.0;
+            p0[3] = 0.0;
+        }
+        p0
+    }
 }
 
 /// State of one joint's RGLS estimator.
@@ -134,7 +173,8 @@ impl Rgls {
     /// Estimator at `θ0`, `d0` with the covariances of `config`.
     pub fn new(theta0: [f64; 4], d0: [f64; 2], config: &RglsConfig) -> Self {
         Self {
-            process: Rls::new(theta0, config.p0),
+            // Under `hold_b` the B rows and columns of P start at 0 and stay 0 (the gain of b0, b1 is then 0).
+            process: Rls::new(theta0, config.process_p0()),
             noise: Rls::new(d0, config.pd0),
             residuals: [0.0; 2],
         }
@@ -165,8 +205,14 @@ impl Rgls {
 
         // Step 3: process RLS.
         let phi = [-y_f(1), -y_f(2), u_f(0), u_f(1)];
-        let trace_max = config.trace_factor * config.p0.iter().sum::<f64>();
-        self.process.update(&phi, y_f(0), config.lambda, trace_max);
+        let p0_trace = config.process_p0().iter().sum::<f64>();
+        if config.constant_trace {
+            self.process.update(&phi, y_f(0), 1.0, f64::INFINITY);
+            self.process.set_trace(p0_trace);
+        } else {
+            self.process
+                .update(&phi, y_f(0), config.lambda, config.trace_factor * p0_trace);
+        }
 
         // Step 4: b0 sign and magnitude.
         if let Some(bounds) = &config.b0_bounds {
@@ -183,8 +229,14 @@ impl Rgls {
 
         // Step 6: noise RLS.
         let psi = [-self.residuals[0], -self.residuals[1]];
-        let trace_max_d = config.trace_factor * config.pd0.iter().sum::<f64>();
-        self.noise.update(&psi, xi, config.lambda_d, trace_max_d);
+        let pd0_trace = config.pd0.iter().sum::<f64>();
+        if config.constant_trace {
+            self.noise.update(&psi, xi, 1.0, f64::INFINITY);
+            self.noise.set_trace(pd0_trace);
+        } else {
+            self.noise
+                .update(&psi, xi, config.lambda_d, config.trace_factor * pd0_trace);
+        }
         self.residuals = [xi, self.residuals[0]];
 
         // Step 7: keep D̂ inside a shrunken stability triangle so that the data filter of step 2 stays stable.
@@ -232,5 +284,78 @@ mod tests {
         assert_eq!(b.project(0.5), -0.1);
         assert_eq!(b.project(-0.5), -0.5);
         assert_eq!(b.project(-3.0), -2.0);
+    }
+
+    fn config(constant_trace: bool, hold_b: bool) -> RglsConfig {
+        RglsConfig {
+            lambda: 0.95,
+            lambda_d: 0.95,
+            p0: [0.01, 0.01, 1e-3, 1e-3],
+            pd0: [0.01, 0.01],
+            trace_factor: 100.0,
+            b0_bounds: Some(B0Bounds {
+                sign: -1.0,
+                min_abs: 0.01,
+                max_abs: 1.0,
+            }),
+            d_max: 0.9,
+            estimate_noise: true,
+            constant_trace,
+            hold_b,
+        }
+    }
+
+    /// Runs the estimator on a deterministic closed-loop-like sequence and returns it.
+    fn run(config: &RglsConfig) -> Rgls {
+        let theta0 = [-1.7, 0.7, -0.05, -0.04];
+        let mut rgls = Rgls::new(theta0, [0.0; 2], config);
+        let mut h = SignalHistory::default();
+        for k in 0..3000 {
+            let x = f64::from(k);
+            h.push_error(3.0 * (0.05 * x).sin() + 0.2 * (1.3 * x).cos());
+            rgls.update(config, &h);
+            h.push_input(0.5 * (0.031 * x).cos());
+        }
+        rgls
+    }
+
+    #[test]
+    fn hold_b_keeps_b_at_its_initial_value() {
+        let c = config(false, true);
+        let rgls = run(&c);
+        let theta = rgls.theta();
+        assert_eq!([theta[2], theta[3]], [-0.05, -0.04]);
+        assert_ne!([theta[0], theta[1]], [-1.7, 0.7], "A is still estimated");
+        for i in 0..4 {
+            assert_eq!(rgls.process.p[2][i], 0.0);
+            assert_eq!(rgls.process.p[i][3], 0.0);
+        }
+        // Without the option the same data move B.
+        assert_ne!(run(&config(false, false)).theta()[3], -0.04);
+    }
+
+    #[test]
+    fn constant_trace_holds_both_covariance_traces() {
+        let c = config(true, false);
+        let rgls = run(&c);
+        let (tr, tr_d) = (rgls.process.trace(), rgls.noise.trace());
+        assert!((tr - 0.022).abs() < 1e-15, "{tr}");
+        assert!((tr_d - 0.02).abs() < 1e-15, "{tr_d}");
+        assert!(rgls.theta().iter().all(|x| x.is_finite()));
+        // With hold_b the trace is that of the A block alone.
+        let held = run(&config(true, true));
+        assert!((held.process.trace() - 0.02).abs() < 1e-15);
+    }
+
+    #[test]
+    fn b0_on_bound_is_detected() {
+        let b = B0Bounds {
+            sign: -1.0,
+            min_abs: 0.1,
+            max_abs: 2.0,
+        };
+        assert!(b.is_on_bound(b.project(0.5)));
+        assert!(b.is_on_bound(b.project(-3.0)));
+        assert!(!b.is_on_bound(b.project(-0.5)));
     }
 }

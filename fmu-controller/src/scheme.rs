@@ -1,4 +1,5 @@
-//! The controller variants compared in spec sec. 9, by their result-file names.
+//! The controller variants compared in spec sec. 9, by their result-file names, plus the learned-factor variants
+//! of [`crate::adaptive_feedforward`] (not part of \[Z\]).
 
 use core::fmt;
 use core::str::FromStr;
@@ -7,7 +8,7 @@ use crate::controller::FeedbackKind;
 use crate::error::ControllerError;
 use crate::feedforward::{FactorRule, FeedforwardKind};
 
-/// One of the eleven simulated schemes.
+/// One of the eleven simulated schemes of spec sec. 9 or a learned-factor variant.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
 pub enum Scheme {
     /// `FF_geo`: geometric feedforward only.
@@ -32,11 +33,17 @@ pub enum Scheme {
     ModgeoGmvFixed,
     /// `modgeo_general_GMV`: geometric feedforward with the general gravity rule plus adaptive GMV.
     ModgeoGeneralGmv,
+    /// `aff_GMVfixed`: geometric feedforward with learned per-direction factors plus GMV with frozen initial
+    /// estimates (the main learned-factor variant).
+    AffGmvFixed,
+    /// `aff_GMV`: geometric feedforward with learned per-direction factors plus adaptive GMV.
+    AffGmv,
 }
 
 impl Scheme {
-    /// All schemes in the order of the spec's table.
-    pub const ALL: [Scheme; 11] = [
+    /// All schemes: the spec's table in its order, then the learned-factor variants (the order of the FMU's
+    /// `scheme` enumeration).
+    pub const ALL: [Scheme; 13] = [
         Scheme::FfGeo,
         Scheme::FfModgeo,
         Scheme::FfComplete,
@@ -48,6 +55,8 @@ impl Scheme {
         Scheme::CompleteGmv,
         Scheme::ModgeoGmvFixed,
         Scheme::ModgeoGeneralGmv,
+        Scheme::AffGmvFixed,
+        Scheme::AffGmv,
     ];
 
     /// Name as in the result files.
@@ -64,6 +73,8 @@ impl Scheme {
             Scheme::CompleteGmv => "complete_GMV",
             Scheme::ModgeoGmvFixed => "modgeo_GMVfixed",
             Scheme::ModgeoGeneralGmv => "modgeo_general_GMV",
+            Scheme::AffGmvFixed => "aff_GMVfixed",
+            Scheme::AffGmv => "aff_GMV",
         }
     }
 
@@ -78,7 +89,9 @@ impl Scheme {
     /// Feedforward and gravity-factor rule (the rule only matters for [`FeedforwardKind::Modified`]).
     pub fn feedforward(self) -> (FeedforwardKind, FactorRule) {
         match self {
-            Scheme::FfGeo | Scheme::GeoGmv => (FeedforwardKind::Geometric, FactorRule::Paper),
+            Scheme::FfGeo | Scheme::GeoGmv | Scheme::AffGmvFixed | Scheme::AffGmv => {
+                (FeedforwardKind::Geometric, FactorRule::Paper)
+            }
             Scheme::FfModgeo | Scheme::ModgeoP | Scheme::ModgeoGmv | Scheme::ModgeoGmvFixed => {
                 (FeedforwardKind::Modified, FactorRule::Paper)
             }
@@ -96,11 +109,18 @@ impl Scheme {
             Scheme::FfGeo | Scheme::FfModgeo | Scheme::FfComplete => FeedbackKind::None,
             Scheme::POnly | Scheme::ModgeoP => FeedbackKind::P,
             Scheme::PidOnly => FeedbackKind::Pid,
-            Scheme::GeoGmv | Scheme::ModgeoGmv | Scheme::CompleteGmv | Scheme::ModgeoGeneralGmv => {
-                FeedbackKind::Gmv
-            }
-            Scheme::ModgeoGmvFixed => FeedbackKind::GmvFrozen,
+            Scheme::GeoGmv
+            | Scheme::ModgeoGmv
+            | Scheme::CompleteGmv
+            | Scheme::ModgeoGeneralGmv
+            | Scheme::AffGmv => FeedbackKind::Gmv,
+            Scheme::ModgeoGmvFixed | Scheme::AffGmvFixed => FeedbackKind::GmvFrozen,
         }
+    }
+
+    /// Whether the scheme learns its feedforward factors ([`crate::adaptive_feedforward`]).
+    pub fn adaptive_feedforward(self) -> bool {
+        matches!(self, Scheme::AffGmvFixed | Scheme::AffGmv)
     }
 }
 
@@ -141,5 +161,20 @@ mod tests {
             Some((FeedforwardKind::Modified, FactorRule::Paper))
         );
         assert_eq!(s.map(Scheme::feedback), Some(FeedbackKind::Gmv));
+    }
+
+    #[test]
+    fn learned_factor_schemes_use_the_geometric_feedforward() {
+        for (name, feedback) in [
+            ("aff_GMVfixed", FeedbackKind::GmvFrozen),
+            ("aff_GMV", FeedbackKind::Gmv),
+        ] {
+            let s = Scheme::from_name(name).expect("known scheme");
+            assert_eq!(s.feedforward().0, FeedforwardKind::Geometric);
+            assert_eq!(s.feedback(), feedback);
+            assert!(s.adaptive_feedforward());
+        }
+        let paper = Scheme::ALL.iter().filter(|s| !s.adaptive_feedforward());
+        assert_eq!(paper.count(), 11);
     }
 }

@@ -4,8 +4,9 @@
 //! `s(τ) = 10τ³ − 15τ⁴ + 6τ⁵` starts and ends with zero velocity and acceleration, so the reference is C² and the
 //! phase switches of the modified feedforward (sec. 6.2) happen where `q̇_d = 0`.
 //!
-//! Because segment 2 ends where segment 1 starts, a repeated run (N cycles) only needs a mapping of `t` to a local
-//! time within one cycle in [`QuinticTrajectory::sample`]; the segment formulas stay as they are.
+//! Because segment 2 ends where segment 1 starts, a repeated run (N cycles, [`QuinticTrajectory::cycles`]) only
+//! maps `t` to a local time within one cycle in [`QuinticTrajectory::sample`]; the segment formulas stay as they
+//! are, and so do the phases, which the paper's factor rule reads.
 
 /// Phase of the reference at one instant.
 pub mod phase {
@@ -28,13 +29,16 @@ pub struct QuinticTrajectory {
     pub t_rest: f64,
     /// Durations of segment 1 and segment 2 (s).
     pub segment_durations: [f64; 2],
-    /// End time of the run (s); after segment 2 the reference rests until then.
+    /// End time of one cycle (s); after segment 2 the reference rests until then.
     pub t_end: f64,
+    /// Number of back-to-back repetitions of the cycle (≥ 1), as the paper's robot repeats its motion. Cycle
+    /// `c` (from 0) covers `[c·T_c, (c+1)·T_c)` with the period `T_c = max(t_end, t_rest + T1 + T2)`.
+    pub cycles: u32,
 }
 
 impl Default for QuinticTrajectory {
     /// The spec's trajectory: −15° → 30° → −15° (joint 1), 70° → 0° → 70° (joint 2), rest 0.2 s, segments of 1 s,
-    /// end at 2.6 s.
+    /// end at 2.6 s, one cycle.
     fn default() -> Self {
         Self {
             q_start: [(-15.0f64).to_radians(), 70.0f64.to_radians()],
@@ -42,6 +46,7 @@ impl Default for QuinticTrajectory {
             t_rest: 0.2,
             segment_durations: [1.0, 1.0],
             t_end: 2.6,
+            cycles: 1,
         }
     }
 }
@@ -81,9 +86,40 @@ impl QuinticTrajectory {
         [t1, t2, t2 + self.segment_durations[1]]
     }
 
-    /// Reference at time `t` (s). Outside the two segments (also for `t < 0` and `t > t_end`) it rests at
-    /// `q_start`.
+    /// Period of one cycle, `max(t_end, t_rest + T1 + T2)` (s): 2.6 s with the defaults.
+    pub fn cycle_period(&self) -> f64 {
+        let end_of_motion = self.segment_times()[2];
+        if self.t_end > end_of_motion {
+            self.t_end
+        } else {
+            end_of_motion
+        }
+    }
+
+    /// Duration of the whole run, `cycles · cycle_period` (s).
+    pub fn duration(&self) -> f64 {
+        f64::from(self.cycles.max(1)) * self.cycle_period()
+    }
+
+    /// Time within the current cycle: `t − c·T_c` for cycle `c = min(⌊t/T_c⌋, cycles − 1)`; `t` itself for a
+    /// single cycle, before the first period and for a degenerate period.
+    fn local_time(&self, t: f64) -> f64 {
+        if self.cycles <= 1 {
+            return t;
+        }
+        let period = self.cycle_period();
+        if !(period > 0.0 && t >= period) {
+            return t;
+        }
+        let cycle = (t / period).floor().min(f64::from(self.cycles - 1));
+        t - cycle * period
+    }
+
+    /// Reference at time `t` (s), repeated every [`QuinticTrajectory::cycle_period`] for
+    /// [`QuinticTrajectory::cycles`] cycles. Outside the two segments of a cycle (also for `t < 0` and after the
+    /// last cycle) it rests at `q_start`.
     pub fn sample(&self, t: f64) -> RefSample {
+        let t = self.local_time(t);
         let [t1, t2, t3] = self.segment_times();
         let (from, to, t_seg, duration, phase) = if t >= t1 && t < t2 {
             (
@@ -170,5 +206,49 @@ mod tests {
         let s = QuinticTrajectory::default().sample(0.7);
         assert!((s.dq[0].to_degrees().abs() - 84.375).abs() < 1e-9);
         assert!((s.dq[1].to_degrees().abs() - 131.25).abs() < 1e-9);
+    }
+
+    #[test]
+    fn cycles_repeat_the_reference_and_its_phases() {
+        let one = QuinticTrajectory::default();
+        let three = QuinticTrajectory { cycles: 3, ..one };
+        assert_eq!(three.cycle_period(), 2.6);
+        assert!((three.duration() - 7.8).abs() < 1e-12);
+        for k in 0..1300u32 {
+            let t = f64::from(k) * 2e-3;
+            let a = one.sample(t);
+            for c in 1..3 {
+                let b = three.sample(t + f64::from(c) * 2.6);
+                // At a knot the shifted time may land one rounding error early, in the previous phase, where
+                // the reference has the same value and zero velocity.
+                let at_knot = [0.2, 1.2, 2.2].iter().any(|&knot| (t - knot).abs() < 1e-9);
+                if !at_knot {
+                    assert_eq!(a.phase, b.phase, "t = {t}, cycle {c}");
+                }
+                for i in 0..2 {
+                    assert!((a.q[i] - b.q[i]).abs() < 1e-9, "t = {t}, cycle {c}");
+                    assert!((a.dq[i] - b.dq[i]).abs() < 1e-8, "t = {t}, cycle {c}");
+                }
+            }
+            // A single cycle ends at rest; the first cycle of a repeated run is the single cycle exactly.
+            assert_eq!(three.sample(t), a);
+        }
+        let after_one = one.sample(2.6 + 0.7);
+        assert_eq!(after_one.phase, phase::REST);
+        assert_eq!(after_one.q, one.q_start);
+        let after_all = three.sample(7.8 + 0.7);
+        assert_eq!(after_all.phase, phase::REST);
+        assert_eq!(after_all.q, one.q_start);
+    }
+
+    #[test]
+    fn cycle_period_covers_the_motion_when_t_end_is_early() {
+        let traj = QuinticTrajectory {
+            t_end: 1.0,
+            cycles: 2,
+            ..QuinticTrajectory::default()
+        };
+        assert_eq!(traj.cycle_period(), 2.2);
+        assert_eq!(traj.sample(2.2 + 0.7).phase, phase::SEGMENT_1);
     }
 }

@@ -136,7 +136,7 @@ fn computation_delay_shows_the_previous_command() {
     assert_eq!(host.set_boolean("comp_delay", true), OK);
     assert_eq!(host.init(0.0), OK);
     let mut lib = AdaptiveController::from_scheme_name("modgeo_GMV").expect("scheme");
-    let mut previous: Option<[f64; 26]> = None;
+    let mut previous: Option<[f64; N_OUT]> = None;
     for k in 0..400 {
         let r = lib.config.trajectory.sample(k as f64 * TS);
         let q = measured(r.q, k);
@@ -146,7 +146,7 @@ fn computation_delay_shows_the_previous_command() {
         assert_eq!(host.fmu.do_step(t, TS), OK);
         let got = host.outputs();
         // valve, ff, fb, factor (indices 0,1 and 8..14) lag by one sample; the rest is current.
-        for n in 0..26 {
+        for n in 0..N_OUT {
             let command = n < 2 || (8..14).contains(&n);
             let w = match (command, previous) {
                 (false, _) => want[n],

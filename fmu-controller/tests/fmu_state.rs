@@ -12,7 +12,7 @@ const TS: f64 = 2e-3;
 
 /// Steps `n` samples of `TS/2` sub-steps from the current time, feeding a measured angle near the default
 /// trajectory, and returns the outputs after every step.
-fn run(host: &mut Host, n: u64) -> Vec<[f64; 26]> {
+fn run(host: &mut Host, n: u64) -> Vec<[f64; N_OUT]> {
     let traj = QuinticTrajectory::default();
     let mut rows = Vec::new();
     for _ in 0..2 * n {
@@ -27,7 +27,10 @@ fn run(host: &mut Host, n: u64) -> Vec<[f64; 26]> {
 
 fn configured_host() -> Host {
     let mut host = Host::new();
-    // Non-default parameters, so that a restore that fell back to the defaults would show.
+    // Non-default parameters, so that a restore that fell back to the defaults would show; aff_GMV, so that the
+    // state holds both the RGLS estimator and the learned factors.
+    assert_eq!(host.set_integer("scheme", 13), OK);
+    assert_eq!(host.set("aff.lambda", 0.99), OK);
     assert_eq!(host.set("mu[1]", 2.0), OK);
     assert_eq!(host.set("lambda", 0.98), OK);
     assert_eq!(host.set_boolean("comp_delay", true), OK);
@@ -35,7 +38,7 @@ fn configured_host() -> Host {
     host
 }
 
-fn assert_same_rows(a: &[[f64; 26]], b: &[[f64; 26]]) {
+fn assert_same_rows(a: &[[f64; N_OUT]], b: &[[f64; N_OUT]]) {
     assert_eq!(a.len(), b.len());
     for (n, (x, y)) in a.iter().zip(b).enumerate() {
         assert_bits(&format!("row {n}"), x, y);
@@ -51,8 +54,13 @@ fn restore_mid_run_repeats_the_run_bit_for_bit() {
     assert_eq!(host.fmu.restore(&saved), OK);
     let second = run(&mut host, 300);
     assert_same_rows(&first, &second);
-    // The estimates moved during the run, so the comparison is not between two idle states.
+    // The estimates and the learned factors moved during the run, so the comparison is not between two idle
+    // states (index 16 is est[1].b0, 27 aff[1].up, 28 aff[2].down).
+    assert_eq!(OUTPUTS[16], "est[1].b0");
     assert_ne!(first[0][16], first[599][16]);
+    assert_eq!(OUTPUTS[27], "aff[1].up");
+    assert_ne!(first[0][27], first[599][27]);
+    assert_ne!(first[0][28], first[599][28]);
 }
 
 #[test]
@@ -72,6 +80,7 @@ fn serialized_state_restores_into_another_instance() {
     let second = run(&mut other, 250);
     assert_same_rows(&first, &second);
     assert_eq!(other.fmu.model().controller().config.joints[0].mu, 2.0);
+    assert_eq!(other.fmu.model().controller().config.aff.lambda, 0.99);
     assert!(other.fmu.model().options().comp_delay);
 }
 

@@ -6,7 +6,7 @@
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::cell::Cell;
 
-use fmu_controller::{AdaptiveController, ControllerInputs, Scheme};
+use fmu_controller::{AdaptiveController, ControllerConfig, ControllerInputs, Scheme};
 
 thread_local! {
     static ALLOCATIONS: Cell<usize> = const { Cell::new(0) };
@@ -85,5 +85,31 @@ fn control_sample_allocates_nothing_in_any_scheme() {
         ctl.reset();
         ctl.state = saved;
         assert_eq!(allocations(), before, "{scheme} allocated in sample()");
+    }
+}
+
+#[test]
+fn control_sample_allocates_nothing_with_the_safeguards_and_repeated_cycles() {
+    for scheme in [Scheme::AffGmv, Scheme::ModgeoGmv] {
+        let mut config = ControllerConfig::for_scheme(scheme);
+        config.trajectory.cycles = 2;
+        config.aff.enabled = true;
+        for j in &mut config.joints {
+            j.rgls.constant_trace = true;
+            j.rgls.hold_b = true;
+        }
+        let mut ctl = AdaptiveController::new(config).expect("valid configuration");
+        let before = allocations();
+        for k in 0..2600u64 {
+            let t = k as f64 * ctl.config.ts;
+            let r = ctl.config.trajectory.sample(t - 0.02);
+            let inputs = ControllerInputs {
+                q: [r.q[0] + 2e-3 * (23.0 * t).sin(), r.q[1] - 1e-3],
+            };
+            std::hint::black_box(ctl.sample(k, std::hint::black_box(&inputs)));
+        }
+        assert_eq!(allocations(), before, "{scheme} allocated in sample()");
+        // The factors did learn, so the update path ran.
+        assert_ne!(ctl.state.joints[0].factors.gamma, [1.0, 1.0]);
     }
 }

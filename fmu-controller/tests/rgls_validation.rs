@@ -74,6 +74,8 @@ fn identify(data: &[(f64, f64)], estimate_noise: bool) -> ([f64; 4], [f64; 2]) {
         b0_bounds: None,
         d_max: 0.9,
         estimate_noise,
+        constant_trace: false,
+        hold_b: false,
     };
     let mut history = SignalHistory::default();
     let mut rgls = Rgls::new([0.0; 4], [0.0; 2], &config);

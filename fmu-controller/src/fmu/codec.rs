@@ -2,6 +2,7 @@
 
 use fmi2_export::{StateError, StateReader, StateWriter};
 
+use crate::adaptive_feedforward::FactorEstimator;
 use crate::baseline::PidState;
 use crate::controller::{ControllerOutputs, ControllerState, JointState};
 use crate::history::SignalHistory;
@@ -42,6 +43,8 @@ pub(super) fn write_state(w: &mut StateWriter, s: &ControllerState) {
         write_f64s(w, &j.estimator.residuals);
         w.f64(j.pid.integral);
         w.f64(j.pid.prev_error);
+        write_f64s(w, &j.factors.gamma);
+        write_f64s(w, &j.factors.p);
     }
     let o = &s.last;
     w.f64(o.t);
@@ -61,6 +64,8 @@ pub(super) fn write_state(w: &mut StateWriter, s: &ControllerState) {
     for i in 0..2 {
         write_f64s(w, &o.theta[i]);
         write_f64s(w, &o.d[i]);
+        write_f64s(w, &o.aff[i]);
+        w.bool(o.b0_on_bound[i]);
     }
 }
 
@@ -82,6 +87,10 @@ pub(super) fn read_state(r: &mut StateReader<'_>) -> Result<ControllerState, Sta
             pid: PidState {
                 integral: r.f64()?,
                 prev_error: r.f64()?,
+            },
+            factors: FactorEstimator {
+                gamma: read_f64s(r)?,
+                p: read_f64s(r)?,
             },
         })
     };
@@ -106,6 +115,8 @@ pub(super) fn read_state(r: &mut StateReader<'_>) -> Result<ControllerState, Sta
     for i in 0..2 {
         last.theta[i] = read_f64s(r)?;
         last.d[i] = read_f64s(r)?;
+        last.aff[i] = read_f64s(r)?;
+        last.b0_on_bound[i] = r.bool()?;
     }
     Ok(ControllerState { joints, last })
 }

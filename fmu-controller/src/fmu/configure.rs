@@ -3,6 +3,7 @@
 use fmi2_export::{BaseType, ModelError, Values};
 
 use super::table::{INFO, vr};
+use crate::adaptive_feedforward::AffConfig;
 use crate::baseline::PidGains;
 use crate::controller::{ControllerConfig, FeedbackKind, JointSettings};
 use crate::feedforward::{FactorRule, FeedforwardKind};
@@ -85,6 +86,11 @@ pub fn configure(values: &Values) -> Result<(ControllerConfig, FmuOptions), Mode
         5 => FeedbackKind::Gmv,
         _ => FeedbackKind::GmvFrozen,
     };
+    let aff_enabled = match enum_item(values, vr::AFF_ENABLED, 3, "aff.enabled")? {
+        1 => scheme.adaptive_feedforward(),
+        2 => false,
+        _ => true,
+    };
 
     robot_fmi::validate(values, vr::ROBOT).map_err(|e| ModelError::error(e.to_string()))?;
     let params = robot_fmi::robot_params(values, vr::ROBOT);
@@ -99,6 +105,13 @@ pub fn configure(values: &Values) -> Result<(ControllerConfig, FmuOptions), Mode
             check(values, vr::TRAJ_T[1], positive, "positive")?,
         ],
         t_end: values.real(vr::TRAJ_T_END),
+        cycles: {
+            let n = values.integer(vr::TRAJ_CYCLES);
+            u32::try_from(n)
+                .ok()
+                .filter(|&c| c >= 1)
+                .ok_or_else(|| invalid("traj.cycles", f64::from(n), ">= 1"))?
+        },
     };
     let ts = check(values, vr::TS, positive, "positive")?;
     let pressure_rate_step = check(values, vr::PRESSURE_RATE_STEP, positive, "positive")?;
@@ -117,6 +130,25 @@ pub fn configure(values: &Values) -> Result<(ControllerConfig, FmuOptions), Mode
         ">= b0_range.lower",
     )?;
     let d_max = check(values, vr::D_MAX, |x| (0.0..1.0).contains(&x), "in [0, 1)")?;
+    let aff_gamma_min = check(
+        values,
+        vr::AFF_GAMMA_MIN,
+        |x| positive(x) && x <= 1.0,
+        "in (0, 1]",
+    )?;
+    let aff = AffConfig {
+        enabled: aff_enabled,
+        threshold: check(values, vr::AFF_THRESHOLD, non_negative, "non-negative")?,
+        lambda: check(values, vr::AFF_LAMBDA, forgetting, "in (0, 1]")?,
+        p0: check(values, vr::AFF_P0, positive, "positive")?,
+        gamma_min: aff_gamma_min,
+        gamma_max: check(
+            values,
+            vr::AFF_GAMMA_MAX,
+            |x| x.is_finite() && x >= 1.0,
+            ">= 1 (the factors start at 1)",
+        )?,
+    };
 
     let mut joints = [0, 1].map(|_| JointSettings {
         theta0: [0.0; 4],
@@ -136,6 +168,8 @@ pub fn configure(values: &Values) -> Result<(ControllerConfig, FmuOptions), Mode
             b0_bounds: None,
             d_max,
             estimate_noise: values.boolean(vr::ESTIMATE_NOISE),
+            constant_trace: values.boolean(vr::CONSTANT_TRACE),
+            hold_b: values.boolean(vr::HOLD_B),
         },
     });
     for (i, j) in joints.iter_mut().enumerate() {
@@ -173,6 +207,7 @@ pub fn configure(values: &Values) -> Result<(ControllerConfig, FmuOptions), Mode
         pressure_rate_step,
         feedback,
         joints,
+        aff,
     };
     // A backstop for the rules of the control crate not mirrored above.
     config

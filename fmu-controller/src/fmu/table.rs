@@ -77,6 +77,20 @@ pub mod vr {
     pub const D_MAX: u32 = 75;
     /// First value reference of the robot-fmi parameter block.
     pub const ROBOT: u32 = 76;
+    /// `aff[i].down`, after the robot block (so that the references above stay as they were).
+    pub const AFF_DOWN: [u32; 2] = [111, 113];
+    /// `aff[i].up`.
+    pub const AFF_UP: [u32; 2] = [112, 114];
+    /// `aff.threshold`.
+    pub const AFF_THRESHOLD: u32 = 115;
+    /// `aff.lambda`.
+    pub const AFF_LAMBDA: u32 = 116;
+    /// `aff.p0`.
+    pub const AFF_P0: u32 = 117;
+    /// `aff.gamma_min`.
+    pub const AFF_GAMMA_MIN: u32 = 118;
+    /// `aff.gamma_max`.
+    pub const AFF_GAMMA_MAX: u32 = 119;
 
     /// Integer (enumeration) `scheme`.
     pub const SCHEME: u32 = 0;
@@ -86,6 +100,10 @@ pub mod vr {
     pub const FACTOR_RULE: u32 = 2;
     /// Integer (enumeration) `feedback`.
     pub const FEEDBACK: u32 = 3;
+    /// Integer `traj.cycles`.
+    pub const TRAJ_CYCLES: u32 = 4;
+    /// Integer (enumeration) `aff.enabled`.
+    pub const AFF_ENABLED: u32 = 5;
 
     /// Boolean `reference.external`.
     pub const EXTERNAL_REFERENCE: u32 = 0;
@@ -93,6 +111,12 @@ pub mod vr {
     pub const COMP_DELAY: u32 = 1;
     /// Boolean `estimate_noise`.
     pub const ESTIMATE_NOISE: u32 = 2;
+    /// Boolean `rgls.constant_trace`.
+    pub const CONSTANT_TRACE: u32 = 3;
+    /// Boolean `rgls.hold_b`.
+    pub const HOLD_B: u32 = 4;
+    /// Boolean outputs `est[i].b0_on_bound`.
+    pub const B0_ON_BOUND: [u32; 2] = [5, 6];
 }
 
 /// Design numbers of spec sec. 8 at the default robot, trajectory and `Ts` (what [`crate::design::design`]
@@ -192,6 +216,15 @@ pub(super) const SCHEME_ITEMS: &[(&str, &str)] = &[
         "modgeo_general_GMV",
         "Geometric feedforward with the general gravity rule plus adaptive GMV",
     ),
+    // Not in the paper; appended so that the items above keep their values.
+    (
+        "aff_GMVfixed",
+        "Geometric feedforward with learned per-direction factors plus GMV with frozen initial estimates",
+    ),
+    (
+        "aff_GMV",
+        "Geometric feedforward with learned per-direction factors plus adaptive GMV",
+    ),
 ];
 
 /// Item value of `modgeo_GMV`.
@@ -239,6 +272,18 @@ const ENUM_TYPES: &[EnumTypeDecl] = &[
             ("PID", "PID with conditional-integration anti-windup"),
             ("GMV", "GMV with RGLS adaptation"),
             ("GMV_frozen", "GMV with the initial estimates frozen"),
+        ],
+    },
+    EnumTypeDecl {
+        name: "AdaptiveFeedforwardChoice",
+        description: "Learned per-direction feedforward factors",
+        items: &[
+            ("scheme", "As the scheme says (on for the aff_* schemes)"),
+            ("off", "The scheme's feedforward as it is"),
+            (
+                "on",
+                "The scheme's feedforward times factors learned from the applied command",
+            ),
         ],
     },
 ];
@@ -376,10 +421,34 @@ const OWN_VARIABLES: [Variable; 83] = {
     ]
 };
 
-const N_VARIABLES: usize = OWN_VARIABLES.len() + robot_fmi::N_PARAMS;
+/// Variables added after the robot block for the learned feedforward factors, the RGLS safeguards and the
+/// repeated trajectory (issue 9), so that the value references of the earlier ones did not change.
+#[rustfmt::skip]
+const LATER_VARIABLES: [Variable; 15] = [
+    out("aff[1].down", vr::AFF_DOWN[0], None, "Learned feedforward factor of joint 1 while it moves down"),
+    out("aff[1].up", vr::AFF_UP[0], None, "Learned feedforward factor of joint 1 while it moves up or rests"),
+    out("aff[2].down", vr::AFF_DOWN[1], None, "Learned feedforward factor of joint 2 while it moves down"),
+    out("aff[2].up", vr::AFF_UP[1], None, "Learned feedforward factor of joint 2 while it moves up or rests"),
+    par("aff.threshold", vr::AFF_THRESHOLD, 0.2, V, "Smallest |base feedforward| at which a sample updates the learned factor").min(0.0),
+    par("aff.lambda", vr::AFF_LAMBDA, 0.998, None, "Forgetting factor of the learned-factor estimators").range(0.0, 1.0),
+    par("aff.p0", vr::AFF_P0, 0.01, None, "Prior variance of each learned factor (covariance cap: 100 times this)").min(0.0),
+    par("aff.gamma_min", vr::AFF_GAMMA_MIN, 0.3, None, "Lower clip of the learned factors").min(0.0),
+    par("aff.gamma_max", vr::AFF_GAMMA_MAX, 2.0, None, "Upper clip of the learned factors").min(0.0),
+    Variable::integer_parameter("traj.cycles", vr::TRAJ_CYCLES, 1).min(1.0).describe("Number of back-to-back repetitions of the trajectory (period max(traj.t_end, traj.t_rest + traj.T[1] + traj.T[2]))"),
+    Variable::enum_parameter("aff.enabled", vr::AFF_ENABLED, "AdaptiveFeedforwardChoice", 1).describe("Learned feedforward factors (scheme = as the scheme says)"),
+    Variable::boolean_parameter("rgls.constant_trace", vr::CONSTANT_TRACE, false).describe("Run both RGLS loops with lambda = 1 and a covariance rescaled to its initial trace (instead of lambda, lambda_d, trace_factor)"),
+    Variable::boolean_parameter("rgls.hold_b", vr::HOLD_B, false).describe("Hold b0, b1 at theta0 and estimate only a1, a2"),
+    Variable::boolean_output("est[1].b0_on_bound", vr::B0_ON_BOUND[0]).depends(Dependencies::None).describe("The estimate b0 of joint 1 sits on a bound of b0_range"),
+    Variable::boolean_output("est[2].b0_on_bound", vr::B0_ON_BOUND[1]).depends(Dependencies::None).describe("The estimate b0 of joint 2 sits on a bound of b0_range"),
+];
 
-static VARIABLES: [Variable; N_VARIABLES] =
-    robot_fmi::concat(&[&OWN_VARIABLES, &robot_fmi::parameters(vr::ROBOT)]);
+const N_VARIABLES: usize = OWN_VARIABLES.len() + robot_fmi::N_PARAMS + LATER_VARIABLES.len();
+
+static VARIABLES: [Variable; N_VARIABLES] = robot_fmi::concat(&[
+    &OWN_VARIABLES,
+    &robot_fmi::parameters(vr::ROBOT),
+    &LATER_VARIABLES,
+]);
 
 /// The interface table of `AdaptiveController`.
 pub const INFO: ModelInfo = ModelInfo {

@@ -13,8 +13,14 @@ use std::sync::{Arc, Mutex};
 pub const OK: fmi2Status = fmi2Status::fmi2OK;
 pub const ERROR: fmi2Status = fmi2Status::fmi2Error;
 
+/// Number of outputs compared: 30 Real, then the 2 Boolean ones (as 0.0 / 1.0).
+pub const N_OUT: usize = 32;
+
+/// Number of Real outputs at the front of [`OUTPUTS`].
+pub const N_REAL_OUT: usize = 30;
+
 /// The outputs compared against the library, in this order.
-pub const OUTPUTS: [&str; 26] = [
+pub const OUTPUTS: [&str; N_OUT] = [
     "valve[1].u",
     "valve[2].u",
     "ref[1].q",
@@ -41,10 +47,16 @@ pub const OUTPUTS: [&str; 26] = [
     "est[2].b1",
     "est[2].d1",
     "est[2].d2",
+    "aff[1].down",
+    "aff[1].up",
+    "aff[2].down",
+    "aff[2].up",
+    "est[1].b0_on_bound",
+    "est[2].b0_on_bound",
 ];
 
 /// The library's outputs in [`OUTPUTS`] order.
-pub fn expected(o: &ControllerOutputs) -> [f64; 26] {
+pub fn expected(o: &ControllerOutputs) -> [f64; N_OUT] {
     [
         o.u[0],
         o.u[1],
@@ -72,6 +84,12 @@ pub fn expected(o: &ControllerOutputs) -> [f64; 26] {
         o.theta[1][3],
         o.d[1][0],
         o.d[1][1],
+        o.aff[0][0],
+        o.aff[0][1],
+        o.aff[1][0],
+        o.aff[1][1],
+        f64::from(u8::from(o.b0_on_bound[0])),
+        f64::from(u8::from(o.b0_on_bound[1])),
     ]
 }
 
@@ -138,10 +156,23 @@ impl Host {
         out[0]
     }
 
-    pub fn outputs(&mut self) -> [f64; 26] {
-        let vrs = OUTPUTS.map(real_vr);
-        let mut out = [0.0; 26];
-        assert_eq!(self.fmu.get_real(&vrs, &mut out), OK);
+    pub fn outputs(&mut self) -> [f64; N_OUT] {
+        let mut out = [0.0; N_OUT];
+        let vrs: Vec<u32> = OUTPUTS[..N_REAL_OUT].iter().map(|n| real_vr(n)).collect();
+        assert_eq!(self.fmu.get_real(&vrs, &mut out[..N_REAL_OUT]), OK);
+        let flags: Vec<u32> = OUTPUTS[N_REAL_OUT..]
+            .iter()
+            .map(|n| {
+                let (b, r) = vr(n);
+                assert_eq!(b, BaseType::Boolean, "{n}");
+                r
+            })
+            .collect();
+        let mut b = vec![false; flags.len()];
+        assert_eq!(self.fmu.get_boolean(&flags, &mut b), OK);
+        for (o, b) in out[N_REAL_OUT..].iter_mut().zip(b) {
+            *o = f64::from(u8::from(b));
+        }
         out
     }
 
@@ -168,8 +199,8 @@ pub fn measured(q_d: [f64; 2], k: u64) -> [f64; 2] {
 }
 
 /// Bit-exact comparison of output vectors, naming the first differing output.
-pub fn assert_bits(what: &str, got: &[f64; 26], want: &[f64; 26]) {
-    for n in 0..26 {
+pub fn assert_bits(what: &str, got: &[f64; N_OUT], want: &[f64; N_OUT]) {
+    for n in 0..N_OUT {
         assert_eq!(
             got[n].to_bits(),
             want[n].to_bits(),
