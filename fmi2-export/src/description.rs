@@ -285,20 +285,31 @@ pub fn documentation_html(info: &ModelInfo) -> String {
 /// model crate's `describe` binary does for the packager.
 pub fn write_fmu_files(info: &ModelInfo, dir: &std::path::Path) -> std::io::Result<()> {
     std::fs::create_dir_all(dir.join("documentation"))?;
-    std::fs::write(dir.join("modelDescription.xml"), model_description_xml(info))?;
-    std::fs::write(dir.join("documentation").join("index.html"), documentation_html(info))
+    std::fs::write(
+        dir.join("modelDescription.xml"),
+        model_description_xml(info),
+    )?;
+    std::fs::write(
+        dir.join("documentation").join("index.html"),
+        documentation_html(info),
+    )
 }
 
 /// The `main` of a model crate's `describe` binary: `describe DIR` writes the FMU's text files.
 pub fn describe_main(info: &ModelInfo) -> std::process::ExitCode {
     let Some(dir) = std::env::args_os().nth(1) else {
-        eprintln!("usage: describe OUTPUT_DIR   (writes modelDescription.xml and documentation/index.html)");
+        eprintln!(
+            "usage: describe OUTPUT_DIR   (writes modelDescription.xml and documentation/index.html)"
+        );
         return std::process::ExitCode::from(2);
     };
     match write_fmu_files(info, std::path::Path::new(&dir)) {
         Ok(()) => std::process::ExitCode::SUCCESS,
         Err(e) => {
-            eprintln!("describe: cannot write to {}: {e}", std::path::Path::new(&dir).display());
+            eprintln!(
+                "describe: cannot write to {}: {e}",
+                std::path::Path::new(&dir).display()
+            );
             std::process::ExitCode::FAILURE
         }
     }
@@ -310,11 +321,16 @@ pub fn describe_main(info: &ModelInfo) -> std::process::ExitCode {
 pub fn check_committed_xml(info: &ModelInfo, committed: &std::path::Path) -> Result<(), String> {
     let xml = model_description_xml(info);
     if std::env::var("BLESS").as_deref() == Ok("1") {
-        std::fs::write(committed, &xml).map_err(|e| format!("cannot write {}: {e}", committed.display()))?;
+        std::fs::write(committed, &xml)
+            .map_err(|e| format!("cannot write {}: {e}", committed.display()))?;
         return Ok(());
     }
-    let old = std::fs::read_to_string(committed)
-        .map_err(|e| format!("cannot read {}: {e} (run the test with BLESS=1 to create it)", committed.display()))?;
+    let old = std::fs::read_to_string(committed).map_err(|e| {
+        format!(
+            "cannot read {}: {e} (run the test with BLESS=1 to create it)",
+            committed.display()
+        )
+    })?;
     if old != xml {
         return Err(format!(
             "{} differs from the XML the code generates; if the interface change is intended, run the test with BLESS=1 and commit the file",

@@ -322,7 +322,11 @@ macro_rules! getter {
         $inst.$method($vrs, $out)
     };
     (@call $inst:ident, $method:ident, $vrs:ident, $out:ident, bool, $rty:ty) => {{
-        // Booleans are read in chunks so that no heap buffer is needed on this path.
+        // Booleans are read in chunks so that no heap buffer is needed on this path. With nvr = 0
+        // there is no chunk, but the call must still pass the state machine.
+        if $vrs.is_empty() {
+            return $inst.$method(&[], &mut []);
+        }
         let mut status = fmi2Status::fmi2OK;
         for (vchunk, ochunk) in $vrs.chunks(64).zip($out.chunks_mut(64)) {
             let mut tmp = [false; 64];
@@ -430,6 +434,10 @@ pub unsafe fn set_boolean<M: CoSimModel>(
             let (Some(vrs), Some(vals)) = (slice(vr, n), slice(value, n)) else {
                 return null_argument(inst, "fmi2SetBoolean", "vr or value (with nvr > 0)");
             };
+            // With nvr = 0 there is no chunk, but the call must still pass the state machine.
+            if vrs.is_empty() {
+                return inst.set_boolean(&[], &[]);
+            }
             let mut status = fmi2Status::fmi2OK;
             for (vchunk, xchunk) in vrs.chunks(64).zip(vals.chunks(64)) {
                 let mut tmp = [false; 64];
