@@ -1,7 +1,12 @@
 """Shared fixtures for the cross-tool tests.
 
-The FMUs under test are the ones `cargo xtask fmu` writes to target/fmu/; `cargo xtask test`
-builds them before it runs pytest. A missing FMU is a failure, never a skip.
+The FMUs under test are the ones `cargo xtask fmu` writes to target/fmu/ (with the paper system as
+target/fmu/paper.ssp); the orchestrator is target/release/orchestrator; the foreign pythonfmu FMUs are built
+from tests/foreign/*.py into tests/build/. `cargo xtask test` builds all of them before it runs pytest.
+A missing artifact or tool is a failure, never a skip.
+
+Every cross-tool comparison records the deviation it measured through the `report` fixture; the session
+prints them as one table at the end (pytest's terminal summary, so it is in the CI log without `-s`).
 """
 
 import pathlib
@@ -12,12 +17,17 @@ ROOT = pathlib.Path(__file__).resolve().parent.parent
 FMU_DIR = ROOT / "target" / "fmu"
 PLANT = FMU_DIR / "HydraulicRobot.fmu"
 CONTROLLER = FMU_DIR / "AdaptiveController.fmu"
+PAPER_SSP = FMU_DIR / "paper.ssp"
 ORCHESTRATOR = ROOT / "target" / "release" / "orchestrator"
+FOREIGN_BUILD = ROOT / "tests" / "build"
+FOREIGN = ("SignalSource", "Gain", "Integrator")
+
+_DEVIATIONS = []  # (tool, check, measured, bound)
 
 
-def _existing(path: pathlib.Path) -> pathlib.Path:
+def _existing(path: pathlib.Path, how="run `cargo xtask fmu` (or `cargo xtask test`) first") -> pathlib.Path:
     if not path.exists():
-        raise FileNotFoundError(f"{path} does not exist: run `cargo xtask fmu` (or `cargo xtask test`) first")
+        raise FileNotFoundError(f"{path} does not exist: {how}")
     return path
 
 
@@ -34,3 +44,47 @@ def controller_fmu() -> pathlib.Path:
 @pytest.fixture(scope="session", params=["plant", "controller"])
 def any_fmu(request) -> pathlib.Path:
     return _existing(PLANT if request.param == "plant" else CONTROLLER)
+
+
+@pytest.fixture(scope="session")
+def paper_ssp() -> pathlib.Path:
+    return _existing(PAPER_SSP)
+
+
+@pytest.fixture(scope="session")
+def orchestrator() -> pathlib.Path:
+    return _existing(ORCHESTRATOR, "run `cargo build --release -p orchestrator` (or `cargo xtask test`) first")
+
+
+@pytest.fixture(scope="session")
+def foreign() -> dict:
+    """{model name: .fmu} of the pythonfmu FMUs built from tests/foreign/."""
+    how = "the test command builds it with pythonfmu from tests/foreign/ (`cargo xtask test`)"
+    return {name: _existing(FOREIGN_BUILD / f"{name}.fmu", how) for name in FOREIGN}
+
+
+@pytest.fixture
+def report():
+    """report(tool, what, measured, bound): records one measured deviation for the summary table."""
+
+    def record(tool, what, measured, bound):
+        _DEVIATIONS.append((tool, what, measured, bound))
+
+    return record
+
+
+def pytest_terminal_summary(terminalreporter):
+    if not _DEVIATIONS:
+        return
+    write = terminalreporter.write_line
+    terminalreporter.section("cross-tool agreement with our orchestrator (deviation relative to each variable's peak)")
+    worst = {}
+    for tool, _, measured, _ in _DEVIATIONS:
+        worst[tool] = max(worst.get(tool, 0.0), measured)
+    for tool, measured in worst.items():
+        checks = sum(1 for t, *_ in _DEVIATIONS if t == tool)
+        write(f"AGREEMENT {tool:<9} max deviation {measured:.3e} over {checks} checks")
+    write("")
+    write(f"{'tool':<9} {'check':<52} {'deviation':>10} {'bound':>8}")
+    for tool, what, measured, bound in _DEVIATIONS:
+        write(f"{tool:<9} {what:<52} {measured:>10.3e} {bound:>8.0e}")

@@ -1,5 +1,9 @@
 """Every FMU we build passes fmpy's validation and runs standalone in fmpy to its stop time."""
 
+import pathlib
+import subprocess
+import sys
+
 import numpy as np
 from fmpy import read_model_description, simulate_fmu
 from fmpy.validation import validate_fmu
@@ -70,3 +74,38 @@ def test_controller_runs_standalone_to_its_stop_time(controller_fmu):
     assert np.max(np.abs(res["valve[1].u"])) <= 10.0
     # The internal reference moves joint 1 from -15 deg up to +30 deg and back.
     assert abs(np.max(res["ref[1].q"]) - np.deg2rad(30.0)) < 1e-6
+
+
+# The documented interface (fmu-controller/README.md "Interface"; the plant's inputs/outputs as in
+# systems/README.md and the plant's description), as (name, causality, unit) rows of `fmpy info`.
+DOCUMENTED = {
+    "plant": [(f"valve[{i}].u", "input", "V") for i in (1, 2)]
+    + [(f"{v % i}", "output", unit) for i in (1, 2) for v, unit in [
+        ("joint[%d].q", "rad"), ("joint[%d].dq", "rad/s"), ("cylinder[%d].p", "Pa"), ("cylinder[%d].x", "m"),
+        ("cylinder[%d].v", "m/s"), ("valve[%d].xv", "m"), ("cylinder[%d].Q", "m3/s")]],
+    "controller": [(f"joint[{i}].q", "input", "rad") for i in (1, 2)]
+    + [(f"ref_in[{i}].{d}", "input", unit) for i in (1, 2) for d, unit in [("q", "rad"), ("dq", "rad/s"),
+                                                                           ("ddq", "rad/s2")]]
+    + [(f"{v % i}", "output", unit) for i in (1, 2) for v, unit in [
+        ("valve[%d].u", "V"), ("ref[%d].q", "rad"), ("ref[%d].dq", "rad/s"), ("error[%d]", "rad"),
+        ("ff[%d].u", "V"), ("fb[%d].du", "V"), ("factor[%d]", None), ("est[%d].a1", None), ("est[%d].b0", "mrad/V"),
+        ("est[%d].d2", None), ("aff[%d].down", None), ("aff[%d].up", None)]],
+}
+
+
+def test_fmpy_info_lists_the_documented_variables_and_units(any_fmu):
+    """`fmpy info` (the CLI a user runs) prints every documented input/output with its causality and unit."""
+    which = "plant" if any_fmu.name == "HydraulicRobot.fmu" else "controller"
+    fmpy_cli = pathlib.Path(sys.executable).with_name("fmpy")
+    out = subprocess.run([str(fmpy_cli), "info", str(any_fmu)], check=True, capture_output=True, text=True).stdout
+    assert "FMI Type           Co-Simulation" in out
+    header = next(line for line in out.splitlines() if line.strip().startswith("Name") and "Unit" in line)
+    unit_col, desc_col = header.index("Unit"), header.index("Description")
+    rows = {}
+    for line in out.splitlines()[out.splitlines().index(header) + 1:]:
+        if line.strip():
+            fields = line.split()
+            rows[fields[0]] = (fields[1], line[unit_col:desc_col].strip() or None)
+    for name, causality, unit in DOCUMENTED[which]:
+        assert name in rows, f"{name} missing from `fmpy info`"
+        assert rows[name] == (causality, unit), (name, rows[name])

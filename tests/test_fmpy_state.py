@@ -66,26 +66,60 @@ def test_fmu_state_restore_and_serialization_continue_identically(plant_fmu):
     other.close()
 
 
-def test_controller_state_restore_continues_identically(controller_fmu):
-    names = ["valve[1].u", "valve[2].u", "est[1].b0", "est[2].a1"]
+CONTROLLER_OUT = ["valve[1].u", "valve[2].u", "est[1].b0", "est[2].a1", "est[1].d1", "aff[1].down", "error[2]"]
+
+
+def _drive_controller(slave, t0, n, sign=1.0):
+    """Steps the controller with a measured angle that wobbles around the reference start; returns outputs."""
+    rows = []
+    for k in range(n):
+        t = t0 + k * H
+        slave.set("joint[1].q", np.deg2rad(-15.0) + sign * 0.01 * np.sin(5 * t))
+        slave.set("joint[2].q", np.deg2rad(70.0) - sign * 0.01 * np.cos(3 * t))
+        slave.fmu.doStep(currentCommunicationPoint=t, communicationStepSize=H)
+        rows.append(slave.get(CONTROLLER_OUT))
+    return np.array(rows)
+
+
+def test_two_controller_instances_interleaved_equal_single_runs(controller_fmu):
+    single = Slave(controller_fmu, "single")
+    single.setup(0.0, 2.6)
+    ref = _drive_controller(single, 0.0, 1300)
+    single.close()
+
+    # b runs another scheme on other measurements; it must not disturb a (no shared state in the library).
+    a, b = Slave(controller_fmu, "a"), Slave(controller_fmu, "b")
+    a.setup(0.0, 2.6)
+    b.setup(0.0, 2.6, {"scheme": 1, "lambda": 0.99})
+    rows = []
+    for k in range(1300):
+        rows.append(_drive_controller(a, k * H, 1)[0])
+        other = _drive_controller(b, k * H, 1, sign=-1.0)[0]
+    a.close()
+    b.close()
+    rows = np.array(rows)
+    assert not np.array_equal(other, rows[-1]), "b should have computed something else"
+    assert np.array_equal(rows, ref), "instance a was disturbed by instance b"
+
+
+def test_controller_state_restore_and_serialization_continue_identically(controller_fmu):
     s = Slave(controller_fmu, "c")
     s.setup(0.0, 2.6)
-
-    def drive(t0, n):
-        rows = []
-        for k in range(n):
-            t = t0 + k * H
-            s.set("joint[1].q", np.deg2rad(-15.0) + 0.01 * np.sin(5 * t))
-            s.set("joint[2].q", np.deg2rad(70.0) - 0.01 * np.cos(3 * t))
-            s.fmu.doStep(currentCommunicationPoint=t, communicationStepSize=H)
-            rows.append(s.get(names))
-        return np.array(rows)
-
-    drive(0.0, 400)
+    _drive_controller(s, 0.0, 400)  # to t = 0.8: the estimators have moved
     state = s.fmu.getFMUstate()
-    first = drive(0.8, 300)
+    first = _drive_controller(s, 0.8, 300)
     s.fmu.setFMUstate(state)
-    again = drive(0.8, 300)
-    s.fmu.freeFMUstate(state)
+    again = _drive_controller(s, 0.8, 300)
     assert np.array_equal(first, again)
+
+    blob = s.fmu.serializeFMUstate(state)
+    s.fmu.freeFMUstate(state)
+    other = Slave(controller_fmu, "other")
+    other.setup(0.0, 2.6)
+    restored = other.fmu.deSerializeFMUstate(blob)
+    other.fmu.setFMUstate(restored)
+    other.fmu.freeFMUstate(restored)
+    third = _drive_controller(other, 0.8, 300)
+    assert np.array_equal(first, third)
     s.close()
+    other.close()

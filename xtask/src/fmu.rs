@@ -19,7 +19,12 @@ struct Model {
 }
 
 const MODELS: [Model; 2] = [
-    Model { package: "fmu-plant", lib: "fmu_plant", describe: "describe-plant", identifier: "HydraulicRobot" },
+    Model {
+        package: "fmu-plant",
+        lib: "fmu_plant",
+        describe: "describe-plant",
+        identifier: "HydraulicRobot",
+    },
     Model {
         package: "fmu-controller",
         lib: "fmu_controller",
@@ -63,7 +68,9 @@ pub fn package_all() -> Result<Vec<PathBuf>> {
 
 fn options() -> SimpleFileOptions {
     // Deflate, set explicitly: FMI allows only store or deflate.
-    SimpleFileOptions::default().compression_method(zip::CompressionMethod::Deflated).unix_permissions(0o644)
+    SimpleFileOptions::default()
+        .compression_method(zip::CompressionMethod::Deflated)
+        .unix_permissions(0o644)
 }
 
 fn package(m: &Model, release: &Path, fmu: &Path) -> Result<()> {
@@ -74,29 +81,42 @@ fn package(m: &Model, release: &Path, fmu: &Path) -> Result<()> {
     if !so.exists() {
         bail!("{} was not built", so.display());
     }
-    let file = std::fs::File::create(fmu).with_context(|| format!("cannot create {}", fmu.display()))?;
+    let file =
+        std::fs::File::create(fmu).with_context(|| format!("cannot create {}", fmu.display()))?;
     let mut zip = zip::ZipWriter::new(file);
     let entries: [(String, PathBuf); 3] = [
-        ("modelDescription.xml".into(), stage.join("modelDescription.xml")),
+        (
+            "modelDescription.xml".into(),
+            stage.join("modelDescription.xml"),
+        ),
         (format!("binaries/linux64/{}.so", m.identifier), so),
-        ("documentation/index.html".into(), stage.join("documentation").join("index.html")),
+        (
+            "documentation/index.html".into(),
+            stage.join("documentation").join("index.html"),
+        ),
     ];
     for (name, path) in entries {
-        let bytes = std::fs::read(&path).with_context(|| format!("cannot read {}", path.display()))?;
+        let bytes =
+            std::fs::read(&path).with_context(|| format!("cannot read {}", path.display()))?;
         zip.start_file(name.as_str(), options())?;
         zip.write_all(&bytes)?;
     }
-    zip.finish().with_context(|| format!("cannot finish {}", fmu.display()))?;
+    zip.finish()
+        .with_context(|| format!("cannot finish {}", fmu.display()))?;
     Ok(())
 }
 
 fn package_ssp(ssd: &Path, fmus: &[PathBuf], ssp: &Path) -> Result<()> {
-    let file = std::fs::File::create(ssp).with_context(|| format!("cannot create {}", ssp.display()))?;
+    let file =
+        std::fs::File::create(ssp).with_context(|| format!("cannot create {}", ssp.display()))?;
     let mut zip = zip::ZipWriter::new(file);
     zip.start_file("SystemStructure.ssd", options())?;
     zip.write_all(&std::fs::read(ssd).with_context(|| format!("cannot read {}", ssd.display()))?)?;
     for fmu in fmus {
-        let name = fmu.file_name().and_then(|n| n.to_str()).context("FMU path without a file name")?;
+        let name = fmu
+            .file_name()
+            .and_then(|n| n.to_str())
+            .context("FMU path without a file name")?;
         zip.start_file(format!("resources/{name}").as_str(), options())?;
         zip.write_all(&std::fs::read(fmu)?)?;
     }

@@ -21,7 +21,9 @@ fn main() -> std::process::ExitCode {
         Some("paper") => paper(&args[1..]),
         Some("test") => test(&args[1..]),
         _ => {
-            eprintln!("usage: cargo xtask <fmu|paper|test>\n  fmu    build and package the FMUs into target/fmu/\n  paper  run the paper's experiments end to end (writes out/)\n  test   run every test (Rust and Python; sets up .venv)");
+            eprintln!(
+                "usage: cargo xtask <fmu|paper|test>\n  fmu    build and package the FMUs into target/fmu/\n  paper  run the paper's experiments end to end (writes out/)\n  test   run every test (Rust and Python; sets up .venv)"
+            );
             return std::process::ExitCode::from(2);
         }
     };
@@ -36,13 +38,19 @@ fn main() -> std::process::ExitCode {
 
 /// The workspace root (the parent of this crate's manifest directory).
 pub fn root() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).parent().map(Path::to_path_buf).unwrap_or_default()
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .parent()
+        .map(Path::to_path_buf)
+        .unwrap_or_default()
 }
 
 /// Runs a command in the workspace root, echoing it, and fails if it fails.
 pub fn run(cmd: &mut Command) -> Result<()> {
     eprintln!("xtask: $ {}", display(cmd));
-    let status = cmd.current_dir(root()).status().with_context(|| format!("cannot start {}", display(cmd)))?;
+    let status = cmd
+        .current_dir(root())
+        .status()
+        .with_context(|| format!("cannot start {}", display(cmd)))?;
     if !status.success() {
         bail!("`{}` failed with {status}", display(cmd));
     }
@@ -63,7 +71,8 @@ fn cargo() -> Command {
 fn paper(args: &[String]) -> Result<()> {
     fmu::package_all()?;
     let mut cmd = cargo();
-    cmd.args(["run", "--release", "--quiet", "-p", "paper", "--"]).args(args);
+    cmd.args(["run", "--release", "--quiet", "-p", "paper", "--"])
+        .args(args);
     run(&mut cmd)
 }
 
@@ -71,7 +80,14 @@ fn test(args: &[String]) -> Result<()> {
     let quick = args.iter().any(|a| a == "--no-lint");
     if !quick {
         run(cargo().args(["fmt", "--all", "--", "--check"]))?;
-        run(cargo().args(["clippy", "--workspace", "--all-targets", "--", "-D", "warnings"]))?;
+        run(cargo().args([
+            "clippy",
+            "--workspace",
+            "--all-targets",
+            "--",
+            "-D",
+            "warnings",
+        ]))?;
     }
     fmu::package_all()?;
     run(cargo().args(["test", "--workspace", "--release"]))?;

@@ -17,22 +17,29 @@ fn python() -> PathBuf {
 /// Creates `.venv` and installs `tests/requirements.txt` when the pins changed.
 pub fn ensure_venv() -> Result<()> {
     let requirements = root().join("tests").join("requirements.txt");
-    let wanted = std::fs::read_to_string(&requirements).with_context(|| format!("cannot read {}", requirements.display()))?;
+    let wanted = std::fs::read_to_string(&requirements)
+        .with_context(|| format!("cannot read {}", requirements.display()))?;
     let stamp = venv().join(".installed-requirements");
-    if std::fs::read_to_string(&stamp).ok().as_deref() == Some(wanted.as_str()) && python().exists() {
+    if std::fs::read_to_string(&stamp).ok().as_deref() == Some(wanted.as_str()) && python().exists()
+    {
         return Ok(());
     }
     let host = std::env::var("PYTHON").unwrap_or_else(|_| "python3".into());
     run(Command::new(&host).args(["-m", "venv"]).arg(venv()))?;
     run(Command::new(python()).args(["-m", "pip", "install", "--quiet", "--upgrade", "pip"]))?;
-    run(Command::new(python()).args(["-m", "pip", "install", "--quiet", "-r"]).arg(&requirements))?;
+    run(Command::new(python())
+        .args(["-m", "pip", "install", "--quiet", "-r"])
+        .arg(&requirements))?;
     std::fs::write(&stamp, wanted)?;
     Ok(())
 }
 
 /// ecospy's shared library links Debian's libtbb12; install it when missing (CI runs as root).
 fn ensure_system_packages() -> Result<()> {
-    let have = Command::new("sh").args(["-c", "ldconfig -p | grep -q libtbb.so.12"]).status()?.success();
+    let have = Command::new("sh")
+        .args(["-c", "ldconfig -p | grep -q libtbb.so.12"])
+        .status()?
+        .success();
     if have {
         return Ok(());
     }
@@ -42,10 +49,38 @@ fn ensure_system_packages() -> Result<()> {
     Ok(())
 }
 
-/// Sets up the tools and runs pytest over `tests/`.
+/// Builds the foreign test FMUs: every `tests/foreign/*.py` (one pythonfmu `Fmi2Slave` each) into
+/// `tests/build/<Model>.fmu` with the venv's pinned pythonfmu. Rebuilt on every run (about a second each), so
+/// the FMUs always match the committed sources.
+fn build_foreign_fmus() -> Result<()> {
+    let sources = root().join("tests").join("foreign");
+    let build = root().join("tests").join("build");
+    std::fs::create_dir_all(&build)
+        .with_context(|| format!("cannot create {}", build.display()))?;
+    let mut scripts: Vec<PathBuf> = std::fs::read_dir(&sources)
+        .with_context(|| format!("cannot read {}", sources.display()))?
+        .filter_map(|entry| entry.ok().map(|e| e.path()))
+        .filter(|path| path.extension().is_some_and(|e| e == "py"))
+        .collect();
+    scripts.sort();
+    if scripts.is_empty() {
+        bail!("no foreign FMU sources in {}", sources.display());
+    }
+    for script in scripts {
+        run(Command::new(python())
+            .args(["-m", "pythonfmu", "build", "-f"])
+            .arg(&script)
+            .arg("-d")
+            .arg(&build))?;
+    }
+    Ok(())
+}
+
+/// Sets up the tools, builds the foreign FMUs and runs pytest over `tests/`.
 pub fn run_tests() -> Result<()> {
     ensure_system_packages()?;
     ensure_venv()?;
+    build_foreign_fmus()?;
     let status = Command::new(python())
         .args(["-m", "pytest", "-q", "-rA", "tests"])
         .current_dir(root())
