@@ -1,9 +1,12 @@
 //! A safe handle on one FMI 2.0 Co-Simulation instance.
 //!
 //! Every foreign call of the crate is made here, through the function table of the library. The
-//! stepping path (`set_real`, `do_step`, `get_real`) does a length check, one atomic load for the
-//! library's fatal flag and one for the log marker, and the call itself: no heap allocation unless
-//! an error value has to be built.
+//! stepping path (`set_real`, `do_step`, `get_real`, and the integer and boolean variants) is
+//! `#[inline]` so that a master in another crate compiles it into its own loop, and does only: a
+//! length check, a (relaxed, i.e. plain) load of the library's fatal flag, a load of the log
+//! marker, the call through a function pointer copied into the instance, and a comparison of the
+//! status with `fmi2OK`. Everything else (status mapping, warnings, error values, which may
+//! allocate) is out of line on the failure path.
 
 use std::ffi::{CStr, CString, c_char, c_int};
 use std::ptr::NonNull;
@@ -60,12 +63,6 @@ unsafe impl Sync for Core {}
 impl Core {
     fn functions(&self) -> &Fmi2Functions {
         self.lib.functions()
-    }
-
-    fn context(&self) -> &LoggerContext {
-        // SAFETY: `context` comes from `LoggerContext::new_raw` in `Instance::instantiate` and is
-        // freed only in `Core::drop`; all access is shared.
-        unsafe { self.context.as_ref() }
     }
 
     fn take_orphans(&self) -> Vec<fmi2FMUstate> {
@@ -142,8 +139,24 @@ impl Drop for FmuState {
 /// `fmi2FreeInstance` is called when the instance and all its saved states are dropped, unless the
 /// FMU reported `fmi2Fatal`. The library stays loaded as long as any instance of it exists.
 pub struct Instance {
+    // The stepping path reads only the first four fields, each one load away from `self`: a
+    // copy of the component pointer and of the function table (both immutable for the life of
+    // the component), the logger context for the error marker, and the library for its fatal
+    // flag. Going through `core` would cost a dependent load per field on every call.
+    component: fmi2Component,
+    functions: Fmi2Functions,
+    context: NonNull<LoggerContext>,
+    library: Arc<Fmi2Library>,
     core: Arc<Core>,
 }
+
+// SAFETY: the raw pointers are copies of `core.component` and `core.context`, kept alive by
+// `core` for as long as this value exists; they get no more access than through `Core`, whose
+// `Send`/`Sync` reasoning applies: the component is only called through `&mut self` methods, and
+// the context is only used through shared references to atomics and a mutex.
+unsafe impl Send for Instance {}
+// SAFETY: see `Send`; no `&self` method calls the FMU.
+unsafe impl Sync for Instance {}
 
 impl std::fmt::Debug for Instance {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
@@ -154,6 +167,7 @@ impl std::fmt::Debug for Instance {
     }
 }
 
+#[inline(always)]
 fn fmi_bool(value: bool) -> fmi2Boolean {
     if value { FMI2_TRUE } else { FMI2_FALSE }
 }
@@ -220,6 +234,10 @@ impl Instance {
             });
         }
         Ok(Self {
+            component,
+            functions: *lib.functions(),
+            context,
+            library: Arc::clone(&lib),
             core: Arc::new(Core {
                 lib,
                 component,
@@ -238,7 +256,7 @@ impl Instance {
 
     /// The last error-level message this instance logged, if any.
     pub fn last_error_message(&self) -> Option<String> {
-        self.core.context().last_error()
+        self.context().last_error()
     }
 
     /// `fmi2SetDebugLogging`; an empty `categories` means all categories.
@@ -257,8 +275,8 @@ impl Instance {
         let mark = self.begin(FUNCTION)?;
         // SAFETY: `pointers` holds `pointers.len()` valid C strings that outlive the call.
         let raw = unsafe {
-            (self.core.functions().set_debug_logging)(
-                self.core.component,
+            (self.functions.set_debug_logging)(
+                self.component,
                 fmi_bool(logging_on),
                 pointers.len(),
                 pointers.as_ptr(),
@@ -278,8 +296,8 @@ impl Instance {
         let mark = self.begin(FUNCTION)?;
         // SAFETY: the component is live and only scalars are passed.
         let raw = unsafe {
-            (self.core.functions().setup_experiment)(
-                self.core.component,
+            (self.functions.setup_experiment)(
+                self.component,
                 fmi_bool(tolerance.is_some()),
                 tolerance.unwrap_or(0.0),
                 start,
@@ -292,97 +310,82 @@ impl Instance {
 
     /// `fmi2EnterInitializationMode`.
     pub fn enter_initialization_mode(&mut self) -> Result<(), FmiError> {
-        let function = self.core.functions().enter_initialization_mode;
+        let function = self.functions.enter_initialization_mode;
         self.call_component(function, "fmi2EnterInitializationMode")
     }
 
     /// `fmi2ExitInitializationMode`.
     pub fn exit_initialization_mode(&mut self) -> Result<(), FmiError> {
-        let function = self.core.functions().exit_initialization_mode;
+        let function = self.functions.exit_initialization_mode;
         self.call_component(function, "fmi2ExitInitializationMode")
     }
 
     /// `fmi2Terminate`.
     pub fn terminate(&mut self) -> Result<(), FmiError> {
-        let function = self.core.functions().terminate;
+        let function = self.functions.terminate;
         self.call_component(function, "fmi2Terminate")
     }
 
     /// `fmi2Reset`: back to the state right after instantiation.
     pub fn reset(&mut self) -> Result<(), FmiError> {
-        let function = self.core.functions().reset;
+        let function = self.functions.reset;
         self.call_component(function, "fmi2Reset")
     }
 
     /// `fmi2GetReal`: `out[i]` receives the value of `vrs[i]`.
+    #[inline]
     pub fn get_real(&mut self, vrs: &[u32], out: &mut [f64]) -> Result<(), FmiError> {
         const FUNCTION: &str = "fmi2GetReal";
         self.check_lengths(FUNCTION, vrs.len(), out.len())?;
         let mark = self.begin(FUNCTION)?;
         // SAFETY: `vrs` and `out` have the same length, passed as `nvr`; the FMU writes `nvr` values.
         let raw = unsafe {
-            (self.core.functions().get_real)(
-                self.core.component,
-                vrs.as_ptr(),
-                vrs.len(),
-                out.as_mut_ptr(),
-            )
+            (self.functions.get_real)(self.component, vrs.as_ptr(), vrs.len(), out.as_mut_ptr())
         };
         self.finish(FUNCTION, raw, mark)
     }
 
     /// `fmi2SetReal`: sets `vrs[i]` to `values[i]`.
+    #[inline]
     pub fn set_real(&mut self, vrs: &[u32], values: &[f64]) -> Result<(), FmiError> {
         const FUNCTION: &str = "fmi2SetReal";
         self.check_lengths(FUNCTION, vrs.len(), values.len())?;
         let mark = self.begin(FUNCTION)?;
         // SAFETY: both slices have length `nvr` and are only read by the FMU.
         let raw = unsafe {
-            (self.core.functions().set_real)(
-                self.core.component,
-                vrs.as_ptr(),
-                vrs.len(),
-                values.as_ptr(),
-            )
+            (self.functions.set_real)(self.component, vrs.as_ptr(), vrs.len(), values.as_ptr())
         };
         self.finish(FUNCTION, raw, mark)
     }
 
     /// `fmi2GetInteger`.
+    #[inline]
     pub fn get_integer(&mut self, vrs: &[u32], out: &mut [i32]) -> Result<(), FmiError> {
         const FUNCTION: &str = "fmi2GetInteger";
         self.check_lengths(FUNCTION, vrs.len(), out.len())?;
         let mark = self.begin(FUNCTION)?;
         // SAFETY: as in `get_real`; `i32` is `fmi2Integer`.
         let raw = unsafe {
-            (self.core.functions().get_integer)(
-                self.core.component,
-                vrs.as_ptr(),
-                vrs.len(),
-                out.as_mut_ptr(),
-            )
+            (self.functions.get_integer)(self.component, vrs.as_ptr(), vrs.len(), out.as_mut_ptr())
         };
         self.finish(FUNCTION, raw, mark)
     }
 
     /// `fmi2SetInteger`.
+    #[inline]
     pub fn set_integer(&mut self, vrs: &[u32], values: &[i32]) -> Result<(), FmiError> {
         const FUNCTION: &str = "fmi2SetInteger";
         self.check_lengths(FUNCTION, vrs.len(), values.len())?;
         let mark = self.begin(FUNCTION)?;
         // SAFETY: as in `set_real`; `i32` is `fmi2Integer`.
         let raw = unsafe {
-            (self.core.functions().set_integer)(
-                self.core.component,
-                vrs.as_ptr(),
-                vrs.len(),
-                values.as_ptr(),
-            )
+            (self.functions.set_integer)(self.component, vrs.as_ptr(), vrs.len(), values.as_ptr())
         };
         self.finish(FUNCTION, raw, mark)
     }
 
     /// `fmi2GetBoolean` (any non-zero `fmi2Boolean` is `true`).
+    #[inline]
     pub fn get_boolean(&mut self, vrs: &[u32], out: &mut [bool]) -> Result<(), FmiError> {
         const FUNCTION: &str = "fmi2GetBoolean";
         self.check_lengths(FUNCTION, vrs.len(), out.len())?;
@@ -391,8 +394,8 @@ impl Instance {
             let mark = self.begin(FUNCTION)?;
             // SAFETY: `vr_chunk.len() <= CHUNK`, so `buffer` has room for every value written.
             let raw = unsafe {
-                (self.core.functions().get_boolean)(
-                    self.core.component,
+                (self.functions.get_boolean)(
+                    self.component,
                     vr_chunk.as_ptr(),
                     vr_chunk.len(),
                     buffer.as_mut_ptr(),
@@ -407,6 +410,7 @@ impl Instance {
     }
 
     /// `fmi2SetBoolean`.
+    #[inline]
     pub fn set_boolean(&mut self, vrs: &[u32], values: &[bool]) -> Result<(), FmiError> {
         const FUNCTION: &str = "fmi2SetBoolean";
         self.check_lengths(FUNCTION, vrs.len(), values.len())?;
@@ -418,8 +422,8 @@ impl Instance {
             let mark = self.begin(FUNCTION)?;
             // SAFETY: the first `vr_chunk.len()` entries of `buffer` are initialised and read only.
             let raw = unsafe {
-                (self.core.functions().set_boolean)(
-                    self.core.component,
+                (self.functions.set_boolean)(
+                    self.component,
                     vr_chunk.as_ptr(),
                     vr_chunk.len(),
                     buffer.as_ptr(),
@@ -439,8 +443,8 @@ impl Instance {
             let mark = self.begin(FUNCTION)?;
             // SAFETY: `vr_chunk.len() <= CHUNK`, so `buffer` has room for every pointer written.
             let raw = unsafe {
-                (self.core.functions().get_string)(
-                    self.core.component,
+                (self.functions.get_string)(
+                    self.component,
                     vr_chunk.as_ptr(),
                     vr_chunk.len(),
                     buffer.as_mut_ptr(),
@@ -476,12 +480,7 @@ impl Instance {
         let mark = self.begin(FUNCTION)?;
         // SAFETY: `pointers` holds `vrs.len()` valid C strings that outlive the call.
         let raw = unsafe {
-            (self.core.functions().set_string)(
-                self.core.component,
-                vrs.as_ptr(),
-                vrs.len(),
-                pointers.as_ptr(),
-            )
+            (self.functions.set_string)(self.component, vrs.as_ptr(), vrs.len(), pointers.as_ptr())
         };
         self.finish(FUNCTION, raw, mark)
     }
@@ -489,20 +488,29 @@ impl Instance {
     /// `fmi2DoStep` from `t` to `t + h`. `fmi2Warning` counts as success (its message went to the
     /// sink); `fmi2Discard` is reported as [`StepOutcome::Discard`]; Error, Fatal and Pending
     /// (this importer never asks for asynchronous steps) are errors.
+    #[inline]
     pub fn do_step(&mut self, t: f64, h: f64, no_set_prior: bool) -> Result<StepOutcome, FmiError> {
         const FUNCTION: &str = "fmi2DoStep";
         let mark = self.begin(FUNCTION)?;
         // SAFETY: the component is live and only scalars are passed.
-        let raw = unsafe {
-            (self.core.functions().do_step)(self.core.component, t, h, fmi_bool(no_set_prior))
-        };
+        let raw = unsafe { (self.functions.do_step)(self.component, t, h, fmi_bool(no_set_prior)) };
+        if raw == fmi2Status::fmi2OK as c_int {
+            return Ok(StepOutcome::Ok);
+        }
+        self.step_other(raw, mark)
+    }
+
+    /// Every `fmi2DoStep` status but `fmi2OK`.
+    #[cold]
+    #[inline(never)]
+    fn step_other(&mut self, raw: c_int, mark: u64) -> Result<StepOutcome, FmiError> {
         match fmi2Status::from_raw(raw) {
             fmi2Status::fmi2OK | fmi2Status::fmi2Warning => Ok(StepOutcome::Ok),
             fmi2Status::fmi2Discard => Ok(StepOutcome::Discard {
                 last_successful_time: self.real_status(FMI2_LAST_SUCCESSFUL_TIME).ok(),
                 terminated: self.boolean_status(FMI2_TERMINATED).unwrap_or(false),
             }),
-            status => Err(self.status_error(FUNCTION, status, mark)),
+            status => Err(self.status_error("fmi2DoStep", status, mark)),
         }
     }
 
@@ -523,7 +531,7 @@ impl Instance {
         let mark = self.begin(FUNCTION)?;
         let mut state: fmi2FMUstate = std::ptr::null_mut();
         // SAFETY: `state` is NULL on entry, which asks the FMU for a new state, and is writable.
-        let raw = unsafe { (self.core.functions().get_fmu_state)(self.core.component, &mut state) };
+        let raw = unsafe { (self.functions.get_fmu_state)(self.component, &mut state) };
         self.finish(FUNCTION, raw, mark)?;
         self.wrap_state(FUNCTION, state)
     }
@@ -534,8 +542,7 @@ impl Instance {
         self.check_owner(FUNCTION, state)?;
         let mark = self.begin(FUNCTION)?;
         // SAFETY: `state.state` is a live state of this component (checked above).
-        let raw =
-            unsafe { (self.core.functions().set_fmu_state)(self.core.component, state.state) };
+        let raw = unsafe { (self.functions.set_fmu_state)(self.component, state.state) };
         self.finish(FUNCTION, raw, mark)
     }
 
@@ -547,8 +554,7 @@ impl Instance {
         let mark = self.begin(FUNCTION)?;
         // SAFETY: `raw_state` is a live state of this component, freed exactly once (the wrapper
         // now holds NULL, so its drop does nothing).
-        let raw =
-            unsafe { (self.core.functions().free_fmu_state)(self.core.component, &mut raw_state) };
+        let raw = unsafe { (self.functions.free_fmu_state)(self.component, &mut raw_state) };
         self.finish(FUNCTION, raw, mark)
     }
 
@@ -560,11 +566,7 @@ impl Instance {
         let mut size = 0usize;
         // SAFETY: `state.state` is a live state of this component; `size` is writable.
         let raw = unsafe {
-            (self.core.functions().serialized_fmu_state_size)(
-                self.core.component,
-                state.state,
-                &mut size,
-            )
+            (self.functions.serialized_fmu_state_size)(self.component, state.state, &mut size)
         };
         self.finish(SIZE, raw, mark)?;
 
@@ -573,8 +575,8 @@ impl Instance {
         let mark = self.begin(FUNCTION)?;
         // SAFETY: `bytes` has exactly `size` writable bytes, as the FMU asked for.
         let raw = unsafe {
-            (self.core.functions().serialize_fmu_state)(
-                self.core.component,
+            (self.functions.serialize_fmu_state)(
+                self.component,
                 state.state,
                 bytes.as_mut_ptr().cast::<c_char>(),
                 size,
@@ -592,8 +594,8 @@ impl Instance {
         let mut state: fmi2FMUstate = std::ptr::null_mut();
         // SAFETY: `bytes` is readable for `bytes.len()` bytes; `state` is NULL (new state) and writable.
         let raw = unsafe {
-            (self.core.functions().deserialize_fmu_state)(
-                self.core.component,
+            (self.functions.deserialize_fmu_state)(
+                self.component,
                 bytes.as_ptr().cast::<c_char>(),
                 bytes.len(),
                 &mut state,
@@ -612,7 +614,7 @@ impl Instance {
     ) -> Result<(), FmiError> {
         let mark = self.begin(name)?;
         // SAFETY: `function` is an entry point of this instance's library taking only the component.
-        let raw = unsafe { function(self.core.component) };
+        let raw = unsafe { function(self.component) };
         self.finish(name, raw, mark)
     }
 
@@ -621,9 +623,7 @@ impl Instance {
         let mark = self.begin(FUNCTION)?;
         let mut value = 0.0;
         // SAFETY: `value` is writable; `kind` is a valid fmi2StatusKind.
-        let raw = unsafe {
-            (self.core.functions().get_real_status)(self.core.component, kind, &mut value)
-        };
+        let raw = unsafe { (self.functions.get_real_status)(self.component, kind, &mut value) };
         self.finish(FUNCTION, raw, mark)?;
         Ok(value)
     }
@@ -633,9 +633,7 @@ impl Instance {
         let mark = self.begin(FUNCTION)?;
         let mut value = FMI2_FALSE;
         // SAFETY: `value` is writable; `kind` is a valid fmi2StatusKind.
-        let raw = unsafe {
-            (self.core.functions().get_boolean_status)(self.core.component, kind, &mut value)
-        };
+        let raw = unsafe { (self.functions.get_boolean_status)(self.component, kind, &mut value) };
         self.finish(FUNCTION, raw, mark)?;
         Ok(value != FMI2_FALSE)
     }
@@ -655,14 +653,14 @@ impl Instance {
     }
 
     fn free_orphaned_states(&mut self) {
-        if self.core.lib.is_fatal() {
+        if self.library.is_fatal() {
             return;
         }
-        let free_fmu_state = self.core.functions().free_fmu_state;
+        let free_fmu_state = self.functions.free_fmu_state;
         for mut state in self.core.take_orphans() {
             // SAFETY: `state` is a live state of this component whose wrapper was dropped; the
             // status is ignored because nobody is left to report it to.
-            unsafe { free_fmu_state(self.core.component, &mut state) };
+            unsafe { free_fmu_state(self.component, &mut state) };
         }
     }
 
@@ -676,24 +674,49 @@ impl Instance {
         ))
     }
 
-    /// Refuses calls after `fmi2Fatal` and returns the log marker for [`Self::finish`].
-    #[inline]
-    fn begin(&self, function: &'static str) -> Result<u64, FmiError> {
-        if self.core.lib.is_fatal() {
-            return Err(self.fatal_before(function));
-        }
-        Ok(self.core.context().mark())
+    /// The logger context of this instance.
+    #[inline(always)]
+    fn context(&self) -> &LoggerContext {
+        // SAFETY: `context` is a copy of `core.context`, which stays allocated while `core` (held
+        // by `self`) lives; all access is shared.
+        unsafe { self.context.as_ref() }
     }
 
-    #[inline]
+    /// Refuses calls after `fmi2Fatal` and returns the log marker for [`Self::finish`].
+    ///
+    /// The fatal flag is library-wide (FMI 2.0: after `fmi2Fatal` no instance of the model may be
+    /// called), so it is read from the library rather than kept per instance; the relaxed load is
+    /// a plain load on the platforms this crate runs on, one hop from `self`, and independent of
+    /// the call itself, so it overlaps with it. The marker is the logger's error count before the
+    /// call, so that a failure is only paired with a message logged during that call.
+    #[inline(always)]
+    fn begin(&self, function: &'static str) -> Result<u64, FmiError> {
+        if self.library.is_fatal() {
+            return Err(self.fatal_before(function));
+        }
+        Ok(self.context().mark())
+    }
+
+    /// `fmi2OK` is tested first and inline; every other status (Warning included) goes through
+    /// the out-of-line [`Self::finish_other`].
+    #[inline(always)]
     fn finish(&self, function: &'static str, raw: c_int, mark: u64) -> Result<(), FmiError> {
+        if raw == fmi2Status::fmi2OK as c_int {
+            return Ok(());
+        }
+        self.finish_other(function, raw, mark)
+    }
+
+    #[cold]
+    #[inline(never)]
+    fn finish_other(&self, function: &'static str, raw: c_int, mark: u64) -> Result<(), FmiError> {
         match fmi2Status::from_raw(raw) {
             fmi2Status::fmi2OK | fmi2Status::fmi2Warning => Ok(()),
             status => Err(self.status_error(function, status, mark)),
         }
     }
 
-    #[inline]
+    #[inline(always)]
     fn check_lengths(
         &self,
         function: &'static str,
@@ -703,22 +726,28 @@ impl Instance {
         if nvr == nvalues {
             return Ok(());
         }
-        Err(self.argument_error(
+        Err(self.length_error(function, nvr, nvalues))
+    }
+
+    #[cold]
+    #[inline(never)]
+    fn length_error(&self, function: &'static str, nvr: usize, nvalues: usize) -> FmiError {
+        self.argument_error(
             function,
             format!("{nvr} value references but {nvalues} values"),
-        ))
+        )
     }
 
     #[cold]
     fn status_error(&self, function: &'static str, status: fmi2Status, mark: u64) -> FmiError {
         if status == fmi2Status::fmi2Fatal {
-            self.core.lib.mark_fatal();
+            self.library.mark_fatal();
         }
         FmiError::Status {
             instance: self.core.name.clone(),
             function,
             status,
-            message: self.core.context().error_since(mark),
+            message: self.context().error_since(mark),
         }
     }
 

@@ -186,10 +186,12 @@ impl Fmi2Library {
         static_str(unsafe { (self.functions.get_types_platform)() })
     }
 
+    #[inline]
     pub(crate) fn functions(&self) -> &Fmi2Functions {
         &self.functions
     }
 
+    #[inline(always)]
     pub(crate) fn is_fatal(&self) -> bool {
         self.fatal.load(Ordering::Relaxed)
     }

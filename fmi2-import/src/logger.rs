@@ -88,7 +88,7 @@ impl LoggerContext {
     }
 
     /// A marker to pass to [`Self::error_since`] after a call.
-    #[inline]
+    #[inline(always)]
     pub(crate) fn mark(&self) -> u64 {
         self.errors_seen.load(Ordering::Acquire)
     }

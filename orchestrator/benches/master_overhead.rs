@@ -27,6 +27,10 @@ fn median(mut values: Vec<f64>) -> f64 {
 }
 
 fn chain(dir: &Path, algorithm: Algorithm) -> Simulation {
+    chain_of(dir, algorithm, STEPS)
+}
+
+fn chain_of(dir: &Path, algorithm: Algorithm, steps: u64) -> Simulation {
     let system = SystemBuilder::new()
         .component("src", dir.join("source.fmu"))
         .component("g1", dir.join("gain.fmu"))
@@ -36,7 +40,7 @@ fn chain(dir: &Path, algorithm: Algorithm) -> Simulation {
         .build()
         .expect("build");
     let config = SimulationConfig {
-        stop_time: Some(STEPS as f64 * H),
+        stop_time: Some(steps as f64 * H),
         step_size: Some(H),
         algorithm,
         ..SimulationConfig::default()
@@ -46,13 +50,17 @@ fn chain(dir: &Path, algorithm: Algorithm) -> Simulation {
 
 /// µs per step of the tick loop alone (initialization excluded).
 fn ours(dir: &Path, algorithm: Algorithm) -> f64 {
-    let runs = (0..REPEATS)
+    ours_of(dir, algorithm, STEPS, REPEATS)
+}
+
+fn ours_of(dir: &Path, algorithm: Algorithm, steps: u64, repeats: usize) -> f64 {
+    let runs = (0..repeats)
         .map(|_| {
-            let mut simulation = chain(dir, algorithm);
+            let mut simulation = chain_of(dir, algorithm, steps);
             simulation.initialize().expect("init");
             let started = Instant::now();
             while simulation.step().expect("step") {}
-            started.elapsed().as_secs_f64() * 1e6 / STEPS as f64
+            started.elapsed().as_secs_f64() * 1e6 / steps as f64
         })
         .collect();
     median(runs)
@@ -85,10 +93,14 @@ fn recording(dir: &Path) -> (f64, f64, usize) {
 
 /// The same calls through `fmi2-import` directly (no orchestrator): the importer's share.
 fn importer_loop(dir: &Path) -> f64 {
+    importer_loop_of(dir, STEPS, REPEATS)
+}
+
+fn importer_loop_of(dir: &Path, steps: u64, repeats: usize) -> f64 {
     use support::{VR_U, VR_Y, raw, raw_enter};
-    let runs = (0..REPEATS)
+    let runs = (0..repeats)
         .map(|_| {
-            let stop = STEPS as f64 * H;
+            let stop = steps as f64 * H;
             let mut src = raw(&dir.join("source.fmu"), Model::Source, "src");
             let mut g1 = raw(&dir.join("gain.fmu"), Model::Gain, "g1");
             let mut g2 = raw(&dir.join("gain.fmu"), Model::Gain, "g2");
@@ -98,7 +110,7 @@ fn importer_loop(dir: &Path) -> f64 {
             }
             let (mut s, mut y1) = ([0.0], [0.0]);
             let started = Instant::now();
-            for n in 0..STEPS {
+            for n in 0..steps {
                 let t = n as f64 * H;
                 g1.instance.set_real(&[VR_U], &s).expect("set");
                 g2.instance.set_real(&[VR_U], &y1).expect("set");
@@ -108,7 +120,7 @@ fn importer_loop(dir: &Path) -> f64 {
                 src.instance.get_real(&[VR_Y], &mut s).expect("get");
                 g1.instance.get_real(&[VR_Y], &mut y1).expect("get");
             }
-            started.elapsed().as_secs_f64() * 1e6 / STEPS as f64
+            started.elapsed().as_secs_f64() * 1e6 / steps as f64
         })
         .collect();
     median(runs)
@@ -151,37 +163,68 @@ fn main() {
     write_fmu(dir.path(), Model::Source);
     write_fmu(dir.path(), Model::Gain);
 
-    // For profiling: `ORCHESTRATOR_BENCH_PROFILE=1` runs only the Jacobi loop, for a while.
-    if std::env::var_os("ORCHESTRATOR_BENCH_PROFILE").is_some() {
-        for _ in 0..20 {
-            println!("jacobi {:.4} us/step", ours(dir.path(), Algorithm::Jacobi));
-        }
+    // For profiling (`perf record`, `valgrind --tool=callgrind`): `ORCHESTRATOR_BENCH_PROFILE=N`
+    // runs one loop once, for N steps: `ORCHESTRATOR_BENCH_LOOP=jacobi` (default),
+    // `gauss-seidel` or `importer`.
+    if let Some(steps) = std::env::var("ORCHESTRATOR_BENCH_PROFILE")
+        .ok()
+        .and_then(|v| v.parse::<u64>().ok())
+    {
+        let which = std::env::var("ORCHESTRATOR_BENCH_LOOP").unwrap_or_default();
+        let us = match which.as_str() {
+            "importer" => importer_loop_of(dir.path(), steps, 1),
+            "gauss-seidel" => ours_of(dir.path(), Algorithm::GaussSeidel, steps, 1),
+            _ => ours_of(dir.path(), Algorithm::Jacobi, steps, 1),
+        };
+        println!("{which} {us:.4} us/step over {steps} steps");
         return;
     }
     println!("chain source -> gain -> gain, {STEPS} steps of {H} s, median of {REPEATS} runs");
-    for round in 1..=3 {
+    println!("every loop makes the same 7 FMI calls per step: fmi2SetReal on g1 and g2 (1 value");
+    println!("each), fmi2DoStep on src, g1, g2, fmi2GetReal on src and g1 (1 value each):");
+    println!(
+        "  C            benches/c_master.c: dlopen'd function pointers, values passed in place,"
+    );
+    println!("               statuses OR-ed and tested once per step");
+    println!("  fmi2-import  the same calls through the safe `Instance` API, each status tested");
+    println!("  Jacobi / GS  `Simulation::step` of the orchestrator: plan executor, published");
+    println!("               outputs in exchange buffers, decimation bookkeeping, errors typed");
+    const ROUNDS: usize = 5;
+    let mut ratios = [const { Vec::new() }; 3];
+    for round in 1..=ROUNDS {
         let c = c_loop(dir.path());
         let importer = importer_loop(dir.path());
         let jacobi = ours(dir.path(), Algorithm::Jacobi);
         let gauss_seidel = ours(dir.path(), Algorithm::GaussSeidel);
         let (plain, recorded, columns) = recording(dir.path());
         let per_value_ns = (recorded - plain) * 1e3 / columns as f64;
+        for (ratio, value) in ratios.iter_mut().zip([importer, jacobi, gauss_seidel]) {
+            ratio.push(value / c);
+        }
         println!("round {round}:");
         println!("  plain C loop (same FMI calls)   {c:8.4} us/step");
         println!(
-            "  fmi2-import loop (same calls)   {importer:8.4} us/step   ({:.2}x C)",
-            importer / c
+            "  fmi2-import loop (same calls)   {importer:8.4} us/step   ({:.2}x C, +{:.1} ns)",
+            importer / c,
+            (importer - c) * 1e3
         );
         println!(
-            "  orchestrator Jacobi             {jacobi:8.4} us/step   ({:.2}x C)",
-            jacobi / c
+            "  orchestrator Jacobi             {jacobi:8.4} us/step   ({:.2}x C, +{:.1} ns)",
+            jacobi / c,
+            (jacobi - c) * 1e3
         );
         println!(
-            "  orchestrator Gauss-Seidel       {gauss_seidel:8.4} us/step   ({:.2}x C)",
-            gauss_seidel / c
+            "  orchestrator Gauss-Seidel       {gauss_seidel:8.4} us/step   ({:.2}x C, +{:.1} ns)",
+            gauss_seidel / c,
+            (gauss_seidel - c) * 1e3
         );
         println!(
             "  Jacobi + CSV of all {columns} outputs  {recorded:8.4} us/step   (run() without recorder {plain:.4}; +{per_value_ns:.1} ns per recorded value)"
         );
     }
+    let [importer, jacobi, gauss_seidel] = ratios.map(median);
+    println!(
+        "median over {ROUNDS} rounds of the ratio to C: fmi2-import {importer:.2}x, \
+         Jacobi {jacobi:.2}x, Gauss-Seidel {gauss_seidel:.2}x"
+    );
 }

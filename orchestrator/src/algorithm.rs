@@ -8,7 +8,7 @@
 use std::collections::HashMap;
 
 use crate::error::{BuildError, StepError};
-use crate::system::{Op, System};
+use crate::system::{Stage, System};
 
 /// One base step of a system.
 pub trait MasterAlgorithm {
@@ -38,26 +38,35 @@ impl Algorithm {
             Self::GaussSeidel => Box::new(GaussSeidel::new(system)?),
         })
     }
+
+    /// The algorithm's name and tick plan for `system`. [`Simulation`](crate::Simulation) runs
+    /// the plan itself, so a tick is not a virtual call plus a call into the executor.
+    pub(crate) fn plan(self, system: &System) -> Result<(&'static str, Vec<Stage>), BuildError> {
+        Ok(match self {
+            Self::Jacobi => ("jacobi", Jacobi::new(system).plan),
+            Self::GaussSeidel => ("gauss-seidel", GaussSeidel::new(system)?.plan),
+        })
+    }
 }
 
 /// Fixed-step Jacobi (strict FMI 2.0 exchange): every due component gets the outputs published
 /// at the last communication point, all step, then the new outputs are published.
 #[derive(Debug, Clone)]
 pub struct Jacobi {
-    plan: Vec<Op>,
+    plan: Vec<Stage>,
 }
 
 impl Jacobi {
-    /// The tick plan for `system`: all input sets, all steps, all output gets.
+    /// The tick plan for `system`: each component sets its inputs and steps, then every
+    /// component publishes its outputs. Setting a component's inputs right before its own step
+    /// rather than all before the first step changes nothing (inputs are read only from the
+    /// published outputs, which change only in the second half) and saves a pass over the plan.
     pub fn new(system: &System) -> Self {
-        let mut plan = Vec::new();
-        for c in 0..system.len() {
-            system.input_ops(c, &mut plan);
-        }
-        plan.extend((0..system.len()).map(|c| Op::Step(c as u32)));
-        for c in 0..system.len() {
-            system.output_ops(c, &mut plan);
-        }
+        let n = system.len();
+        let mut plan: Vec<Stage> = (0..n)
+            .filter_map(|c| system.stage(c, true, true, false))
+            .collect();
+        plan.extend((0..n).filter_map(|c| system.stage(c, false, false, true)));
         Self { plan }
     }
 }
@@ -76,27 +85,34 @@ impl MasterAlgorithm for Jacobi {
 /// the latest published outputs (the new ones of components already stepped in this tick) right
 /// before its step and publishes its outputs right after it.
 ///
-/// The order is computed once: producers before consumers along connections; inside a feedback
-/// loop, edges that leave an output without direct feedthrough (`dependencies=""`) are cut
-/// first, so the consumer of a state-like output runs before its producer. A cycle of
-/// direct-feedthrough dependencies (an algebraic loop) is refused.
+/// The order is computed once: producers before consumers along connections, ties broken by
+/// declaration order; inside a feedback loop, edges that leave an output without direct
+/// feedthrough (`dependencies=""`) are cut first, so the consumer of a state-like output runs
+/// before its producer. A cycle of direct-feedthrough dependencies (an algebraic loop) is
+/// refused. An explicit order ([`SystemBuilder::order`](crate::SystemBuilder::order)) replaces
+/// the computed one; it is refused if it steps a consumer before the producer of a
+/// direct-feedthrough output it reads.
 #[derive(Debug, Clone)]
 pub struct GaussSeidel {
     order: Vec<usize>,
-    plan: Vec<Op>,
+    plan: Vec<Stage>,
 }
 
 impl GaussSeidel {
     /// Computes the step order of `system`.
     pub fn new(system: &System) -> Result<Self, BuildError> {
         check_algebraic_loops(system)?;
-        let order = step_order(system);
-        let mut plan = Vec::new();
-        for &c in &order {
-            system.input_ops(c, &mut plan);
-            plan.push(Op::Step(c as u32));
-            system.output_ops(c, &mut plan);
-        }
+        let order = match system.order() {
+            Some(order) => {
+                check_order(system, order)?;
+                order.to_vec()
+            }
+            None => step_order(system),
+        };
+        let plan = order
+            .iter()
+            .filter_map(|&c| system.stage(c, true, true, true))
+            .collect();
         Ok(Self { order, plan })
     }
 
@@ -127,6 +143,38 @@ fn variable_name(system: &System, component: usize, variable: usize) -> String {
         .get(variable)
         .map_or("?", |v| v.name.as_str());
     format!("{}.{name}", slave.name())
+}
+
+/// An explicit order must step the producer of every direct-feedthrough output before the
+/// consumers connected to it (the same edges the computed order never cuts); edges from outputs
+/// without direct feedthrough (`dependencies=""`) may go either way.
+fn check_order(system: &System, order: &[usize]) -> Result<(), BuildError> {
+    let mut position = vec![0; system.len()];
+    for (at, &c) in order.iter().enumerate() {
+        if let Some(slot) = position.get_mut(c) {
+            *slot = at;
+        }
+    }
+    for connection in system.connections() {
+        let (src, dst) = (connection.src, connection.dst);
+        if src == dst || position[src] < position[dst] {
+            continue;
+        }
+        let feedthrough = system
+            .slave(src)
+            .is_some_and(|s| !s.fmu().output_dependencies(connection.src_var).is_empty());
+        if feedthrough {
+            let name = |c: usize| system.slave(c).map_or("?", |s| s.name()).to_owned();
+            return Err(BuildError::OrderAgainstFeedthrough {
+                order: system.order_names().to_vec(),
+                producer: name(src),
+                consumer: name(dst),
+                output: variable_name(system, src, connection.src_var),
+                input: variable_name(system, dst, connection.dst_var),
+            });
+        }
+    }
+    Ok(())
 }
 
 /// Finds a cycle in the graph of connected variables: connection edges (output → input) plus,

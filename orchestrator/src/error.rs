@@ -182,6 +182,33 @@ pub enum BuildError {
         /// Where it was given.
         origin: Option<Origin>,
     },
+    /// An explicit step order does not name every component exactly once.
+    #[error("step order {order:?}: {detail}")]
+    InvalidOrder {
+        /// The order as given.
+        order: Vec<String>,
+        /// What is wrong (unknown, repeated or missing components).
+        detail: String,
+    },
+    /// An explicit Gauss-Seidel order steps a consumer before the producer of a
+    /// direct-feedthrough output it reads.
+    #[error(
+        "step order {order:?} steps `{consumer}` before `{producer}`, but {output} depends \
+         directly on inputs of `{producer}` (direct feedthrough) and is connected to {input}; \
+         `{producer}` must come first"
+    )]
+    OrderAgainstFeedthrough {
+        /// The order as given.
+        order: Vec<String>,
+        /// The component that must step first.
+        producer: String,
+        /// The component stepped too early.
+        consumer: String,
+        /// `producer.variable`, the direct-feedthrough output.
+        output: String,
+        /// `consumer.variable`, the input it feeds.
+        input: String,
+    },
     /// Gauss-Seidel cannot order a cycle of direct-feedthrough dependencies.
     #[error("algebraic loop (direct feedthrough cycle): {}", cycle.join(" -> "))]
     AlgebraicLoop {

@@ -60,12 +60,32 @@ struct RunArgs {
     #[arg(long, conflicts_with = "output")]
     no_output: bool,
     /// Start value `instance.variable=value` (repeatable).
+    ///
+    /// The value is parsed by the variable's type: Real `1.5`, Integer `3`, Boolean
+    /// `true|false|1|0`, String any text; an Enumeration takes an item name of its declared type
+    /// (`controller.scheme=FF_geo`) or an item's integer value.
     #[arg(long = "param", value_name = "INST.VAR=VALUE")]
     params: Vec<String>,
-    /// Record only variables matching `instance.variable` patterns with `*` (repeatable)
-    /// [default: all outputs].
+    /// Record only the variables matching PATTERN (repeatable) [default: every output].
+    ///
+    /// A pattern is matched against the whole `instance.variable` name, case-sensitively; `*`
+    /// matches any text, dots included (`plant.*`, `*.y`, `plant.valve[*].u`), and nothing else
+    /// is special (`[`, `]`, `?` are literal). Quote it for the shell: `--record 'plant.*'`.
+    /// Patterns select variables of any causality (outputs, inputs, parameters, locals) except
+    /// String ones. Columns follow the system's component order, then each FMU's variable
+    /// order, whatever the order of the patterns; a variable matched twice is recorded once. A
+    /// pattern that matches nothing is an error (exit code 2).
     #[arg(long = "record", value_name = "PATTERN")]
     record: Vec<String>,
+    /// Gauss-Seidel step order: every component exactly once, comma-separated (`--order
+    /// controller,plant`) [default: computed, producers before consumers, ties broken by
+    /// declaration order].
+    ///
+    /// Refused if it steps a component before the producer of a direct-feedthrough output
+    /// connected to it, or if a name is unknown, repeated or missing. Only with
+    /// `--algorithm gauss-seidel`.
+    #[arg(long, value_name = "A,B,...", value_delimiter = ',')]
+    order: Vec<String>,
     /// Record every N-th step (the last step is always recorded).
     #[arg(long, default_value_t = 1, value_parser = clap::value_parser!(u64).range(1..))]
     record_every: u64,
@@ -200,6 +220,15 @@ fn run(args: &RunArgs) -> Result<(), Failure> {
             ssp::read_system(&args.system).map_err(|e| bad_input(e.to_string()))?;
         (SystemBuilder::from_spec(&spec), archive)
     };
+    if !args.order.is_empty() {
+        if !matches!(args.algorithm, AlgorithmArg::GaussSeidel) {
+            return Err(bad_input(
+                "--order sets the Gauss-Seidel step order; add --algorithm gauss-seidel".to_owned(),
+            ));
+        }
+        let names: Vec<&str> = args.order.iter().map(|name| name.trim()).collect();
+        builder = builder.order(&names);
+    }
     for param in &args.params {
         let Some((reference, value)) = param.split_once('=') else {
             return Err(bad_input(format!(

@@ -1,10 +1,10 @@
 //! Running a system: timing, initialization, the tick loop, recording and termination.
 
-use crate::algorithm::{Algorithm, MasterAlgorithm};
+use crate::algorithm::Algorithm;
 use crate::error::{ConfigError, OrchestratorError, StepError};
 use crate::record::Recorder;
 use crate::spec::Value;
-use crate::system::{Clock, System};
+use crate::system::{Clock, Stage, System};
 
 /// How to run a system. `None` fields fall back to the system's experiment, then to the
 /// defaults (start 0, stop 1; the step has no default).
@@ -72,7 +72,10 @@ pub struct RunSummary {
 /// A system together with its clock and master algorithm.
 pub struct Simulation {
     system: System,
-    algorithm: Box<dyn MasterAlgorithm>,
+    /// The master algorithm's name, for messages.
+    algorithm: &'static str,
+    /// The master algorithm's tick plan, executed by [`System::execute`].
+    plan: Vec<Stage>,
     tolerance: Option<f64>,
     init_rounds: usize,
     tick: u64,
@@ -83,7 +86,7 @@ impl std::fmt::Debug for Simulation {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         f.debug_struct("Simulation")
             .field("system", &self.system.name())
-            .field("algorithm", &self.algorithm.name())
+            .field("algorithm", &self.algorithm)
             .field("clock", &self.system.clock())
             .field("tick", &self.tick)
             .finish_non_exhaustive()
@@ -94,11 +97,12 @@ impl Simulation {
     /// Checks the timing and prepares the algorithm (Gauss-Seidel may report an algebraic loop).
     pub fn new(mut system: System, config: &SimulationConfig) -> Result<Self, OrchestratorError> {
         system.clock = config.clock(&system)?;
-        let algorithm = config.algorithm.instantiate(&system)?;
+        let (algorithm, plan) = config.algorithm.plan(&system)?;
         let init_rounds = config.init_rounds.unwrap_or(system.len()).max(1);
         Ok(Self {
             system,
             algorithm,
+            plan,
             tolerance: config.tolerance,
             init_rounds,
             tick: 0,
@@ -193,7 +197,7 @@ impl Simulation {
         if self.tick >= self.system.clock().steps {
             return Ok(false);
         }
-        self.algorithm.step(&mut self.system, self.tick)?;
+        self.system.execute(&self.plan, self.tick)?;
         self.tick += 1;
         Ok(true)
     }

@@ -8,7 +8,9 @@ use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
 use fmi2_import::{FmiError, LogSink, StepOutcome};
-use model_description::{BaseType, Causality};
+use model_description::{
+    BaseType, Causality, EnumItem, ModelDescription, SimpleTypeKind, VariableValue,
+};
 
 use crate::error::{BuildError, StepError};
 use crate::fmu::{Fmu, LogLevel, StderrLog, VariableInfo};
@@ -128,6 +130,7 @@ pub struct SystemBuilder {
     experiment: ExperimentSpec,
     log: Arc<dyn LogSink>,
     logging_on: bool,
+    order: Option<Vec<String>>,
 }
 
 impl std::fmt::Debug for SystemBuilder {
@@ -159,6 +162,7 @@ impl SystemBuilder {
                 level: LogLevel::Warning,
             }),
             logging_on: false,
+            order: None,
         }
     }
 
@@ -228,7 +232,9 @@ impl SystemBuilder {
     }
 
     /// A start value given as text, parsed by the variable's type (`1.5`, `3`, `true`/`false`/
-    /// `1`/`0`, any text for strings).
+    /// `1`/`0`, any text for strings). For an Enumeration variable the text is an item name of
+    /// its declared type (`FF_geo`) or the integer value of an item; anything else is refused
+    /// with the list of valid items.
     pub fn parameter_text(mut self, reference: &str, text: &str) -> Self {
         self.parameters.push(ParameterDecl {
             reference: Reference::Dotted(reference.to_owned()),
@@ -245,6 +251,15 @@ impl SystemBuilder {
             to: Reference::Dotted(to.to_owned()),
             origin: None,
         });
+        self
+    }
+
+    /// An explicit Gauss-Seidel step order: every component by name, each exactly once (checked
+    /// by [`SystemBuilder::build`]). Gauss-Seidel then steps in this order instead of computing
+    /// one, and refuses it (when the simulation is created) if it steps a component before the
+    /// producer of a direct-feedthrough output connected to it. Jacobi ignores it.
+    pub fn order(mut self, components: &[&str]) -> Self {
+        self.order = Some(components.iter().map(|&name| name.to_owned()).collect());
         self
     }
 
@@ -327,7 +342,9 @@ impl SystemBuilder {
         let mut parameters = Vec::with_capacity(self.parameters.len());
         for decl in &self.parameters {
             let (component, info) = resolver.resolve(&decl.reference, &decl.origin)?;
-            let value = typed_value(&decl.value, info.base_type).map_err(|detail| {
+            let description = components[component].slave.fmu().description();
+            let items = enumeration_items(description, info.index);
+            let value = typed_value(&decl.value, info.base_type, items).map_err(|detail| {
                 BuildError::InvalidParameter {
                     reference: decl.reference.text(),
                     detail,
@@ -356,6 +373,11 @@ impl SystemBuilder {
             connections.push(connection);
         }
 
+        let order = match &self.order {
+            None => None,
+            Some(names) => Some(resolve_order(names, &index)?),
+        };
+
         let mut system = System {
             name: self.name,
             components,
@@ -371,13 +393,99 @@ impl SystemBuilder {
                 steps: 0,
                 stop: 0.0,
             },
+            decimated: false,
+            order,
+            order_names: self.order.unwrap_or_default(),
         };
+        system.decimated = system.components.iter().any(|c| c.decimation > 1);
         system.prepare_exchanges();
         Ok(system)
     }
 }
 
-fn typed_value(value: &ParameterValue, base_type: BaseType) -> Result<Value, String> {
+/// The items of the Enumeration type of variable `index` (0-based), if it is an Enumeration
+/// variable whose declared type is defined.
+fn enumeration_items(description: &ModelDescription, index: usize) -> Option<&[EnumItem]> {
+    let variable = description.model_variables.get(index)?;
+    let VariableValue::Enumeration { declared_type, .. } = &variable.value else {
+        return None;
+    };
+    match &description.simple_type(declared_type)?.kind {
+        SimpleTypeKind::Enumeration { items } => Some(items),
+        _ => None,
+    }
+}
+
+/// Component names to indices: every component exactly once.
+fn resolve_order(names: &[String], index: &HashMap<&str, usize>) -> Result<Vec<usize>, BuildError> {
+    let invalid = |detail: String| BuildError::InvalidOrder {
+        order: names.to_vec(),
+        detail,
+    };
+    let mut seen = vec![false; index.len()];
+    let mut order = Vec::with_capacity(names.len());
+    for name in names {
+        let Some(&c) = index.get(name.as_str()) else {
+            let mut known: Vec<&str> = index.keys().copied().collect();
+            known.sort_unstable();
+            return Err(invalid(format!(
+                "`{name}` is not a component (components: {})",
+                known.join(", ")
+            )));
+        };
+        if std::mem::replace(&mut seen[c], true) {
+            return Err(invalid(format!("`{name}` is listed twice")));
+        }
+        order.push(c);
+    }
+    let mut missing: Vec<&str> = index
+        .iter()
+        .filter(|&(_, &c)| !seen[c])
+        .map(|(&name, _)| name)
+        .collect();
+    if !missing.is_empty() {
+        missing.sort_unstable();
+        return Err(invalid(format!(
+            "every component must be listed; missing: {}",
+            missing.join(", ")
+        )));
+    }
+    Ok(order)
+}
+
+/// An enumeration value given as an item name or as the integer value of an item.
+fn enumeration_value(text: &str, items: &[EnumItem]) -> Result<Value, String> {
+    let found = items.iter().find(|item| item.name == text).or_else(|| {
+        let value = text.parse::<i32>().ok()?;
+        items.iter().find(|item| item.value == value)
+    });
+    match found {
+        Some(item) => Ok(Value::Integer(item.value)),
+        None => Err(format!(
+            "`{text}` is not an item of the enumeration; valid items: {}",
+            items
+                .iter()
+                .map(|item| format!("{} ({})", item.name, item.value))
+                .collect::<Vec<_>>()
+                .join(", ")
+        )),
+    }
+}
+
+/// `value` as a value of a variable of `base_type`; `items` are the enumeration items if the
+/// variable is an Enumeration (item names are accepted for it, given as text or as a String).
+fn typed_value(
+    value: &ParameterValue,
+    base_type: BaseType,
+    items: Option<&[EnumItem]>,
+) -> Result<Value, String> {
+    if let Some(items) = items {
+        match value {
+            ParameterValue::Text(text) => return enumeration_value(text.trim(), items),
+            ParameterValue::Typed(Value::String(text)) => return enumeration_value(text, items),
+            ParameterValue::Typed(_) => {}
+        }
+    }
     match value {
         ParameterValue::Typed(value) => match (base_type, value) {
             (BaseType::Real, Value::Real(_))
@@ -568,35 +676,56 @@ impl Span {
     }
 }
 
+/// A component's connected inputs of one type: its span of the input buffers and, when those
+/// inputs read a contiguous run of published outputs in the same order (the common case: one
+/// input per source, or a bus connected in order), the start of that run, so that the values are
+/// passed to `fmi2Set*` straight from the published outputs instead of being gathered first.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub(crate) struct InSpan {
+    span: Span,
+    direct: Option<u32>,
+}
+
 /// A component's slices of the exchange buffers, per base type.
 #[derive(Debug, Clone, Copy, Default)]
 pub(crate) struct Ports {
     real_out: Span,
-    real_in: Span,
+    real_in: InSpan,
     integer_out: Span,
-    integer_in: Span,
+    integer_in: InSpan,
     boolean_out: Span,
-    boolean_in: Span,
+    boolean_in: InSpan,
 }
 
-/// One operation of a tick plan (see [`System::execute`]); the component index and its span
-/// of the exchange buffers are resolved when the algorithm is created.
-#[derive(Debug, Clone, Copy)]
-pub(crate) enum Op {
-    SetReal(u32, Span),
-    SetInteger(u32, Span),
-    SetBoolean(u32, Span),
-    Step(u32),
-    GetReal(u32, Span),
-    GetInteger(u32, Span),
-    GetBoolean(u32, Span),
+/// One component's share of a tick plan (see [`System::execute`]), resolved when the algorithm
+/// is created: the inputs it sets, whether it steps, and the outputs it publishes at this
+/// position of the plan (empty spans for a phase it has nothing for, so no FMI call is empty).
+/// The spans are copied here so that a stage reads one contiguous record.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(crate) struct Stage {
+    component: u32,
+    /// Which phases the stage has ([`Stage::REAL_IN`], ...): one load and one bit test each,
+    /// instead of a span comparison per type and direction.
+    phases: u8,
+    real_in: InSpan,
+    integer_in: InSpan,
+    boolean_in: InSpan,
+    real_out: Span,
+    integer_out: Span,
+    boolean_out: Span,
 }
 
-/// Disjoint borrows of the three exchanges next to a borrowed component.
-pub(crate) struct Exchanges<'a> {
-    real: &'a mut Exchange<f64>,
-    integer: &'a mut Exchange<i32>,
-    boolean: &'a mut Exchange<bool>,
+impl Stage {
+    const REAL_IN: u8 = 1;
+    const OTHER_IN: u8 = 2;
+    const STEP: u8 = 4;
+    const REAL_OUT: u8 = 8;
+    const OTHER_OUT: u8 = 16;
+
+    #[inline(always)]
+    fn has(&self, phase: u8) -> bool {
+        self.phases & phase != 0
+    }
 }
 
 /// One component of a running system.
@@ -677,8 +806,8 @@ impl<T> Default for Exchange<T> {
 impl<T: Scalar> Exchange<T> {
     /// Lays out the buffers for `connections` (all of this type); returns the per-component
     /// (out, in) spans.
-    fn prepare(&mut self, connections: &[&Connection], components: usize) -> Vec<(Span, Span)> {
-        let mut spans = vec![(Span::default(), Span::default()); components];
+    fn prepare(&mut self, connections: &[&Connection], components: usize) -> Vec<(Span, InSpan)> {
+        let mut spans = vec![(Span::default(), InSpan::default()); components];
         // Distinct (component, vr) sources, grouped by component in component order.
         let mut sources: Vec<(usize, u32)> = Vec::new();
         for (component, span) in spans.iter_mut().enumerate() {
@@ -693,7 +822,7 @@ impl<T: Scalar> Exchange<T> {
         self.out_vrs = sources.iter().map(|(_, vr)| *vr).collect();
         self.out_values = vec![T::default(); sources.len()];
         for (component, span) in spans.iter_mut().enumerate() {
-            span.1.start = self.in_vrs.len() as u32;
+            let start = self.in_vrs.len();
             for connection in connections.iter().filter(|c| c.dst == component) {
                 let source = sources
                     .iter()
@@ -702,19 +831,32 @@ impl<T: Scalar> Exchange<T> {
                 self.in_vrs.push(connection.dst_vr);
                 self.gather.push(source as u32);
             }
-            span.1.end = self.in_vrs.len() as u32;
+            let gathered = &self.gather[start..];
+            let contiguous = gathered.windows(2).all(|pair| pair[1] == pair[0] + 1);
+            span.1 = InSpan {
+                span: Span {
+                    start: start as u32,
+                    end: self.in_vrs.len() as u32,
+                },
+                direct: gathered.first().copied().filter(|_| contiguous),
+            };
         }
         self.in_values = vec![T::default(); self.in_vrs.len()];
         spans
     }
 
-    /// Sets the inputs in `span` from the published outputs.
-    #[inline]
-    fn apply(&mut self, slave: &mut Slave, span: Span) -> Result<(), FmiError> {
-        if span.is_empty() {
+    /// Sets the inputs in `input` from the published outputs.
+    #[inline(always)]
+    fn apply(&mut self, slave: &mut Slave, input: InSpan) -> Result<(), FmiError> {
+        if input.span.is_empty() {
             return Ok(());
         }
-        let range = span.range();
+        let range = input.span.range();
+        if let Some(start) = input.direct {
+            let start = start as usize;
+            let values = &self.out_values[start..start + range.len()];
+            return T::set(slave, &self.in_vrs[range], values);
+        }
         for (value, source) in self.in_values[range.clone()]
             .iter_mut()
             .zip(&self.gather[range.clone()])
@@ -725,7 +867,7 @@ impl<T: Scalar> Exchange<T> {
     }
 
     /// Reads the outputs in `span` into the published values.
-    #[inline]
+    #[inline(always)]
     fn publish(&mut self, slave: &mut Slave, span: Span) -> Result<(), FmiError> {
         if span.is_empty() {
             return Ok(());
@@ -777,6 +919,12 @@ pub struct System {
     pub(crate) parameters: Vec<Parameter>,
     experiment: ExperimentSpec,
     pub(crate) clock: Clock,
+    /// Whether any component has a decimation above 1 (selects the plan executor).
+    decimated: bool,
+    /// The explicit Gauss-Seidel order, as component indices.
+    order: Option<Vec<usize>>,
+    /// The explicit order as given, for messages.
+    order_names: Vec<String>,
 }
 
 impl System {
@@ -839,6 +987,16 @@ impl System {
         self.components.get(index).map(|c| c.decimation)
     }
 
+    /// The explicit Gauss-Seidel order given to [`SystemBuilder::order`], as component indices.
+    pub fn order(&self) -> Option<&[usize]> {
+        self.order.as_deref()
+    }
+
+    /// The explicit order as given (empty if none).
+    pub(crate) fn order_names(&self) -> &[String] {
+        &self.order_names
+    }
+
     /// The resolved connections, in declaration order.
     pub fn connections(&self) -> &[Connection] {
         &self.connections
@@ -886,141 +1044,167 @@ impl System {
         result.map_err(|source| self.fmi_error(c, tick, source))
     }
 
-    /// Appends to `plan` the operations that set component `c`'s inputs (only non-empty ones).
-    pub(crate) fn input_ops(&self, c: usize, plan: &mut Vec<Op>) {
-        let ports = self.components[c].ports;
-        let c = c as u32;
-        for (span, op) in [
-            (ports.real_in, Op::SetReal as fn(u32, Span) -> Op),
-            (ports.integer_in, Op::SetInteger),
-            (ports.boolean_in, Op::SetBoolean),
+    /// The plan stage of component `c` that sets its inputs (if `set`), steps it (if `step`)
+    /// and publishes its outputs (if `publish`); `None` if that stage would do nothing.
+    pub(crate) fn stage(&self, c: usize, set: bool, step: bool, publish: bool) -> Option<Stage> {
+        let ports = self.components.get(c)?.ports;
+        let input = |span: InSpan| if set { span } else { InSpan::default() };
+        let output = |span: Span| if publish { span } else { Span::default() };
+        let mut stage = Stage {
+            component: c as u32,
+            phases: 0,
+            real_in: input(ports.real_in),
+            integer_in: input(ports.integer_in),
+            boolean_in: input(ports.boolean_in),
+            real_out: output(ports.real_out),
+            integer_out: output(ports.integer_out),
+            boolean_out: output(ports.boolean_out),
+        };
+        for (present, phase) in [
+            (!stage.real_in.span.is_empty(), Stage::REAL_IN),
+            (
+                !(stage.integer_in.span.is_empty() && stage.boolean_in.span.is_empty()),
+                Stage::OTHER_IN,
+            ),
+            (step, Stage::STEP),
+            (!stage.real_out.is_empty(), Stage::REAL_OUT),
+            (
+                !(stage.integer_out.is_empty() && stage.boolean_out.is_empty()),
+                Stage::OTHER_OUT,
+            ),
         ] {
-            if !span.is_empty() {
-                plan.push(op(c, span));
+            if present {
+                stage.phases |= phase;
             }
+        }
+        (stage.phases != 0).then_some(stage)
+    }
+
+    /// Runs one tick's `plan`, stage by stage (the plan comes from [`System::stage`]).
+    #[inline(always)]
+    pub(crate) fn execute(&mut self, plan: &[Stage], tick: u64) -> Result<(), StepError> {
+        if self.decimated {
+            self.execute_with::<true>(plan, tick)
+        } else {
+            self.execute_with::<false>(plan, tick)
         }
     }
 
-    /// Appends to `plan` the operations that publish component `c`'s outputs.
-    pub(crate) fn output_ops(&self, c: usize, plan: &mut Vec<Op>) {
-        let ports = self.components[c].ports;
-        let c = c as u32;
-        for (span, op) in [
-            (ports.real_out, Op::GetReal as fn(u32, Span) -> Op),
-            (ports.integer_out, Op::GetInteger),
-            (ports.boolean_out, Op::GetBoolean),
-        ] {
-            if !span.is_empty() {
-                plan.push(op(c, span));
-            }
-        }
-    }
-
-    /// Runs one tick's `plan`: input operations of components that start a step at `tick`, their
-    /// steps, and output operations of components whose step ends at `tick + 1`. One flat loop
-    /// with no empty calls keeps the per-tick cost near a hand-written loop.
-    #[inline]
-    pub(crate) fn execute(&mut self, plan: &[Op], tick: u64) -> Result<(), StepError> {
-        for &op in plan {
-            let result = match op {
-                Op::SetReal(c, span) => {
-                    self.set_op(c, span, tick, |s, slave, span| s.real.apply(slave, span))
+    /// The plan executor. With `DECIMATED`, a component sets its inputs and steps only when it
+    /// is due at `tick`, and publishes only when its step ends at `tick + 1`; without (every
+    /// decimation is 1), every component is due at every tick and those tests are compiled out.
+    /// Per stage: one bounds check, one test per type and direction, the batched FMI calls and
+    /// a test of each call's status; errors are built out of line.
+    #[inline(always)]
+    fn execute_with<const DECIMATED: bool>(
+        &mut self,
+        plan: &[Stage],
+        tick: u64,
+    ) -> Result<(), StepError> {
+        let clock = self.clock;
+        let t = clock.time(tick);
+        let remaining = clock.steps.saturating_sub(tick);
+        for stage in plan {
+            let c = stage.component as usize;
+            let component = &mut self.components[c];
+            if !DECIMATED || component.local_tick == tick {
+                let slave = &mut component.slave;
+                if stage.has(Stage::REAL_IN)
+                    && let Err(source) = self.real.apply(slave, stage.real_in)
+                {
+                    return Err(self.fmi_error(c, tick, source));
                 }
-                Op::SetInteger(c, span) => {
-                    self.set_op(c, span, tick, |s, slave, span| s.integer.apply(slave, span))
+                if stage.has(Stage::OTHER_IN)
+                    && let Err(source) =
+                        Self::apply_others(&mut self.integer, &mut self.boolean, slave, stage)
+                {
+                    return Err(self.fmi_error(c, tick, source));
                 }
-                Op::SetBoolean(c, span) => {
-                    self.set_op(c, span, tick, |s, slave, span| s.boolean.apply(slave, span))
-                }
-                Op::Step(c) => {
-                    if self.components[c as usize].local_tick == tick {
-                        self.step_component(c as usize, tick)?;
+                if stage.has(Stage::STEP) {
+                    let (ticks, h) = if DECIMATED {
+                        let ticks = u64::from(component.decimation).min(remaining);
+                        (ticks, ticks as f64 * clock.step)
+                    } else {
+                        (1, clock.step)
+                    };
+                    match component.slave.do_step(t, h) {
+                        Ok(StepOutcome::Ok) => component.local_tick = tick + ticks,
+                        other => return Err(self.step_error(c, tick, other)),
                     }
-                    Ok(())
                 }
-                Op::GetReal(c, span) => {
-                    self.get_op(c, span, tick, |s, slave, span| s.real.publish(slave, span))
+            }
+            if !DECIMATED || component.local_tick == tick + 1 {
+                let slave = &mut component.slave;
+                if stage.has(Stage::REAL_OUT)
+                    && let Err(source) = self.real.publish(slave, stage.real_out)
+                {
+                    return Err(self.fmi_error(c, tick + 1, source));
                 }
-                Op::GetInteger(c, span) => self.get_op(c, span, tick, |s, slave, span| {
-                    s.integer.publish(slave, span)
-                }),
-                Op::GetBoolean(c, span) => self.get_op(c, span, tick, |s, slave, span| {
-                    s.boolean.publish(slave, span)
-                }),
-            };
-            if let Err((c, at, source)) = result {
-                return Err(self.fmi_error(c, at, source));
+                if stage.has(Stage::OTHER_OUT)
+                    && let Err(source) =
+                        Self::publish_others(&mut self.integer, &mut self.boolean, slave, stage)
+                {
+                    return Err(self.fmi_error(c, tick + 1, source));
+                }
             }
         }
         Ok(())
     }
 
-    #[inline(always)]
-    fn set_op(
-        &mut self,
-        c: u32,
-        span: Span,
-        tick: u64,
-        apply: impl FnOnce(&mut Exchanges<'_>, &mut Slave, Span) -> Result<(), FmiError>,
-    ) -> Result<(), (usize, u64, FmiError)> {
-        let component = &mut self.components[c as usize];
-        if component.local_tick != tick {
-            return Ok(());
-        }
-        let mut exchanges = Exchanges {
-            real: &mut self.real,
-            integer: &mut self.integer,
-            boolean: &mut self.boolean,
-        };
-        apply(&mut exchanges, &mut component.slave, span).map_err(|e| (c as usize, tick, e))
+    /// The Integer and Boolean inputs of a stage. Out of line: the plan executor inlines only
+    /// the Real exchange, so that the other buffers do not compete for registers in its loop.
+    #[inline(never)]
+    fn apply_others(
+        integer: &mut Exchange<i32>,
+        boolean: &mut Exchange<bool>,
+        slave: &mut Slave,
+        stage: &Stage,
+    ) -> Result<(), FmiError> {
+        integer.apply(slave, stage.integer_in)?;
+        boolean.apply(slave, stage.boolean_in)
     }
 
-    #[inline(always)]
-    fn get_op(
-        &mut self,
-        c: u32,
-        span: Span,
-        tick: u64,
-        publish: impl FnOnce(&mut Exchanges<'_>, &mut Slave, Span) -> Result<(), FmiError>,
-    ) -> Result<(), (usize, u64, FmiError)> {
-        let component = &mut self.components[c as usize];
-        if component.local_tick != tick + 1 {
-            return Ok(());
-        }
-        let mut exchanges = Exchanges {
-            real: &mut self.real,
-            integer: &mut self.integer,
-            boolean: &mut self.boolean,
-        };
-        publish(&mut exchanges, &mut component.slave, span).map_err(|e| (c as usize, tick + 1, e))
+    /// The Integer and Boolean outputs of a stage (see [`Self::apply_others`]).
+    #[inline(never)]
+    fn publish_others(
+        integer: &mut Exchange<i32>,
+        boolean: &mut Exchange<bool>,
+        slave: &mut Slave,
+        stage: &Stage,
+    ) -> Result<(), FmiError> {
+        integer.publish(slave, stage.integer_out)?;
+        boolean.publish(slave, stage.boolean_out)
     }
 
-    /// `fmi2DoStep` of component `c` from tick `tick` over `min(decimation, N - tick)` base
-    /// steps (the last step of a decimated component is shortened to end exactly at stop).
-    #[inline]
-    pub(crate) fn step_component(&mut self, c: usize, tick: u64) -> Result<(), StepError> {
-        let clock = self.clock;
-        let component = &mut self.components[c];
-        let ticks = u64::from(component.decimation).min(clock.steps.saturating_sub(tick));
-        let t = clock.time(tick);
-        match component.slave.do_step(t, ticks as f64 * clock.step) {
-            Ok(StepOutcome::Ok) => {
-                component.local_tick = tick + ticks;
-                Ok(())
-            }
+    /// The error for a `fmi2DoStep` of component `c` at `tick` that did not return OK.
+    #[cold]
+    #[inline(never)]
+    fn step_error(&self, c: usize, tick: u64, outcome: Result<StepOutcome, FmiError>) -> StepError {
+        match outcome {
             Ok(StepOutcome::Discard {
                 last_successful_time,
                 ..
-            }) => Err(StepError::Discard {
-                component: component.slave.name().to_owned(),
-                time: t,
+            }) => StepError::Discard {
+                component: self.components[c].slave.name().to_owned(),
+                time: self.clock.time(tick),
                 last_successful_time,
-            }),
-            Err(source) => Err(self.fmi_error(c, tick, source)),
+            },
+            Err(source) => self.fmi_error(c, tick, source),
+            // Not reached: `execute` handles `Ok`; kept total rather than panicking.
+            Ok(StepOutcome::Ok) => self.fmi_error(
+                c,
+                tick,
+                FmiError::BadResult {
+                    instance: self.components[c].slave.name().to_owned(),
+                    function: "fmi2DoStep",
+                    detail: "internal: a successful step reported as an error".to_owned(),
+                },
+            ),
         }
     }
 
     #[cold]
+    #[inline(never)]
     pub(crate) fn fmi_error(&self, c: usize, tick: u64, source: FmiError) -> StepError {
         let slave = &self.components[c].slave;
         StepError::Fmi {

@@ -413,3 +413,106 @@ fn integer_and_boolean_connections_are_exchanged() {
     // src.y = sin(t) - 5 < 0, so hold stays false and the integrator integrates.
     assert!(*series(&recorder, "int.y").last().expect("row") < -4.0);
 }
+
+/// src -> int (no feedthrough) -> g1 (feedthrough): every order respects direct feedthrough.
+fn integrator_chain(dir: &std::path::Path) -> SystemBuilder {
+    SystemBuilder::new()
+        .component("src", write_fmu(dir, Model::Source))
+        .component("int", write_fmu(dir, Model::Integrator))
+        .component("g1", write_fmu(dir, Model::Gain))
+        .parameter("g1.k", Value::Real(K1))
+        .connect("src.y", "int.u")
+        .connect("int.y", "g1.u")
+}
+
+#[test]
+fn explicit_gauss_seidel_order_is_used() {
+    let dir = tempfile::tempdir().expect("dir");
+    let config = config(Algorithm::GaussSeidel, N as f64 * H, H);
+
+    // Default: producers first (src, int, g1), so g1 sees int's new output.
+    let system = integrator_chain(dir.path()).build().expect("build");
+    assert_eq!(system.order(), None);
+    assert_eq!(
+        GaussSeidel::new(&system).expect("order").order(),
+        &[0, 1, 2]
+    );
+    let default = run(integrator_chain(dir.path()), &config, &["*.y"]);
+    let (int, g1) = (series(&default, "int.y"), series(&default, "g1.y"));
+    for n in 1..=N {
+        assert_eq!(g1[n], K1 * int[n], "tick {n}");
+    }
+
+    // g1 before int: allowed (int.y has no direct feedthrough), and g1 lags int by one step.
+    let builder = || integrator_chain(dir.path()).order(&["g1", "int", "src"]);
+    let system = builder().build().expect("build");
+    assert_eq!(system.order(), Some(&[2, 1, 0][..]));
+    assert_eq!(
+        GaussSeidel::new(&system).expect("order").order(),
+        &[2, 1, 0]
+    );
+    let explicit = run(builder(), &config, &["*.y"]);
+    let (int, g1) = (series(&explicit, "int.y"), series(&explicit, "g1.y"));
+    assert!(int[N] != 0.0);
+    for n in 1..=N {
+        assert_eq!(g1[n], K1 * int[n - 1], "tick {n}");
+    }
+}
+
+#[test]
+fn explicit_order_against_feedthrough_is_refused() {
+    let dir = tempfile::tempdir().expect("dir");
+    // g1 has direct feedthrough u -> y; g2 reads g1.y, so g2 before g1 is wrong.
+    let system = chain(dir.path())
+        .order(&["src", "g2", "g1"])
+        .build()
+        .expect("the names are fine");
+    let error = Simulation::new(system, &config(Algorithm::GaussSeidel, 1.0, 0.1))
+        .expect_err("g2 before its feedthrough producer g1");
+    let message = error.to_string();
+    match error {
+        OrchestratorError::Build(BuildError::OrderAgainstFeedthrough {
+            producer,
+            consumer,
+            output,
+            input,
+            ..
+        }) => {
+            assert_eq!((producer.as_str(), consumer.as_str()), ("g1", "g2"));
+            assert_eq!((output.as_str(), input.as_str()), ("g1.y", "g2.u"));
+        }
+        other => panic!("expected OrderAgainstFeedthrough, got {other}"),
+    }
+    assert!(message.contains("direct feedthrough"), "{message}");
+    // The same order is fine for Jacobi, which does not use it.
+    let system = chain(dir.path())
+        .order(&["src", "g2", "g1"])
+        .build()
+        .expect("build");
+    assert!(Simulation::new(system, &config(Algorithm::Jacobi, 1.0, 0.1)).is_ok());
+}
+
+#[test]
+fn explicit_order_names_every_component_once() {
+    let dir = tempfile::tempdir().expect("dir");
+    for (order, expected) in [
+        (
+            &["src", "g1", "nope"][..],
+            "`nope` is not a component (components: g1, g2, src)",
+        ),
+        (
+            &["src", "g1"][..],
+            "every component must be listed; missing: g2",
+        ),
+        (&["src", "g1", "g2", "g1"][..], "`g1` is listed twice"),
+    ] {
+        let error = chain(dir.path())
+            .order(order)
+            .build()
+            .expect_err("bad order");
+        match &error {
+            BuildError::InvalidOrder { detail, .. } => assert_eq!(detail, expected),
+            other => panic!("expected InvalidOrder, got {other}"),
+        }
+    }
+}

@@ -224,3 +224,153 @@ fn run_ssd_system_with_gauss_seidel() {
         );
     }
 }
+
+fn single_value(dir: &Path, csv: &str, column: usize) -> f64 {
+    let text = fs::read_to_string(dir.join(csv)).expect("csv");
+    let last = text.lines().last().expect("a row");
+    last.split(',')
+        .nth(column)
+        .expect("column")
+        .parse()
+        .expect("number")
+}
+
+#[test]
+fn enumeration_parameters_take_item_names_or_values() {
+    let dir = tempfile::tempdir().expect("dir");
+    write_fmu(dir.path(), Model::Source);
+    let run = |value: &str| {
+        orchestrator(
+            &[
+                "run",
+                "source.fmu",
+                "--param",
+                &format!("source.mode={value}"),
+                "--record",
+                "source.mode",
+                "-o",
+                "mode.csv",
+                "--quiet",
+            ],
+            dir.path(),
+        )
+    };
+    for (given, expected) in [("fast", 5.0), ("slow", 2.0), ("5", 5.0), (" off ", 1.0)] {
+        let output = run(given);
+        assert_eq!(
+            output.status.code(),
+            Some(0),
+            "{given}: {}",
+            stderr(&output)
+        );
+        assert_eq!(single_value(dir.path(), "mode.csv", 1), expected, "{given}");
+    }
+    for bad in ["warp", "3", "FAST"] {
+        let output = run(bad);
+        assert_eq!(output.status.code(), Some(2), "{bad}: {}", stderr(&output));
+        let message = stderr(&output);
+        assert!(
+            message.contains(&format!("`{bad}` is not an item"))
+                && message.contains("off (1), slow (2), fast (5)"),
+            "{message}"
+        );
+    }
+}
+
+#[test]
+fn boolean_parameters_take_true_false_one_zero() {
+    let dir = tempfile::tempdir().expect("dir");
+    write_fmu(dir.path(), Model::Gain);
+    // gain: y = hold ? 0 : k*u + offset; with offset 3 the output shows whether hold was set.
+    for (given, expected) in [("true", 0.0), ("1", 0.0), ("false", 3.0), ("0", 3.0)] {
+        let output = orchestrator(
+            &[
+                "run",
+                "gain.fmu",
+                "--param",
+                &format!("gain.hold={given}"),
+                "--param",
+                "gain.offset=3",
+                "--record",
+                "gain.y",
+                "-o",
+                "hold.csv",
+                "--quiet",
+            ],
+            dir.path(),
+        );
+        assert_eq!(
+            output.status.code(),
+            Some(0),
+            "{given}: {}",
+            stderr(&output)
+        );
+        assert_eq!(single_value(dir.path(), "hold.csv", 1), expected, "{given}");
+    }
+    let output = orchestrator(
+        &["run", "gain.fmu", "--param", "gain.hold=yes", "--quiet"],
+        dir.path(),
+    );
+    assert_eq!(output.status.code(), Some(2), "{}", stderr(&output));
+}
+
+#[test]
+fn order_is_checked_and_needs_gauss_seidel() {
+    let dir = tempfile::tempdir().expect("dir");
+    write_fmu(dir.path(), Model::Source);
+    let run = |extra: &[&str]| {
+        let mut args = vec!["run", "source.fmu", "--no-output", "--quiet"];
+        args.extend_from_slice(extra);
+        orchestrator(&args, dir.path())
+    };
+    let output = run(&["--algorithm", "gauss-seidel", "--order", "source"]);
+    assert_eq!(output.status.code(), Some(0), "{}", stderr(&output));
+
+    let output = run(&["--algorithm", "gauss-seidel", "--order", "source,nope"]);
+    assert_eq!(output.status.code(), Some(2));
+    assert!(
+        stderr(&output).contains("`nope` is not a component"),
+        "{}",
+        stderr(&output)
+    );
+
+    let output = run(&["--order", "source"]);
+    assert_eq!(output.status.code(), Some(2));
+    assert!(
+        stderr(&output).contains("--algorithm gauss-seidel"),
+        "{}",
+        stderr(&output)
+    );
+}
+
+#[test]
+fn record_patterns_match_whole_names_with_star_only() {
+    let dir = tempfile::tempdir().expect("dir");
+    write_fmu(dir.path(), Model::Source);
+    let header = |patterns: &[&str]| {
+        let mut args = vec!["run", "source.fmu", "-o", "rec.csv", "--quiet"];
+        for pattern in patterns {
+            args.extend_from_slice(&["--record", pattern]);
+        }
+        let output = orchestrator(&args, dir.path());
+        (
+            output.status.code(),
+            fs::read_to_string(dir.path().join("rec.csv"))
+                .unwrap_or_default()
+                .lines()
+                .next()
+                .unwrap_or_default()
+                .to_owned(),
+        )
+    };
+    // Parameters are recorded when a pattern names them; columns keep the FMU's order; a
+    // variable matched by two patterns appears once.
+    assert_eq!(
+        header(&["source.y0", "source.k", "*.k"]),
+        (Some(0), "time,source.k,source.y0".to_owned())
+    );
+    // `*` spans dots; other characters are literal.
+    assert_eq!(header(&["source*y"]), (Some(0), "time,source.y".to_owned()));
+    let (code, _) = header(&["source.?"]);
+    assert_eq!(code, Some(2), "a pattern matching nothing is an error");
+}

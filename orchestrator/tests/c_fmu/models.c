@@ -15,6 +15,8 @@
  *   7 offset   Integer input       (gain)
  *   8 last_h   Real output         the last communication step size
  *   9 y0       Real parameter (0)
+ *  10 mode     Integer parameter (1), declared as an Enumeration (off=1, slow=2, fast=5); only
+ *              stored and read back
  */
 #include <math.h>
 #include <stddef.h>
@@ -55,7 +57,7 @@ typedef struct {
 
 typedef struct {
     double time, u, state, k, fail_at, last_h, y0;
-    int steps, hold, offset;
+    int steps, hold, offset, mode;
 } Data;
 
 typedef struct {
@@ -104,6 +106,7 @@ fmi2Component fmi2Instantiate(fmi2String name, fmi2Type type, fmi2String guid, f
     strncpy(m->name, name ? name : "", sizeof m->name - 1);
     m->d.k = 1.0;
     m->d.fail_at = -1.0;
+    m->d.mode = 1;
     return m;
 }
 
@@ -156,6 +159,7 @@ fmi2Status fmi2GetInteger(fmi2Component c, const fmi2ValueReference vr[], size_t
     for (i = 0; i < n; ++i) {
         if (vr[i] == 4) v[i] = M->d.steps;
         else if (vr[i] == 7) v[i] = M->d.offset;
+        else if (vr[i] == 10) v[i] = M->d.mode;
         else return bad_vr(c, "Integer", vr[i]);
     }
     return fmi2OK;
@@ -165,6 +169,7 @@ fmi2Status fmi2SetInteger(fmi2Component c, const fmi2ValueReference vr[], size_t
     size_t i;
     for (i = 0; i < n; ++i) {
         if (vr[i] == 7) M->d.offset = v[i];
+        else if (vr[i] == 10) M->d.mode = v[i];
         else return bad_vr(c, "settable Integer", vr[i]);
     }
     return fmi2OK;

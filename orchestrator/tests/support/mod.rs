@@ -26,6 +26,7 @@ pub const VR_HOLD: u32 = 6;
 pub const VR_OFFSET: u32 = 7;
 pub const VR_LAST_H: u32 = 8;
 pub const VR_Y0: u32 = 9;
+pub const VR_MODE: u32 = 10;
 
 /// The test models.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -151,6 +152,11 @@ pub fn model_description_with(model: Model, fmi_version: &str, interface: &str) 
     }
     vars += &real("last_h", VR_LAST_H, "output", "discrete", "");
     vars += &parameter("y0", VR_Y0, "0");
+    // Last, so that the indices below stay as they are.
+    vars += &format!(
+        r#"    <ScalarVariable name="mode" valueReference="{VR_MODE}" causality="parameter" variability="fixed" initial="exact"><Enumeration declaredType="Mode" start="1"/></ScalarVariable>
+"#
+    );
     // 1-based indices in the order above.
     let (y, steps, positive, last_h, inputs) = if with_inputs {
         (2, 5, 6, 9, "1 7 8")
@@ -166,6 +172,15 @@ pub fn model_description_with(model: Model, fmi_version: &str, interface: &str) 
         r#"<?xml version="1.0" encoding="UTF-8"?>
 <fmiModelDescription fmiVersion="{fmi_version}" modelName="{id}" guid="{guid}" generationTool="orchestrator tests">
   <{interface} modelIdentifier="{id}" canHandleVariableCommunicationStepSize="true" canGetAndSetFMUstate="true"/>
+  <TypeDefinitions>
+    <SimpleType name="Mode">
+      <Enumeration>
+        <Item name="off" value="1"/>
+        <Item name="slow" value="2"/>
+        <Item name="fast" value="5"/>
+      </Enumeration>
+    </SimpleType>
+  </TypeDefinitions>
   <DefaultExperiment startTime="0" stopTime="1" stepSize="0.1"/>
   <ModelVariables>
 {vars}  </ModelVariables>
