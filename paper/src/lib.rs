@@ -1,0 +1,164 @@
+//! Reproduces the paper's simulation study end to end: every controller scheme of spec sec. 9
+//! co-simulated with the plant through the orchestrator (FMI 2.0 CS, Gauss-Seidel, controller
+//! first, one communication step per sample), the results table, the figures (analogues of [Z]
+//! Figs. 5-9), the payload and μ studies, the controller's cost per sample, and `docs/RESULTS.md`.
+//!
+//! ```no_run
+//! let options = paper::Options::new("target/fmu".into(), "out".into());
+//! let outcome = paper::reproduce(&options, &|_| {})?;
+//! println!("{}", paper::report::table_text(&outcome.results));
+//! # Ok::<(), paper::PaperError>(())
+//! ```
+#![forbid(unsafe_code)]
+
+pub mod cost;
+pub mod error;
+pub mod figures;
+pub mod metrics;
+pub mod models;
+pub mod plan;
+pub mod plot;
+pub mod report;
+pub mod run;
+
+use std::path::{Path, PathBuf};
+use std::time::{Duration, Instant};
+
+pub use error::PaperError;
+pub use metrics::Metrics;
+pub use models::{Models, Scenario, Scheme};
+pub use run::{RunResult, RunSpec, Study, Trace};
+
+/// What to run and where to write.
+#[derive(Debug, Clone)]
+pub struct Options {
+    /// Directory with `HydraulicRobot.fmu` and `AdaptiveController.fmu`.
+    pub fmu_dir: PathBuf,
+    /// Output directory (`results.*`, `runs/`, `figures/`).
+    pub out: PathBuf,
+    /// If set, `RESULTS.md` and `figures/` are written here too (the committed `docs/`).
+    pub docs: Option<PathBuf>,
+    /// Worker threads (default: one per core).
+    pub jobs: Option<usize>,
+    /// Only the main scheme and the two feedforward-only references.
+    pub quick: bool,
+    /// Measure the controller's cost per sample through the FMU.
+    pub measure_cost: bool,
+}
+
+impl Options {
+    /// The full reproduction without `docs/`.
+    pub fn new(fmu_dir: PathBuf, out: PathBuf) -> Self {
+        Self {
+            fmu_dir,
+            out,
+            docs: None,
+            jobs: None,
+            quick: false,
+            measure_cost: true,
+        }
+    }
+}
+
+/// Progress of [`reproduce`], for a progress bar.
+#[derive(Debug)]
+pub enum Event<'a> {
+    /// This many runs are about to start.
+    Planned(usize),
+    /// A run finished.
+    Finished(&'a RunResult),
+    /// A phase after the runs started.
+    Phase(&'static str),
+}
+
+/// What [`reproduce`] produced.
+#[derive(Debug)]
+pub struct Outcome {
+    /// Every run, in plan order.
+    pub results: Vec<RunResult>,
+    /// The scenario's numbers.
+    pub scenario: Scenario,
+    /// PNG files written to `out/figures`.
+    pub figures: Vec<PathBuf>,
+    /// Controller cost per sample (empty unless measured).
+    pub costs: Vec<cost::Cost>,
+    /// Wall-clock time of the parallel runs.
+    pub runs_wall: Duration,
+    /// Worker threads used.
+    pub jobs: usize,
+}
+
+/// Runs the plan and writes every result file.
+pub fn reproduce(
+    options: &Options,
+    progress: &(dyn Fn(Event<'_>) + Sync),
+) -> Result<Outcome, PaperError> {
+    let models = Models::open(&options.fmu_dir)?;
+    let runs = plan::plan(&models, options.quick)?;
+    progress(Event::Planned(runs.len()));
+    let started = Instant::now();
+    let results = plan::run_all(&models, &runs, options.jobs, &|r| {
+        progress(Event::Finished(r))
+    })?;
+    let runs_wall = started.elapsed();
+    let jobs = options.jobs.unwrap_or_else(rayon::current_num_threads);
+
+    progress(Event::Phase("writing time series"));
+    for r in &results {
+        let dir = options.out.join("runs").join(r.spec.study.dir());
+        create_dir(&dir)?;
+        r.trace
+            .write_csv(&dir.join(format!("{}.csv", r.spec.stem())))?;
+    }
+    progress(Event::Phase("drawing figures"));
+    let figures = figures::draw_all(&results, &models.scenario, &options.out.join("figures"))?;
+    let costs = if options.measure_cost {
+        progress(Event::Phase("measuring the controller's cost per sample"));
+        cost::measure(&models, &cost::SCHEMES)?
+    } else {
+        Vec::new()
+    };
+    let outcome = Outcome {
+        results,
+        scenario: models.scenario,
+        figures,
+        costs,
+        runs_wall,
+        jobs,
+    };
+    progress(Event::Phase("writing tables"));
+    write(
+        &options.out.join("results.csv"),
+        &report::table_csv(&outcome.results),
+    )?;
+    write(
+        &options.out.join("results.md"),
+        &report::table_markdown(&outcome.results),
+    )?;
+    if let Some(docs) = &options.docs {
+        let figure_dir = docs.join("figures");
+        create_dir(&figure_dir)?;
+        for png in &outcome.figures {
+            if let Some(name) = png.file_name() {
+                let to = figure_dir.join(name);
+                std::fs::copy(png, &to).map_err(PaperError::io(&to))?;
+            }
+        }
+        write(
+            &docs.join("RESULTS.md"),
+            &report::results_document(&outcome),
+        )?;
+    }
+    Ok(outcome)
+}
+
+fn create_dir(dir: &Path) -> Result<(), PaperError> {
+    std::fs::create_dir_all(dir).map_err(PaperError::io(dir))
+}
+
+fn write(path: &Path, text: &str) -> Result<(), PaperError> {
+    if let Some(dir) = path.parent() {
+        create_dir(dir)?;
+    }
+    std::fs::write(path, text).map_err(PaperError::io(path))
+}

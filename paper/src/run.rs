@@ -1,0 +1,242 @@
+//! One co-simulation of the paper's loop (plant ↔ controller) through the orchestrator, and its
+//! full time series aligned sample by sample.
+
+use std::io::Write;
+use std::path::Path;
+use std::sync::Arc;
+use std::time::{Duration, Instant};
+
+use orchestrator::{
+    Algorithm, GaussSeidel, LogLevel, MemoryRecorder, RecordOptions, Simulation, SimulationConfig,
+    StderrLog, SystemBuilder, Value,
+};
+
+use crate::error::PaperError;
+use crate::metrics::Metrics;
+use crate::models::Models;
+
+/// Which study a run belongs to (also its sub-directory of `out/runs/`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
+pub enum Study {
+    /// Every scheme at the nominal plant and design.
+    Main,
+    /// Extra payload at the tip (plant only).
+    Payload,
+    /// The GMV weights scaled.
+    Mu,
+}
+
+impl Study {
+    /// Directory name.
+    pub fn dir(self) -> &'static str {
+        match self {
+            Self::Main => "main",
+            Self::Payload => "payload",
+            Self::Mu => "mu",
+        }
+    }
+}
+
+/// What to run.
+#[derive(Debug, Clone, PartialEq)]
+pub struct RunSpec {
+    /// The study.
+    pub study: Study,
+    /// Controller scheme (an item name of the `scheme` enumeration).
+    pub scheme: String,
+    /// Point mass at the tip of link 2, plant only [kg].
+    pub payload_kg: f64,
+    /// Factor on both GMV weights `mu[i]` (1 = the design of spec sec. 8).
+    pub mu_scale: f64,
+}
+
+impl RunSpec {
+    /// A run of the main study.
+    pub fn main(scheme: &str) -> Self {
+        Self {
+            study: Study::Main,
+            scheme: scheme.to_owned(),
+            payload_kg: 0.0,
+            mu_scale: 1.0,
+        }
+    }
+
+    /// File stem of the run's CSV, unique within its study.
+    pub fn stem(&self) -> String {
+        match self.study {
+            Study::Main => self.scheme.clone(),
+            Study::Payload => format!("{}_payload_{}kg", self.scheme, self.payload_kg),
+            Study::Mu => format!("{}_mu_x{}", self.scheme, self.mu_scale),
+        }
+    }
+}
+
+/// Time series aligned as spec sec. 5 logs them: row `k` holds the plant outputs at `t_k` (before
+/// the step) and the controller's sample `k` (computed from `q(t_k)`, applied on `[t_k, t_k+1)`).
+#[derive(Debug, Clone, Default)]
+pub struct Trace {
+    /// `t_k` [s].
+    pub time: Vec<f64>,
+    /// `controller.<var>` and `plant.<var>` names.
+    pub columns: Vec<String>,
+    /// One vector per column.
+    pub data: Vec<Vec<f64>>,
+}
+
+impl Trace {
+    /// Aligns the orchestrator's rows. Under Gauss-Seidel with the controller first, the row
+    /// recorded after tick `k + 1` holds the controller outputs of sample `k` (they are published
+    /// at the end of its step), while the plant outputs of row `k` are `x(t_k)`.
+    fn from_recorder(recorder: &MemoryRecorder) -> Self {
+        let samples = recorder.rows.len().saturating_sub(1);
+        let columns = recorder.columns().to_vec();
+        let data = columns
+            .iter()
+            .enumerate()
+            .map(|(c, name)| {
+                let shift = usize::from(name.starts_with("controller."));
+                (0..samples).map(|k| recorder.rows[k + shift][c]).collect()
+            })
+            .collect();
+        Self {
+            time: recorder.times[..samples].to_vec(),
+            columns,
+            data,
+        }
+    }
+
+    /// The series `name` (e.g. `controller.error[1]`).
+    pub fn column(&self, name: &str) -> Result<&[f64], PaperError> {
+        self.columns
+            .iter()
+            .position(|c| c == name)
+            .map(|c| self.data[c].as_slice())
+            .ok_or_else(|| PaperError::Interface {
+                fmu: "recorded outputs".to_owned(),
+                detail: format!("no output `{name}`"),
+            })
+    }
+
+    /// Writes `time,<columns>` with full precision.
+    pub fn write_csv(&self, path: &Path) -> Result<(), PaperError> {
+        let file = std::fs::File::create(path).map_err(PaperError::io(path))?;
+        let mut out = std::io::BufWriter::new(file);
+        let write = |out: &mut std::io::BufWriter<std::fs::File>| -> std::io::Result<()> {
+            write!(out, "time")?;
+            for name in &self.columns {
+                write!(out, ",{name}")?;
+            }
+            writeln!(out)?;
+            for (k, t) in self.time.iter().enumerate() {
+                write!(out, "{t}")?;
+                for column in &self.data {
+                    write!(out, ",{}", column[k])?;
+                }
+                writeln!(out)?;
+            }
+            out.flush()
+        };
+        write(&mut out).map_err(PaperError::io(path))
+    }
+}
+
+/// A finished run.
+#[derive(Debug, Clone)]
+pub struct RunResult {
+    /// What was run.
+    pub spec: RunSpec,
+    /// Its time series.
+    pub trace: Trace,
+    /// Its figures of merit.
+    pub metrics: Metrics,
+    /// Wall-clock time of the co-simulation.
+    pub wall: Duration,
+}
+
+/// Component names, as in `systems/paper.ssd`.
+pub const CONTROLLER: &str = "controller";
+/// See [`CONTROLLER`].
+pub const PLANT: &str = "plant";
+
+/// Co-simulates `spec`: the system of `systems/paper.ssd` built in code (controller declared first,
+/// the same four connections), Gauss-Seidel with the controller stepped before the plant, one
+/// communication step per controller sample.
+pub fn run(models: &Models, spec: &RunSpec) -> Result<RunResult, PaperError> {
+    let context = || format!("run {}/{}", spec.study.dir(), spec.stem());
+    let scheme = models.scheme(&spec.scheme)?;
+    let scenario = &models.scenario;
+    let mut builder = SystemBuilder::new()
+        .name("paper")
+        .log(Arc::new(StderrLog {
+            level: LogLevel::Error,
+        }))
+        .component(CONTROLLER, &models.controller)
+        .component(PLANT, &models.plant)
+        .parameter("controller.scheme", Value::Integer(scheme.value))
+        .parameter("plant.payload.m", Value::Real(spec.payload_kg));
+    for (i, mu) in scenario.mu.iter().enumerate() {
+        builder = builder.parameter(
+            &format!("controller.mu[{}]", i + 1),
+            Value::Real(mu * spec.mu_scale),
+        );
+    }
+    for joint in 1..=2 {
+        builder = builder
+            .connect(
+                &format!("plant.joint[{joint}].q"),
+                &format!("controller.joint[{joint}].q"),
+            )
+            .connect(
+                &format!("controller.valve[{joint}].u"),
+                &format!("plant.valve[{joint}].u"),
+            );
+    }
+    let system = builder
+        .build()
+        .map_err(|e| PaperError::orchestrator(context(), e))?;
+    check_controller_first(&system).map_err(|detail| PaperError::Interface {
+        fmu: "paper system".to_owned(),
+        detail,
+    })?;
+    let config = SimulationConfig {
+        start_time: Some(0.0),
+        stop_time: Some(scenario.stop_time),
+        step_size: Some(scenario.ts),
+        algorithm: Algorithm::GaussSeidel,
+        ..SimulationConfig::default()
+    };
+    let started = Instant::now();
+    let mut recorder = MemoryRecorder::new(RecordOptions::default());
+    let mut simulation =
+        Simulation::new(system, &config).map_err(|e| PaperError::orchestrator(context(), e))?;
+    simulation
+        .run(&mut recorder)
+        .map_err(|e| PaperError::orchestrator(context(), e))?;
+    let wall = started.elapsed();
+    let trace = Trace::from_recorder(&recorder);
+    let metrics = Metrics::of(&trace, scenario)?;
+    Ok(RunResult {
+        spec: spec.clone(),
+        trace,
+        metrics,
+        wall,
+    })
+}
+
+/// The zero-delay sampling of spec sec. 5 needs the controller stepped before the plant; the
+/// orchestrator breaks the tie of this no-feedthrough loop by declaration order.
+fn check_controller_first(system: &orchestrator::System) -> Result<(), String> {
+    let order = GaussSeidel::new(system)
+        .map_err(|e| e.to_string())?
+        .order()
+        .to_vec();
+    let controller = system.component_index(CONTROLLER);
+    let plant = system.component_index(PLANT);
+    match (controller, plant) {
+        (Some(c), Some(p)) if order == [c, p] => Ok(()),
+        _ => Err(format!(
+            "Gauss-Seidel order {order:?} does not step the controller ({controller:?}) before \
+             the plant ({plant:?})"
+        )),
+    }
+}
