@@ -33,8 +33,8 @@ pub use fmi2_sys;
 pub use instance::Instance;
 pub use logging::Logger;
 pub use table::{
-    BaseType, Causality, Dependencies, EnumTypeDecl, Experiment, Initial, ModelInfo, UnitDecl,
-    VarType, Variability, Variable,
+    BaseType, Causality, Dependencies, EnumTypeDecl, Experiment, Initial, ModelInfo, TableRow,
+    UnitDecl, VarType, Variability, Variable, concat,
 };
 pub use values::Values;
 

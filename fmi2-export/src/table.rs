@@ -314,6 +314,46 @@ impl UnitDecl {
     }
 }
 
+/// A row type of a const table ([`Variable`], [`UnitDecl`]) that [`concat()`] can assemble.
+pub trait TableRow: Copy {
+    /// What `concat` fills the table with before it copies the blocks in; every entry is overwritten, so this
+    /// never reaches a finished table.
+    const PLACEHOLDER: Self;
+}
+
+impl TableRow for Variable {
+    const PLACEHOLDER: Self = Variable::real_parameter("", 0, 0.0);
+}
+
+impl TableRow for UnitDecl {
+    const PLACEHOLDER: Self = UnitDecl::si("", [0; 8]);
+}
+
+/// Concatenates blocks of rows into one table of exactly `N` entries, in `const` context.
+///
+/// A model composes its interface from shared blocks (e.g. a parameter block both FMUs declare) and its own,
+/// and a `static` table needs a fixed length. Value references are not renumbered: each block of variables must
+/// already carry the references of its position ([`ModelInfo::check`] verifies that they are dense). A wrong
+/// `N` is a compile-time error when this is evaluated for a `const` or `static`, which is what it is for.
+pub const fn concat<T: TableRow, const N: usize>(parts: &[&[T]]) -> [T; N] {
+    let mut out = [T::PLACEHOLDER; N];
+    let mut n = 0;
+    let mut p = 0;
+    while p < parts.len() {
+        let part = parts[p];
+        let mut i = 0;
+        while i < part.len() {
+            assert!(n < N, "concat: the blocks hold more than N rows");
+            out[n] = part[i];
+            n += 1;
+            i += 1;
+        }
+        p += 1;
+    }
+    assert!(n == N, "concat: the blocks hold fewer than N rows");
+    out
+}
+
 /// An enumeration type, written to `<TypeDefinitions>`; items take the values 1, 2, ...
 #[derive(Debug, Clone, Copy)]
 pub struct EnumTypeDecl {
@@ -491,5 +531,38 @@ impl ModelInfo {
             );
         }
         s
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn concat_keeps_order_and_count() {
+        const A: [Variable; 2] = [Variable::time(0), Variable::real_input("u", 1, 0.0)];
+        const B: [Variable; 1] = [Variable::real_output("y", 2)];
+        const ALL: [Variable; 3] = concat(&[&A, &[], &B]);
+        let names: Vec<_> = ALL.iter().map(|v| (v.name, v.vr)).collect();
+        assert_eq!(names, [("time", 0), ("u", 1), ("y", 2)]);
+    }
+
+    #[test]
+    fn concat_joins_unit_lists() {
+        const SHARED: &[UnitDecl] = &[UnitDecl::si("s", [0, 0, 1, 0, 0, 0, 0, 0])];
+        const OWN: &[UnitDecl] = &[
+            UnitDecl::si("m", [0, 1, 0, 0, 0, 0, 0, 0]),
+            UnitDecl::si("kg", [1, 0, 0, 0, 0, 0, 0, 0]),
+        ];
+        const ALL: [UnitDecl; 3] = concat(&[SHARED, OWN]);
+        let names: Vec<_> = ALL.iter().map(|u| (u.name, u.exponents)).collect();
+        assert_eq!(
+            names,
+            [
+                ("s", [0, 0, 1, 0, 0, 0, 0, 0]),
+                ("m", [0, 1, 0, 0, 0, 0, 0, 0]),
+                ("kg", [1, 0, 0, 0, 0, 0, 0, 0])
+            ]
+        );
     }
 }

@@ -8,10 +8,10 @@
 
 use fmi2_export::{
     CoSimModel, Context, Dependencies, EnumTypeDecl, Experiment, ModelError, ModelInfo, StateError,
-    StateReader, StateWriter, Values, Variable,
+    StateReader, StateWriter, Values, Variable, concat,
 };
 use ode::{Solver, Stats};
-use robot_fmi::{N_PARAMS, concat};
+use robot_fmi::N_PARAMS;
 
 use crate::robot::{HydraulicRobot, N_INPUTS, N_STATES, PlantOutputs};
 use crate::simulator::{PlantSimulator, SolverChoice};

@@ -1,7 +1,4 @@
 //! Arbitrary text as a SystemStructure.ssd for the SSP reader: it must return `Ok` or `Err`, never panic.
-//!
-//! Not yet enabled in Cargo.toml: the SSP reader (orchestrator::ssp) is not committed yet. To enable, add
-//! `orchestrator = { path = "../orchestrator" }` and a `[[bin]] name = "ssp"` stanza (see docs/RELIABILITY.md).
 #![no_main]
 
 use libfuzzer_sys::fuzz_target;

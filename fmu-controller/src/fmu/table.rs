@@ -169,24 +169,8 @@ const EXTRA_UNITS: &[UnitDecl] = &[
     },
 ];
 
-const fn concat_units<const N: usize>(a: &[UnitDecl], b: &[UnitDecl]) -> [UnitDecl; N] {
-    let mut out = [UnitDecl::si("", [0; 8]); N];
-    let mut i = 0;
-    while i < a.len() {
-        out[i] = a[i];
-        i += 1;
-    }
-    let mut j = 0;
-    while j < b.len() {
-        out[i + j] = b[j];
-        j += 1;
-    }
-    assert!(i + j == N, "concat_units: N is not the total length");
-    out
-}
-
 const UNITS: [UnitDecl; robot_fmi::UNITS.len() + EXTRA_UNITS.len()] =
-    concat_units(robot_fmi::UNITS, EXTRA_UNITS);
+    fmi2_export::concat(&[robot_fmi::UNITS, EXTRA_UNITS]);
 
 /// Items of the `ControlScheme` enumeration, in `Scheme::ALL` order.
 pub(super) const SCHEME_ITEMS: &[(&str, &str)] = &[
@@ -444,7 +428,7 @@ const LATER_VARIABLES: [Variable; 15] = [
 
 const N_VARIABLES: usize = OWN_VARIABLES.len() + robot_fmi::N_PARAMS + LATER_VARIABLES.len();
 
-static VARIABLES: [Variable; N_VARIABLES] = robot_fmi::concat(&[
+static VARIABLES: [Variable; N_VARIABLES] = fmi2_export::concat(&[
     &OWN_VARIABLES,
     &robot_fmi::parameters(vr::ROBOT),
     &LATER_VARIABLES,
