@@ -1,9 +1,10 @@
 /*
- * The reference for the orchestrator benchmark: a plain C Jacobi loop over the chain
- * source -> gain -> gain with exactly the calls the orchestrator makes per base step
- * (2 fmi2SetReal, 3 fmi2DoStep, 2 fmi2GetReal), no recording.
+ * The reference for the orchestrator benchmark: a plain C Jacobi loop over a chain of three
+ * FMUs a -> b -> c (output y = vr 1 of one to input u = vr 0 of the next) with exactly the calls
+ * the orchestrator makes per base step (2 fmi2SetReal, 3 fmi2DoStep, 2 fmi2GetReal), no
+ * recording.
  *
- * usage: c_master SOURCE.so GAIN.so RESOURCES_URI STEPS REPEATS
+ * usage: c_master RESOURCES_URI STEPS REPEATS A.so A_GUID B.so B_GUID C.so C_GUID
  * prints one line per repeat: microseconds per step.
  */
 #include <dlfcn.h>
@@ -83,30 +84,36 @@ int main(int argc, char **argv) {
     const unsigned vr_u = 0, vr_y = 1;
     long steps, repeats, r, n;
     double h = 1e-3;
-    Api src_api, gain_api;
-    if (argc != 6) { fprintf(stderr, "usage: c_master SOURCE.so GAIN.so URI STEPS REPEATS\n"); return 2; }
-    src_api = load(argv[1]);
-    gain_api = load(argv[2]);
-    steps = atol(argv[4]);
-    repeats = atol(argv[5]);
+    Api a_api, b_api, c_api;
+    const char *uri;
+    if (argc != 10) {
+        fprintf(stderr, "usage: c_master URI STEPS REPEATS A.so A_GUID B.so B_GUID C.so C_GUID\n");
+        return 2;
+    }
+    uri = argv[1];
+    steps = atol(argv[2]);
+    repeats = atol(argv[3]);
+    a_api = load(argv[4]);
+    b_api = load(argv[6]);
+    c_api = load(argv[8]);
     for (r = 0; r < repeats; ++r) {
         double stop = steps * h, t0, s = 0, y1 = 0, elapsed;
-        fmi2Component src = start(&src_api, "src", "{orchestrator-test-source}", argv[3], &cb, stop);
-        fmi2Component g1 = start(&gain_api, "g1", "{orchestrator-test-gain}", argv[3], &cb, stop);
-        fmi2Component g2 = start(&gain_api, "g2", "{orchestrator-test-gain}", argv[3], &cb, stop);
+        fmi2Component a = start(&a_api, "a", argv[5], uri, &cb, stop);
+        fmi2Component b = start(&b_api, "b", argv[7], uri, &cb, stop);
+        fmi2Component c = start(&c_api, "c", argv[9], uri, &cb, stop);
         int status = 0;
-        status |= src_api.get_real(src, &vr_y, 1, &s);
-        status |= gain_api.get_real(g1, &vr_y, 1, &y1);
+        status |= a_api.get_real(a, &vr_y, 1, &s);
+        status |= b_api.get_real(b, &vr_y, 1, &y1);
         t0 = now();
         for (n = 0; n < steps; ++n) {
             double t = n * h;
-            status |= gain_api.set_real(g1, &vr_u, 1, &s);
-            status |= gain_api.set_real(g2, &vr_u, 1, &y1);
-            status |= src_api.do_step(src, t, h, 1);
-            status |= gain_api.do_step(g1, t, h, 1);
-            status |= gain_api.do_step(g2, t, h, 1);
-            status |= src_api.get_real(src, &vr_y, 1, &s);
-            status |= gain_api.get_real(g1, &vr_y, 1, &y1);
+            status |= b_api.set_real(b, &vr_u, 1, &s);
+            status |= c_api.set_real(c, &vr_u, 1, &y1);
+            status |= a_api.do_step(a, t, h, 1);
+            status |= b_api.do_step(b, t, h, 1);
+            status |= c_api.do_step(c, t, h, 1);
+            status |= a_api.get_real(a, &vr_y, 1, &s);
+            status |= b_api.get_real(b, &vr_y, 1, &y1);
             if (status) { fprintf(stderr, "FMU call failed at step %ld\n", n); return 3; }
         }
         elapsed = now() - t0;

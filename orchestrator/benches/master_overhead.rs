@@ -1,7 +1,11 @@
-//! Per-step master overhead on a chain of three cheap C FMUs (source -> gain -> gain),
-//! 10,000 base steps, no recording: our Jacobi and Gauss-Seidel against a plain C loop that
-//! makes the same FMI calls (benches/c_master.c, compiled here), and the added cost of
-//! recording every output every step to CSV. Prints medians over several repeats.
+//! Per-step master overhead, 10,000 base steps, no recording, on two chains of three C FMUs:
+//! the cheap test models (source -> gain -> gain, ~2.5 ns per FMU step) and three
+//! Reference-FMU-sized ones (rf_vanderpol -> rf_lag -> rf_integrator, ~20 ns per FMU step, so
+//! that a plain C loop costs about the 0.07 us per step of three Reference FMUs). Our Jacobi and
+//! Gauss-Seidel run against a plain C loop that makes the same FMI calls (benches/c_master.c,
+//! compiled here) and against the same calls through `fmi2-import`; plus the added cost of
+//! recording every output every step to CSV. Rounds interleave all loops of both systems; each
+//! prints medians over several runs, and the summary the medians over the rounds.
 //!
 //! Run: `cargo bench -p orchestrator --bench master_overhead`.
 
@@ -21,22 +25,49 @@ const STEPS: u64 = 10_000;
 const H: f64 = 1e-3;
 const REPEATS: usize = 31;
 
+/// A chain of three FMUs a -> b -> c (`a.y -> b.u`, `b.y -> c.u`).
+#[derive(Debug, Clone, Copy)]
+struct Chain {
+    label: &'static str,
+    models: [Model; 3],
+    names: [&'static str; 3],
+}
+
+const CHEAP: Chain = Chain {
+    label: "cheap chain source -> gain -> gain",
+    models: [Model::Source, Model::Gain, Model::Gain],
+    names: ["src", "g1", "g2"],
+};
+
+const RF_SIZED: Chain = Chain {
+    label: "Reference-FMU-sized chain rf_vanderpol -> rf_lag -> rf_integrator",
+    models: [Model::RfVanderpol, Model::RfLag, Model::RfIntegrator],
+    names: ["vdp", "lag", "int"],
+};
+
+impl Chain {
+    fn fmu(&self, dir: &Path, i: usize) -> std::path::PathBuf {
+        dir.join(format!("{}.fmu", self.models[i].identifier()))
+    }
+}
+
 fn median(mut values: Vec<f64>) -> f64 {
     values.sort_by(f64::total_cmp);
     values[values.len() / 2]
 }
 
 fn chain(dir: &Path, algorithm: Algorithm) -> Simulation {
-    chain_of(dir, algorithm, STEPS)
+    chain_of(&CHEAP, dir, algorithm, STEPS)
 }
 
-fn chain_of(dir: &Path, algorithm: Algorithm, steps: u64) -> Simulation {
+fn chain_of(chain: &Chain, dir: &Path, algorithm: Algorithm, steps: u64) -> Simulation {
+    let [a, b, c] = chain.names;
     let system = SystemBuilder::new()
-        .component("src", dir.join("source.fmu"))
-        .component("g1", dir.join("gain.fmu"))
-        .component("g2", dir.join("gain.fmu"))
-        .connect("src.y", "g1.u")
-        .connect("g1.y", "g2.u")
+        .component(a, chain.fmu(dir, 0))
+        .component(b, chain.fmu(dir, 1))
+        .component(c, chain.fmu(dir, 2))
+        .connect(&format!("{a}.y"), &format!("{b}.u"))
+        .connect(&format!("{b}.y"), &format!("{c}.u"))
         .build()
         .expect("build");
     let config = SimulationConfig {
@@ -48,18 +79,37 @@ fn chain_of(dir: &Path, algorithm: Algorithm, steps: u64) -> Simulation {
     Simulation::new(system, &config).expect("simulation")
 }
 
-/// µs per step of the tick loop alone (initialization excluded).
-fn ours(dir: &Path, algorithm: Algorithm) -> f64 {
-    ours_of(dir, algorithm, STEPS, REPEATS)
+/// How the benchmark drives the simulation.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Drive {
+    /// `while simulation.step()? {}`: one call per tick.
+    Step,
+    /// `simulation.advance(u64::MAX)`: the run loop of `Simulation::run` without recording.
+    Run,
 }
 
-fn ours_of(dir: &Path, algorithm: Algorithm, steps: u64, repeats: usize) -> f64 {
+/// µs per step of the tick loop alone (initialization excluded).
+fn ours(chain: &Chain, dir: &Path, algorithm: Algorithm, drive: Drive) -> f64 {
+    ours_of(chain, dir, algorithm, drive, STEPS, REPEATS)
+}
+
+fn ours_of(
+    chain: &Chain,
+    dir: &Path,
+    algorithm: Algorithm,
+    drive: Drive,
+    steps: u64,
+    repeats: usize,
+) -> f64 {
     let runs = (0..repeats)
         .map(|_| {
-            let mut simulation = chain_of(dir, algorithm, steps);
+            let mut simulation = chain_of(chain, dir, algorithm, steps);
             simulation.initialize().expect("init");
             let started = Instant::now();
-            while simulation.step().expect("step") {}
+            match drive {
+                Drive::Step => while simulation.step().expect("step") {},
+                Drive::Run => assert_eq!(simulation.advance(u64::MAX).expect("run"), steps),
+            }
             started.elapsed().as_secs_f64() * 1e6 / steps as f64
         })
         .collect();
@@ -92,18 +142,17 @@ fn recording(dir: &Path) -> (f64, f64, usize) {
 }
 
 /// The same calls through `fmi2-import` directly (no orchestrator): the importer's share.
-fn importer_loop(dir: &Path) -> f64 {
-    importer_loop_of(dir, STEPS, REPEATS)
+fn importer_loop(chain: &Chain, dir: &Path) -> f64 {
+    importer_loop_of(chain, dir, STEPS, REPEATS)
 }
 
-fn importer_loop_of(dir: &Path, steps: u64, repeats: usize) -> f64 {
+fn importer_loop_of(chain: &Chain, dir: &Path, steps: u64, repeats: usize) -> f64 {
     use support::{VR_U, VR_Y, raw, raw_enter};
     let runs = (0..repeats)
         .map(|_| {
             let stop = steps as f64 * H;
-            let mut src = raw(&dir.join("source.fmu"), Model::Source, "src");
-            let mut g1 = raw(&dir.join("gain.fmu"), Model::Gain, "g1");
-            let mut g2 = raw(&dir.join("gain.fmu"), Model::Gain, "g2");
+            let instance = |i: usize| raw(&chain.fmu(dir, i), chain.models[i], chain.names[i]);
+            let (mut src, mut g1, mut g2) = (instance(0), instance(1), instance(2));
             for r in [&mut src, &mut g1, &mut g2] {
                 raw_enter(r, 0.0, stop, &[]);
                 r.instance.exit_initialization_mode().expect("exit");
@@ -126,25 +175,33 @@ fn importer_loop_of(dir: &Path, steps: u64, repeats: usize) -> f64 {
     median(runs)
 }
 
-fn c_loop(dir: &Path) -> f64 {
+/// Compiles benches/c_master.c into `dir` (once per run of the benchmark).
+fn compile_c_master(dir: &Path) {
     let source = Path::new(env!("CARGO_MANIFEST_DIR")).join("benches/c_master.c");
-    let binary = dir.join("c_master");
     let status = Command::new("cc")
         .args(["-O2", "-Wall", "-o"])
-        .arg(&binary)
+        .arg(dir.join("c_master"))
         .arg(&source)
         .arg("-ldl")
         .status()
         .expect("run cc");
     assert!(status.success(), "cc failed on {}", source.display());
-    let output = Command::new(&binary)
-        .arg(library(Model::Source))
-        .arg(library(Model::Gain))
+}
+
+fn c_loop(chain: &Chain, dir: &Path) -> f64 {
+    c_loop_of(chain, dir, STEPS, REPEATS)
+}
+
+fn c_loop_of(chain: &Chain, dir: &Path, steps: u64, repeats: usize) -> f64 {
+    let mut command = Command::new(dir.join("c_master"));
+    command
         .arg(format!("file://{}/", dir.display()))
-        .arg(STEPS.to_string())
-        .arg(REPEATS.to_string())
-        .output()
-        .expect("run c_master");
+        .arg(steps.to_string())
+        .arg(repeats.to_string());
+    for model in chain.models {
+        command.arg(library(model)).arg(model.guid());
+    }
+    let output = command.output().expect("run c_master");
     assert!(
         output.status.success(),
         "{}",
@@ -157,74 +214,120 @@ fn c_loop(dir: &Path) -> f64 {
     median(runs)
 }
 
+/// One round's µs per step of each loop of [`LOOPS`] on `chain`.
+fn round_of(chain: &Chain, dir: &Path) -> [f64; 6] {
+    [
+        c_loop(chain, dir),
+        importer_loop(chain, dir),
+        ours(chain, dir, Algorithm::Jacobi, Drive::Run),
+        ours(chain, dir, Algorithm::GaussSeidel, Drive::Run),
+        ours(chain, dir, Algorithm::Jacobi, Drive::Step),
+        ours(chain, dir, Algorithm::GaussSeidel, Drive::Step),
+    ]
+}
+
+const LOOPS: [&str; 6] = [
+    "plain C loop (same FMI calls)",
+    "fmi2-import loop (same calls)",
+    "Jacobi, run loop (advance)",
+    "Gauss-Seidel, run loop (advance)",
+    "Jacobi, step() per tick",
+    "Gauss-Seidel, step() per tick",
+];
+
+fn print_round(chain: &Chain, values: &[f64; 6]) {
+    println!("  {}:", chain.label);
+    let c = values[0];
+    for (name, value) in LOOPS.iter().zip(values) {
+        println!(
+            "    {name:<32}{value:8.4} us/step   ({:.2}x C, {:+.1} ns)",
+            value / c,
+            (value - c) * 1e3
+        );
+    }
+}
+
 fn main() {
     // `cargo bench` passes `--bench`; any other argument is ignored.
     let dir = tempfile::tempdir().expect("dir");
-    write_fmu(dir.path(), Model::Source);
-    write_fmu(dir.path(), Model::Gain);
+    for model in CHEAP.models.iter().chain(&RF_SIZED.models) {
+        write_fmu(dir.path(), *model);
+    }
+    compile_c_master(dir.path());
 
     // For profiling (`perf record`, `valgrind --tool=callgrind`): `ORCHESTRATOR_BENCH_PROFILE=N`
     // runs one loop once, for N steps: `ORCHESTRATOR_BENCH_LOOP=jacobi` (default),
-    // `gauss-seidel` or `importer`.
+    // `gauss-seidel` (both with `advance`), `jacobi-step`, `gauss-seidel-step` (`step()` per
+    // tick), `importer` or `c` (a child process: use `--trace-children=yes`), on
+    // `ORCHESTRATOR_BENCH_SYSTEM=cheap` (default) or `rf`.
     if let Some(steps) = std::env::var("ORCHESTRATOR_BENCH_PROFILE")
         .ok()
         .and_then(|v| v.parse::<u64>().ok())
     {
         let which = std::env::var("ORCHESTRATOR_BENCH_LOOP").unwrap_or_default();
+        let chain = match std::env::var("ORCHESTRATOR_BENCH_SYSTEM").as_deref() {
+            Ok("rf") => &RF_SIZED,
+            _ => &CHEAP,
+        };
         let us = match which.as_str() {
-            "importer" => importer_loop_of(dir.path(), steps, 1),
-            "gauss-seidel" => ours_of(dir.path(), Algorithm::GaussSeidel, steps, 1),
-            _ => ours_of(dir.path(), Algorithm::Jacobi, steps, 1),
+            "importer" => importer_loop_of(chain, dir.path(), steps, 1),
+            "c" => c_loop_of(chain, dir.path(), steps, 1),
+            "gauss-seidel" => ours_of(
+                chain,
+                dir.path(),
+                Algorithm::GaussSeidel,
+                Drive::Run,
+                steps,
+                1,
+            ),
+            "gauss-seidel-step" => ours_of(
+                chain,
+                dir.path(),
+                Algorithm::GaussSeidel,
+                Drive::Step,
+                steps,
+                1,
+            ),
+            "jacobi-step" => ours_of(chain, dir.path(), Algorithm::Jacobi, Drive::Step, steps, 1),
+            _ => ours_of(chain, dir.path(), Algorithm::Jacobi, Drive::Run, steps, 1),
         };
         println!("{which} {us:.4} us/step over {steps} steps");
         return;
     }
-    println!("chain source -> gain -> gain, {STEPS} steps of {H} s, median of {REPEATS} runs");
-    println!("every loop makes the same 7 FMI calls per step: fmi2SetReal on g1 and g2 (1 value");
-    println!("each), fmi2DoStep on src, g1, g2, fmi2GetReal on src and g1 (1 value each):");
+    println!("two chains a -> b -> c, {STEPS} steps of {H} s, median of {REPEATS} runs per loop");
+    println!("every loop makes the same 7 FMI calls per step: fmi2SetReal on b and c (1 value");
+    println!("each), fmi2DoStep on a, b, c, fmi2GetReal on a and b (1 value each):");
     println!(
         "  C            benches/c_master.c: dlopen'd function pointers, values passed in place,"
     );
     println!("               statuses OR-ed and tested once per step");
     println!("  fmi2-import  the same calls through the safe `Instance` API, each status tested");
-    println!("  Jacobi / GS  `Simulation::step` of the orchestrator: plan executor, published");
-    println!("               outputs in exchange buffers, decimation bookkeeping, errors typed");
+    println!("  Jacobi / GS  the orchestrator's compiled tick plan (published outputs in exchange");
+    println!("               buffers, errors typed), run by `Simulation::advance` (the loop of");
+    println!("               `run` without recording) or by one `Simulation::step` call per tick");
     const ROUNDS: usize = 5;
-    let mut ratios = [const { Vec::new() }; 3];
+    let chains = [CHEAP, RF_SIZED];
+    let mut rounds: Vec<[[f64; 6]; 2]> = Vec::new();
     for round in 1..=ROUNDS {
-        let c = c_loop(dir.path());
-        let importer = importer_loop(dir.path());
-        let jacobi = ours(dir.path(), Algorithm::Jacobi);
-        let gauss_seidel = ours(dir.path(), Algorithm::GaussSeidel);
+        let results = chains.map(|chain| round_of(&chain, dir.path()));
         let (plain, recorded, columns) = recording(dir.path());
         let per_value_ns = (recorded - plain) * 1e3 / columns as f64;
-        for (ratio, value) in ratios.iter_mut().zip([importer, jacobi, gauss_seidel]) {
-            ratio.push(value / c);
-        }
         println!("round {round}:");
-        println!("  plain C loop (same FMI calls)   {c:8.4} us/step");
+        for (chain, values) in chains.iter().zip(&results) {
+            print_round(chain, values);
+        }
         println!(
-            "  fmi2-import loop (same calls)   {importer:8.4} us/step   ({:.2}x C, +{:.1} ns)",
-            importer / c,
-            (importer - c) * 1e3
+            "  cheap chain, Jacobi + CSV of all {columns} outputs  {recorded:8.4} us/step   (run() without recorder {plain:.4}; +{per_value_ns:.1} ns per recorded value)"
         );
-        println!(
-            "  orchestrator Jacobi             {jacobi:8.4} us/step   ({:.2}x C, +{:.1} ns)",
-            jacobi / c,
-            (jacobi - c) * 1e3
-        );
-        println!(
-            "  orchestrator Gauss-Seidel       {gauss_seidel:8.4} us/step   ({:.2}x C, +{:.1} ns)",
-            gauss_seidel / c,
-            (gauss_seidel - c) * 1e3
-        );
-        println!(
-            "  Jacobi + CSV of all {columns} outputs  {recorded:8.4} us/step   (run() without recorder {plain:.4}; +{per_value_ns:.1} ns per recorded value)"
-        );
+        rounds.push(results);
     }
-    let [importer, jacobi, gauss_seidel] = ratios.map(median);
-    println!(
-        "median over {ROUNDS} rounds of the ratio to C: fmi2-import {importer:.2}x, \
-         Jacobi {jacobi:.2}x, Gauss-Seidel {gauss_seidel:.2}x"
-    );
+    println!("medians over {ROUNDS} rounds (µs/step; ratio to the C loop of the same round):");
+    for (k, chain) in chains.iter().enumerate() {
+        println!("  {}:", chain.label);
+        for (l, name) in LOOPS.iter().enumerate() {
+            let us = median(rounds.iter().map(|r| r[k][l]).collect());
+            let ratio = median(rounds.iter().map(|r| r[k][l] / r[k][0]).collect());
+            println!("    {name:<32}{us:8.4} us/step   {ratio:.2}x C");
+        }
+    }
 }

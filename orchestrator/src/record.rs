@@ -25,6 +25,12 @@ pub trait Recorder {
     fn finish(&mut self) -> Result<(), RecordError> {
         Ok(())
     }
+
+    /// Whether [`Recorder::record`] does anything; `false` lets a run step many ticks per loop
+    /// without calling it.
+    fn records(&self) -> bool {
+        true
+    }
 }
 
 /// Records nothing (for benchmarks and runs that only need the final state).
@@ -34,6 +40,10 @@ pub struct NoRecorder;
 impl Recorder for NoRecorder {
     fn record(&mut self, _system: &mut System, _tick: u64) -> Result<(), RecordError> {
         Ok(())
+    }
+
+    fn records(&self) -> bool {
+        false
     }
 }
 

@@ -4,7 +4,7 @@ use crate::algorithm::Algorithm;
 use crate::error::{ConfigError, OrchestratorError, StepError};
 use crate::record::Recorder;
 use crate::spec::Value;
-use crate::system::{Clock, Stage, System};
+use crate::system::{Clock, Program, Stage, System};
 
 /// How to run a system. `None` fields fall back to the system's experiment, then to the
 /// defaults (start 0, stop 1; the step has no default).
@@ -74,8 +74,11 @@ pub struct Simulation {
     system: System,
     /// The master algorithm's name, for messages.
     algorithm: &'static str,
-    /// The master algorithm's tick plan, executed by [`System::execute`].
+    /// The master algorithm's tick plan, executed by [`System::execute`] if a component is
+    /// decimated.
     plan: Vec<Stage>,
+    /// The plan compiled into FMI calls, executed by [`System::run_program`] otherwise.
+    program: Option<Program>,
     tolerance: Option<f64>,
     init_rounds: usize,
     tick: u64,
@@ -99,10 +102,12 @@ impl Simulation {
         system.clock = config.clock(&system)?;
         let (algorithm, plan) = config.algorithm.plan(&system)?;
         let init_rounds = config.init_rounds.unwrap_or(system.len()).max(1);
+        let program = system.compile(&plan);
         Ok(Self {
             system,
             algorithm,
             plan,
+            program,
             tolerance: config.tolerance,
             init_rounds,
             tick: 0,
@@ -197,9 +202,26 @@ impl Simulation {
         if self.tick >= self.system.clock().steps {
             return Ok(false);
         }
-        self.system.execute(&self.plan, self.tick)?;
-        self.tick += 1;
-        Ok(true)
+        Ok(self.advance(1)? == 1)
+    }
+
+    /// Up to `ticks` base steps in one loop (fewer at the stop time); returns the number taken.
+    /// The same as as many [`Simulation::step`] calls, without the per-call overhead; on an
+    /// error, [`Simulation::tick`] is the tick that failed.
+    #[inline]
+    pub fn advance(&mut self, ticks: u64) -> Result<u64, StepError> {
+        let start = self.tick;
+        let end = start.saturating_add(ticks).min(self.system.clock().steps);
+        match &self.program {
+            Some(program) => self.system.run_program(program, &mut self.tick, end)?,
+            None => {
+                while self.tick < end {
+                    self.system.execute(&self.plan, self.tick)?;
+                    self.tick += 1;
+                }
+            }
+        }
+        Ok(self.tick - start)
     }
 
     /// `fmi2Terminate` on all components.
@@ -252,6 +274,15 @@ impl Simulation {
         steps: u64,
         report_every: u64,
     ) -> Result<(), OrchestratorError> {
+        if !recorder.records() {
+            // Nothing to record between ticks: whole chunks of ticks in one loop each.
+            while self.advance(report_every - self.tick % report_every)? > 0 {
+                if self.tick.is_multiple_of(report_every) {
+                    progress(self.tick, steps);
+                }
+            }
+            return Ok(());
+        }
         if self.tick == 0 {
             recorder.record(&mut self.system, 0)?;
         }

@@ -728,6 +728,74 @@ impl Stage {
     }
 }
 
+/// One FMI call (or out-of-line group of calls) of a compiled tick plan: the plan of an
+/// undecimated system flattened by [`System::compile`], so that the executor does one `match`
+/// per call instead of a test per phase, type and direction of every stage, and a single-value
+/// exchange (the common case: one connection per input) takes its value reference and buffer
+/// position from the op itself instead of slicing the exchange buffers.
+// `repr(u32)`: a plain tag word, loaded and dispatched on directly, rather than a discriminant
+// folded into the niche of `InSpan::direct`, which costs a subtraction and a select per op.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[repr(u32)]
+pub(crate) enum Op {
+    /// `fmi2SetReal` of one input from the published output at `source`.
+    SetReal {
+        component: u32,
+        vr: u32,
+        source: u32,
+    },
+    /// `fmi2SetReal` of several inputs (straight from the published outputs or gathered).
+    SetReals { component: u32, input: InSpan },
+    /// The Integer and Boolean inputs of the stage (out of line).
+    SetOthers { stage: u32 },
+    /// `fmi2DoStep(t, h)`.
+    Step { component: u32 },
+    /// `fmi2GetReal` of one output into the published value at `output`.
+    GetReal {
+        component: u32,
+        vr: u32,
+        output: u32,
+    },
+    /// `fmi2GetReal` of several outputs.
+    GetReals { component: u32, output: Span },
+    /// The Integer and Boolean outputs of the stage (out of line).
+    GetOthers { stage: u32 },
+}
+
+/// A failed op: the component and what the call returned.
+pub(crate) type Failure = (usize, Result<StepOutcome, FmiError>);
+
+/// Stores `cause` for the caller of [`System::run_op`]; returns `false`.
+#[cold]
+#[inline(never)]
+fn fail(failure: &mut Option<Failure>, cause: Failure) -> bool {
+    *failure = Some(cause);
+    false
+}
+
+/// The component an op calls.
+fn op_component(op: &Op, program: &Program) -> usize {
+    match *op {
+        Op::SetReal { component, .. }
+        | Op::SetReals { component, .. }
+        | Op::Step { component }
+        | Op::GetReal { component, .. }
+        | Op::GetReals { component, .. } => component as usize,
+        Op::SetOthers { stage } | Op::GetOthers { stage } => program
+            .stages
+            .get(stage as usize)
+            .map_or(0, |s| s.component as usize),
+    }
+}
+
+/// A compiled tick plan (see [`Op`]); the stages it came from are kept for the out-of-line
+/// Integer and Boolean exchanges.
+#[derive(Debug, Clone, Default)]
+pub(crate) struct Program {
+    ops: Vec<Op>,
+    stages: Vec<Stage>,
+}
+
 /// One component of a running system.
 #[derive(Debug)]
 pub(crate) struct Component {
@@ -1013,7 +1081,7 @@ impl System {
     pub fn is_synchronized(&self, index: usize, tick: u64) -> bool {
         self.components
             .get(index)
-            .is_some_and(|c| c.local_tick == tick)
+            .is_some_and(|c| !self.decimated || c.local_tick == tick)
     }
 
     /// Sets component `c`'s connected inputs from the published outputs.
@@ -1078,6 +1146,178 @@ impl System {
             }
         }
         (stage.phases != 0).then_some(stage)
+    }
+
+    /// The plan flattened into FMI calls, for [`System::run_program`]; `None` if a component is
+    /// decimated (its calls depend on the tick, so the stage executor runs the plan).
+    pub(crate) fn compile(&self, plan: &[Stage]) -> Option<Program> {
+        if self.decimated {
+            return None;
+        }
+        let mut ops = Vec::new();
+        for (index, stage) in plan.iter().enumerate() {
+            let component = stage.component;
+            let at = index as u32;
+            if stage.has(Stage::REAL_IN) {
+                let input = stage.real_in;
+                ops.push(match input.direct {
+                    Some(source) if input.span.end - input.span.start == 1 => Op::SetReal {
+                        component,
+                        vr: self.real.in_vrs[input.span.start as usize],
+                        source,
+                    },
+                    _ => Op::SetReals { component, input },
+                });
+            }
+            if stage.has(Stage::OTHER_IN) {
+                ops.push(Op::SetOthers { stage: at });
+            }
+            if stage.has(Stage::STEP) {
+                ops.push(Op::Step { component });
+            }
+            if stage.has(Stage::REAL_OUT) {
+                let output = stage.real_out;
+                ops.push(if output.end - output.start == 1 {
+                    Op::GetReal {
+                        component,
+                        vr: self.real.out_vrs[output.start as usize],
+                        output: output.start,
+                    }
+                } else {
+                    Op::GetReals { component, output }
+                });
+            }
+            if stage.has(Stage::OTHER_OUT) {
+                ops.push(Op::GetOthers { stage: at });
+            }
+        }
+        Some(Program {
+            ops,
+            stages: plan.to_vec(),
+        })
+    }
+
+    /// Runs ticks `*tick..end` of a compiled plan, advancing `*tick` after each: the tight loop
+    /// of an undecimated system. On an error `*tick` is the tick that failed. Components'
+    /// `local_tick` is not maintained here: without decimation every component is always
+    /// synchronized ([`System::is_synchronized`]).
+    #[inline]
+    pub(crate) fn run_program(
+        &mut self,
+        program: &Program,
+        tick: &mut u64,
+        end: u64,
+    ) -> Result<(), StepError> {
+        let clock = self.clock;
+        let mut failure = None;
+        while *tick < end {
+            let t = clock.time(*tick);
+            for op in &program.ops {
+                if !self.run_op(op, program, t, clock.step, &mut failure) {
+                    return Err(self.op_error(op, program, *tick, failure));
+                }
+            }
+            *tick += 1;
+        }
+        Ok(())
+    }
+
+    /// One op; `false` after storing the component index and the failure in `failure`. (A
+    /// `bool` rather than a `Result`: the large error would otherwise be built and tested on
+    /// the stack after every call.)
+    #[inline(always)]
+    fn run_op(
+        &mut self,
+        op: &Op,
+        program: &Program,
+        t: f64,
+        h: f64,
+        failure: &mut Option<Failure>,
+    ) -> bool {
+        let wrap = |c: u32| move |e: FmiError| (c as usize, Err(e));
+        let result = match *op {
+            Op::SetReal {
+                component,
+                vr,
+                source,
+            } => {
+                let value = self.real.out_values[source as usize];
+                self.components[component as usize]
+                    .slave
+                    .set_real(&[vr], &[value])
+                    .map_err(wrap(component))
+            }
+            Op::SetReals { component, input } => self
+                .real
+                .apply(&mut self.components[component as usize].slave, input)
+                .map_err(wrap(component)),
+            Op::Step { component } => {
+                return match self.components[component as usize].slave.do_step(t, h) {
+                    Ok(StepOutcome::Ok) => true,
+                    other => fail(failure, (component as usize, other)),
+                };
+            }
+            Op::GetReal {
+                component,
+                vr,
+                output,
+            } => {
+                let value = &mut self.real.out_values[output as usize];
+                self.components[component as usize]
+                    .slave
+                    .get_real(&[vr], std::slice::from_mut(value))
+                    .map_err(wrap(component))
+            }
+            Op::GetReals { component, output } => self
+                .real
+                .publish(&mut self.components[component as usize].slave, output)
+                .map_err(wrap(component)),
+            Op::SetOthers { stage } | Op::GetOthers { stage } => {
+                self.run_others(op, &program.stages[stage as usize])
+            }
+        };
+        match result {
+            Ok(()) => true,
+            Err(cause) => fail(failure, cause),
+        }
+    }
+
+    /// The Integer and Boolean ops, out of line.
+    #[inline(never)]
+    fn run_others(&mut self, op: &Op, stage: &Stage) -> Result<(), Failure> {
+        let c = stage.component as usize;
+        let slave = &mut self.components[c].slave;
+        let result = if matches!(op, Op::SetOthers { .. }) {
+            Self::apply_others(&mut self.integer, &mut self.boolean, slave, stage)
+        } else {
+            Self::publish_others(&mut self.integer, &mut self.boolean, slave, stage)
+        };
+        result.map_err(|e| (c, Err(e)))
+    }
+
+    /// The error of `op` at `tick`: outputs are read at `tick + 1`.
+    #[cold]
+    #[inline(never)]
+    fn op_error(
+        &self,
+        op: &Op,
+        program: &Program,
+        tick: u64,
+        failure: Option<Failure>,
+    ) -> StepError {
+        let at = match op {
+            Op::GetReal { .. } | Op::GetReals { .. } | Op::GetOthers { .. } => tick + 1,
+            _ => tick,
+        };
+        let (c, outcome) = failure.unwrap_or((
+            op_component(op, program),
+            Err(FmiError::BadResult {
+                instance: String::new(),
+                function: "fmi2DoStep",
+                detail: "internal: a failed op left no error".to_owned(),
+            }),
+        ));
+        self.step_error(c, at, outcome)
     }
 
     /// Runs one tick's `plan`, stage by stage (the plan comes from [`System::stage`]).

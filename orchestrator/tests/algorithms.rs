@@ -516,3 +516,65 @@ fn explicit_order_names_every_component_once() {
         }
     }
 }
+
+/// The Reference-FMU-sized benchmark chain run three ways — recorded tick by tick, with one
+/// `advance` over the whole run, and as `run` without a recorder (chunks of ticks) — ends in
+/// bit-identical states, and the oscillator really oscillates (its sub-steps are taken).
+#[test]
+fn whole_run_loop_equals_tick_by_tick_on_the_rf_chain() {
+    let dir = tempfile::tempdir().expect("dir");
+    let builder = || {
+        SystemBuilder::new()
+            .component("vdp", write_fmu(dir.path(), Model::RfVanderpol))
+            .component("lag", write_fmu(dir.path(), Model::RfLag))
+            .component("int", write_fmu(dir.path(), Model::RfIntegrator))
+            .connect("vdp.y", "lag.u")
+            .connect("lag.y", "int.u")
+    };
+    let final_values = |simulation: &mut Simulation| -> Vec<u64> {
+        ["vdp", "lag", "int"]
+            .iter()
+            .map(|name| {
+                let c = simulation.system().component_index(name).expect("index");
+                let slave = simulation.system_mut().slave_mut(c).expect("slave");
+                match slave.get("y").expect("y") {
+                    Value::Real(y) => y.to_bits(),
+                    other => panic!("y is {other:?}"),
+                }
+            })
+            .collect()
+    };
+    for algorithm in [Algorithm::Jacobi, Algorithm::GaussSeidel] {
+        let config = config(algorithm, 10.0, 1e-3);
+        let recorder = run(builder(), &config, &["vdp.y", "int.y"]);
+        let vdp = series(&recorder, "vdp.y");
+        assert_eq!(vdp.len(), 10_001);
+        assert_eq!(vdp[0], 2.0);
+        assert!(vdp.iter().any(|&x| x < -1.5), "no oscillation");
+
+        let mut by_steps =
+            Simulation::new(builder().build().expect("build"), &config).expect("sim");
+        by_steps.initialize().expect("init");
+        while by_steps.step().expect("step") {}
+        let mut advanced =
+            Simulation::new(builder().build().expect("build"), &config).expect("sim");
+        advanced.initialize().expect("init");
+        assert_eq!(advanced.advance(1234).expect("advance"), 1234);
+        assert_eq!(advanced.tick(), 1234);
+        assert_eq!(advanced.advance(u64::MAX).expect("advance"), 10_000 - 1234);
+        assert_eq!(advanced.advance(5).expect("advance"), 0);
+        let mut unrecorded =
+            Simulation::new(builder().build().expect("build"), &config).expect("sim");
+        unrecorded
+            .run(&mut orchestrator::NoRecorder)
+            .expect("run without recorder");
+        assert_eq!(unrecorded.tick(), 10_000);
+        let expected = final_values(&mut by_steps);
+        assert_eq!(final_values(&mut advanced), expected, "{algorithm:?}");
+        assert_eq!(final_values(&mut unrecorded), expected, "{algorithm:?}");
+        assert_eq!(
+            series(&recorder, "int.y").last().map(|y| y.to_bits()),
+            Some(expected[2])
+        );
+    }
+}

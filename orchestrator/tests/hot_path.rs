@@ -1,6 +1,7 @@
 //! The stepping path allocates nothing: 1000 ticks under a counting global allocator, for both
-//! algorithms, with Real, Integer and Boolean connections and a decimated component, and with
-//! CSV recording of every output.
+//! algorithms, with Real, Integer and Boolean connections, with a decimated component (stage
+//! executor) and without (compiled plan, also through `advance`), and with CSV recording of
+//! every output.
 
 mod support;
 
@@ -22,12 +23,18 @@ fn ticks_do_not_allocate() {
     let src = write_fmu(dir.path(), Model::Source);
     let gain = write_fmu(dir.path(), Model::Gain);
     let int = write_fmu(dir.path(), Model::Integrator);
-    for algorithm in [Algorithm::Jacobi, Algorithm::GaussSeidel] {
+    // Decimation 3 runs the stage executor; 1 the compiled plan (`Op`s).
+    for (algorithm, decimation) in [
+        (Algorithm::Jacobi, 3),
+        (Algorithm::GaussSeidel, 3),
+        (Algorithm::Jacobi, 1),
+        (Algorithm::GaussSeidel, 1),
+    ] {
         let system = SystemBuilder::new()
             .component("src", &src)
             .component("g1", &gain)
             .component("int", &int)
-            .decimation(3)
+            .decimation(decimation)
             .component("g2", &gain)
             .connect("src.y", "g1.u")
             .connect("g1.y", "int.u")
@@ -77,6 +84,13 @@ fn ticks_do_not_allocate() {
             recording.allocations, 0,
             "{algorithm:?} with CSV: {recording:?}"
         );
-        assert_eq!(simulation.tick(), 2000);
+        let region = Region::new(GLOBAL);
+        assert_eq!(simulation.advance(1000).expect("advance"), 1000);
+        let advancing = region.change();
+        assert_eq!(
+            advancing.allocations, 0,
+            "{algorithm:?} advance: {advancing:?}"
+        );
+        assert_eq!(simulation.tick(), 3000);
     }
 }

@@ -1,6 +1,10 @@
 /*
- * Three tiny FMI 2.0 Co-Simulation models for the orchestrator tests and benchmark, selected at
- * compile time with -DMODEL_SOURCE, -DMODEL_GAIN or -DMODEL_INTEGRATOR (one .so each).
+ * Tiny FMI 2.0 Co-Simulation models for the orchestrator tests and benchmark, selected at
+ * compile time with -DMODEL_SOURCE, -DMODEL_GAIN or -DMODEL_INTEGRATOR (one .so each), and three
+ * "Reference-FMU-sized" models for the second benchmark system, -DMODEL_RF_VANDERPOL,
+ * -DMODEL_RF_LAG and -DMODEL_RF_INTEGRATOR: like the Reference FMUs' fixed-step solver, their
+ * fmi2DoStep integrates with `substeps` explicit Euler sub-steps of h/substeps, so that one step
+ * of each costs about what a Reference FMU's does (three of them: ~0.07 us per step in a C loop).
  *
  * Value references (a model declares only the ones it uses in its modelDescription.xml):
  *   0 u        Real input          (gain, integrator)
@@ -17,6 +21,12 @@
  *   9 y0       Real parameter (0)
  *  10 mode     Integer parameter (1), declared as an Enumeration (off=1, slow=2, fast=5); only
  *              stored and read back
+ *  11 substeps Integer parameter (10) Euler sub-steps per fmi2DoStep (RF models only)
+ *
+ * The RF models (u, y, k, y0, substeps declared):
+ *   rf_vanderpol   x0' = x1, x1' = k*(1 - x0^2)*x1 - x0, x0(0) = y0 (2), x1(0) = 0; y = x0; no inputs
+ *   rf_lag         x' = (u - x)/0.1, x(0) = y0; y = k*u + x (direct feedthrough of u)
+ *   rf_integrator  x' = k*u, x(0) = y0; y = x (no feedthrough)
  */
 #include <math.h>
 #include <stddef.h>
@@ -51,13 +61,29 @@ typedef struct {
 #define GUID "{orchestrator-test-gain}"
 #elif defined(MODEL_INTEGRATOR)
 #define GUID "{orchestrator-test-integrator}"
+#elif defined(MODEL_RF_VANDERPOL)
+#define GUID "{orchestrator-test-rf_vanderpol}"
+#elif defined(MODEL_RF_LAG)
+#define GUID "{orchestrator-test-rf_lag}"
+#elif defined(MODEL_RF_INTEGRATOR)
+#define GUID "{orchestrator-test-rf_integrator}"
 #else
-#error "define MODEL_SOURCE, MODEL_GAIN or MODEL_INTEGRATOR"
+#error "define MODEL_SOURCE, MODEL_GAIN, MODEL_INTEGRATOR or MODEL_RF_*"
+#endif
+
+#if defined(MODEL_RF_VANDERPOL) || defined(MODEL_RF_LAG) || defined(MODEL_RF_INTEGRATOR)
+#define RF_MODEL 1
+/* Calibrated so that a plain C loop over rf_vanderpol -> rf_lag -> rf_integrator costs about
+ * 0.07 us per step on the project's 2-core VM, like three Reference FMUs. */
+#ifndef RF_SUBSTEPS
+#define RF_SUBSTEPS 10
+#endif
+#define RF_LAG_TAU 0.1
 #endif
 
 typedef struct {
-    double time, u, state, k, fail_at, last_h, y0;
-    int steps, hold, offset, mode;
+    double time, u, state, k, fail_at, last_h, y0, state2;
+    int steps, hold, offset, mode, substeps;
 } Data;
 
 typedef struct {
@@ -71,6 +97,8 @@ typedef struct {
 static double output_y(const Model *m) {
 #if defined(MODEL_SOURCE)
     return m->d.k * sin(m->d.time) + m->d.y0;
+#elif defined(MODEL_RF_LAG)
+    return m->d.k * m->d.u + m->d.state;
 #elif defined(MODEL_GAIN)
     return m->d.hold ? 0.0 : m->d.k * m->d.u + m->d.offset;
 #else
@@ -107,6 +135,12 @@ fmi2Component fmi2Instantiate(fmi2String name, fmi2Type type, fmi2String guid, f
     m->d.k = 1.0;
     m->d.fail_at = -1.0;
     m->d.mode = 1;
+#if defined(RF_MODEL)
+    m->d.substeps = RF_SUBSTEPS;
+#endif
+#if defined(MODEL_RF_VANDERPOL)
+    m->d.y0 = 2.0;
+#endif
     return m;
 }
 
@@ -119,7 +153,11 @@ fmi2Status fmi2SetupExperiment(fmi2Component c, fmi2Boolean tolDefined, fmi2Real
     return fmi2OK;
 }
 
-fmi2Status fmi2EnterInitializationMode(fmi2Component c) { M->d.state = M->d.y0; return fmi2OK; }
+fmi2Status fmi2EnterInitializationMode(fmi2Component c) {
+    M->d.state = M->d.y0;
+    M->d.state2 = 0.0;
+    return fmi2OK;
+}
 fmi2Status fmi2ExitInitializationMode(fmi2Component c) { (void)c; return fmi2OK; }
 fmi2Status fmi2Terminate(fmi2Component c) { (void)c; return fmi2OK; }
 fmi2Status fmi2Reset(fmi2Component c) { (void)c; return fmi2Error; }
@@ -160,6 +198,7 @@ fmi2Status fmi2GetInteger(fmi2Component c, const fmi2ValueReference vr[], size_t
         if (vr[i] == 4) v[i] = M->d.steps;
         else if (vr[i] == 7) v[i] = M->d.offset;
         else if (vr[i] == 10) v[i] = M->d.mode;
+        else if (vr[i] == 11) v[i] = M->d.substeps;
         else return bad_vr(c, "Integer", vr[i]);
     }
     return fmi2OK;
@@ -170,6 +209,7 @@ fmi2Status fmi2SetInteger(fmi2Component c, const fmi2ValueReference vr[], size_t
     for (i = 0; i < n; ++i) {
         if (vr[i] == 7) M->d.offset = v[i];
         else if (vr[i] == 10) M->d.mode = v[i];
+        else if (vr[i] == 11 && v[i] > 0) M->d.substeps = v[i];
         else return bad_vr(c, "settable Integer", vr[i]);
     }
     return fmi2OK;
@@ -253,6 +293,29 @@ fmi2Status fmi2DoStep(fmi2Component c, fmi2Real t, fmi2Real h, fmi2Boolean noSet
     }
 #if defined(MODEL_INTEGRATOR)
     if (!M->d.hold) M->d.state += M->d.k * M->d.u * h;
+#elif defined(RF_MODEL)
+    {
+        /* The Reference FMUs' fixed-step solver: explicit Euler sub-steps up to t + h. */
+        const int n = M->d.substeps;
+        const double hs = h / n;
+        double x0 = M->d.state, x1 = M->d.state2;
+        const double k = M->d.k, u = M->d.u;
+        int i;
+        (void)x1; (void)u; (void)k;
+        for (i = 0; i < n; ++i) {
+#if defined(MODEL_RF_VANDERPOL)
+            const double d0 = x1, d1 = k * (1.0 - x0 * x0) * x1 - x0;
+            x0 += hs * d0;
+            x1 += hs * d1;
+#elif defined(MODEL_RF_LAG)
+            x0 += hs * (u - x0) / RF_LAG_TAU;
+#else
+            x0 += hs * k * u;
+#endif
+        }
+        M->d.state = x0;
+        M->d.state2 = x1;
+    }
 #endif
     M->d.time = t + h;
     M->d.last_h = h;

@@ -27,6 +27,7 @@ pub const VR_OFFSET: u32 = 7;
 pub const VR_LAST_H: u32 = 8;
 pub const VR_Y0: u32 = 9;
 pub const VR_MODE: u32 = 10;
+pub const VR_SUBSTEPS: u32 = 11;
 
 /// The test models.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -39,6 +40,12 @@ pub enum Model {
     GainNoDeps,
     /// y = y0 + integral k*u, `dependencies=""`.
     Integrator,
+    /// Reference-FMU-sized Van der Pol oscillator (`substeps` Euler sub-steps per step), y = x0.
+    RfVanderpol,
+    /// Reference-FMU-sized first-order lag with direct feedthrough, y = k*u + x.
+    RfLag,
+    /// Reference-FMU-sized integrator, y = y0 + integral k*u, `dependencies=""`.
+    RfIntegrator,
 }
 
 impl Model {
@@ -47,7 +54,18 @@ impl Model {
             Model::Source => "source",
             Model::Gain | Model::GainNoDeps => "gain",
             Model::Integrator => "integrator",
+            Model::RfVanderpol => "rf_vanderpol",
+            Model::RfLag => "rf_lag",
+            Model::RfIntegrator => "rf_integrator",
         }
+    }
+
+    /// Whether this is one of the Reference-FMU-sized models.
+    pub fn is_rf(self) -> bool {
+        matches!(
+            self,
+            Model::RfVanderpol | Model::RfLag | Model::RfIntegrator
+        )
     }
 
     fn define(self) -> &'static str {
@@ -55,6 +73,9 @@ impl Model {
             Model::Source => "-DMODEL_SOURCE",
             Model::Gain | Model::GainNoDeps => "-DMODEL_GAIN",
             Model::Integrator => "-DMODEL_INTEGRATOR",
+            Model::RfVanderpol => "-DMODEL_RF_VANDERPOL",
+            Model::RfLag => "-DMODEL_RF_LAG",
+            Model::RfIntegrator => "-DMODEL_RF_INTEGRATOR",
         }
     }
 
@@ -75,10 +96,16 @@ pub fn library(model: Model) -> &'static Path {
     static SOURCE: OnceLock<PathBuf> = OnceLock::new();
     static GAIN: OnceLock<PathBuf> = OnceLock::new();
     static INTEGRATOR: OnceLock<PathBuf> = OnceLock::new();
+    static RF_VANDERPOL: OnceLock<PathBuf> = OnceLock::new();
+    static RF_LAG: OnceLock<PathBuf> = OnceLock::new();
+    static RF_INTEGRATOR: OnceLock<PathBuf> = OnceLock::new();
     let cell = match model {
         Model::Source => &SOURCE,
         Model::Gain | Model::GainNoDeps => &GAIN,
         Model::Integrator => &INTEGRATOR,
+        Model::RfVanderpol => &RF_VANDERPOL,
+        Model::RfLag => &RF_LAG,
+        Model::RfIntegrator => &RF_INTEGRATOR,
     };
     cell.get_or_init(|| {
         let source = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/c_fmu/models.c");
@@ -120,8 +147,50 @@ fn real(name: &str, vr: u32, causality: &str, variability: &str, extra: &str) ->
     )
 }
 
+/// The modelDescription.xml of a Reference-FMU-sized model: u (except the oscillator), y, k, y0
+/// and the Integer parameter `substeps`.
+fn rf_model_description(model: Model, fmi_version: &str, interface: &str) -> String {
+    let id = model.identifier();
+    let guid = model.guid();
+    let (inputs, y0, feedthrough) = match model {
+        Model::RfVanderpol => (false, "2", r#" dependencies="""#),
+        Model::RfLag => (true, "0", r#" dependencies="1""#),
+        _ => (true, "0", r#" dependencies="""#),
+    };
+    let mut vars = String::new();
+    if inputs {
+        vars += &real("u", VR_U, "input", "continuous", "");
+    }
+    vars += &real("y", VR_Y, "output", "continuous", "");
+    vars += &format!(
+        r#"    <ScalarVariable name="k" valueReference="{VR_K}" causality="parameter" variability="fixed" initial="exact"><Real start="1"/></ScalarVariable>
+    <ScalarVariable name="y0" valueReference="{VR_Y0}" causality="parameter" variability="fixed" initial="exact"><Real start="{y0}"/></ScalarVariable>
+    <ScalarVariable name="substeps" valueReference="{VR_SUBSTEPS}" causality="parameter" variability="fixed" initial="exact"><Integer start="10"/></ScalarVariable>
+"#
+    );
+    let y = if inputs { 2 } else { 1 };
+    format!(
+        r#"<?xml version="1.0" encoding="UTF-8"?>
+<fmiModelDescription fmiVersion="{fmi_version}" modelName="{id}" guid="{guid}" generationTool="orchestrator tests">
+  <{interface} modelIdentifier="{id}" canHandleVariableCommunicationStepSize="true" canGetAndSetFMUstate="true"/>
+  <DefaultExperiment startTime="0" stopTime="1" stepSize="0.001"/>
+  <ModelVariables>
+{vars}  </ModelVariables>
+  <ModelStructure>
+    <Outputs>
+      <Unknown index="{y}"{feedthrough}/>
+    </Outputs>
+  </ModelStructure>
+</fmiModelDescription>
+"#
+    )
+}
+
 /// The modelDescription.xml of `model` with the given `fmiVersion` and interface element.
 pub fn model_description_with(model: Model, fmi_version: &str, interface: &str) -> String {
+    if model.is_rf() {
+        return rf_model_description(model, fmi_version, interface);
+    }
     let id = model.identifier();
     let guid = model.guid();
     let mut vars = String::new();
@@ -166,7 +235,7 @@ pub fn model_description_with(model: Model, fmi_version: &str, interface: &str) 
     let feedthrough = match model {
         Model::Gain => format!(r#" dependencies="{inputs}""#),
         Model::GainNoDeps => String::new(),
-        Model::Source | Model::Integrator => r#" dependencies="""#.to_owned(),
+        _ => r#" dependencies="""#.to_owned(),
     };
     format!(
         r#"<?xml version="1.0" encoding="UTF-8"?>
