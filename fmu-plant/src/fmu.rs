@@ -48,6 +48,10 @@ pub mod vr {
     pub const RTOL: u32 = PAYLOAD + 3;
     /// `solver.h_max`.
     pub const H_MAX: u32 = PAYLOAD + 4;
+    /// `payload.pickup.m`.
+    pub const PICKUP_M: u32 = PAYLOAD + 5;
+    /// `payload.pickup.t`.
+    pub const PICKUP_T: u32 = PAYLOAD + 6;
     /// `solver` (Integer, enumeration `Integrator`).
     pub const SOLVER: u32 = 0;
 }
@@ -172,7 +176,7 @@ const SIGNALS: [Variable; 17] = [
     .display("L/min"),
 ];
 
-const PLANT_PARAMETERS: [Variable; 6] = [
+const PLANT_PARAMETERS: [Variable; 8] = [
     Variable::real_parameter("payload.m", vr::PAYLOAD, 0.0)
         .unit("kg")
         .min(0.0)
@@ -194,6 +198,19 @@ const PLANT_PARAMETERS: [Variable; 6] = [
         .unit("s")
         .range(1e-8, 1.0)
         .describe("Largest sub-step of rk4"),
+    Variable::real_parameter("payload.pickup.m", vr::PICKUP_M, 0.0)
+        .unit("kg")
+        .min(0.0)
+        .describe(
+            "Mass added to the tip payload during the run (picked up); 0 = none. The state is kept, so the arm \
+             sags until the controller recovers",
+        ),
+    Variable::real_parameter("payload.pickup.t", vr::PICKUP_T, 0.0)
+        .unit("s")
+        .describe(
+            "Pick-up time: the tip mass becomes payload.m + payload.pickup.m from the first communication step \
+             that starts at or after it",
+        ),
 ];
 
 /// Number of variables of the FMU.
@@ -249,6 +266,26 @@ pub struct HydraulicRobotFmu {
 struct Running {
     sim: PlantSimulator,
     solver: SolverChoice,
+    /// A payload still to be picked up; `None` once picked up or if there is none.
+    pickup: Option<Pickup>,
+}
+
+/// A pending change of the tip mass during the run.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct Pickup {
+    /// The first communication step starting at or after this time switches (s).
+    t: f64,
+    /// The robot parameters from then on (tip mass `payload.m + payload.pickup.m`).
+    params: robot_model::RobotParams,
+}
+
+impl Pickup {
+    /// Whether a step starting at `t` is due to switch; the layer's clock is `start + n h`, so a pick-up time
+    /// given as such a point may come out a rounding error early or late: the tolerance is relative, as for the
+    /// controller's sample instants.
+    fn due(&self, t: f64) -> bool {
+        t >= self.t - 1e-9 * self.t.abs().max(1.0)
+    }
 }
 
 impl HydraulicRobotFmu {
@@ -308,9 +345,27 @@ impl CoSimModel for HydraulicRobotFmu {
     fn initialize(&mut self, values: &mut Values, ctx: &Context<'_>) -> Result<(), ModelError> {
         self.running = None;
         robot_fmi::validate(values, vr::ROBOT).map_err(|e| ModelError::error(e.to_string()))?;
-        let mut params = robot_fmi::robot_params(values, vr::ROBOT);
-        params.arm = params.arm.with_payload(values.real(vr::PAYLOAD));
+        let base = robot_fmi::robot_params(values, vr::ROBOT);
+        let mut params = base;
+        params.arm = base.arm.with_payload(values.real(vr::PAYLOAD));
         let robot = HydraulicRobot::new(params);
+        let pickup_m = values.real(vr::PICKUP_M);
+        let pickup = (pickup_m != 0.0).then(|| {
+            let mut params = base;
+            params.arm = base.arm.with_payload(values.real(vr::PAYLOAD) + pickup_m);
+            Pickup {
+                t: values.real(vr::PICKUP_T),
+                params,
+            }
+        });
+        if let Some(p) = &pickup
+            && !p.t.is_finite()
+        {
+            return Err(ModelError::error(format!(
+                "invalid parameter payload.pickup.t = {}: must be finite",
+                p.t
+            )));
+        }
         let q0 = [values.real(vr::Q0[0]), values.real(vr::Q0[1])];
         let x0 = robot.static_equilibrium(q0).map_err(|e| {
             ModelError::error(format!(
@@ -328,7 +383,11 @@ impl CoSimModel for HydraulicRobotFmu {
         let solver = solver_choice(values, ctx.tolerance)?;
         let sim = PlantSimulator::new(robot, solver, ctx.start_time, x0);
         write_outputs(values, &sim.outputs());
-        self.running = Some(Running { sim, solver });
+        self.running = Some(Running {
+            sim,
+            solver,
+            pickup,
+        });
         Ok(())
     }
 
@@ -349,6 +408,14 @@ impl CoSimModel for HydraulicRobotFmu {
                 "input {} = {} at t = {t} s is not finite",
                 INPUT_NAMES[i], u[i]
             )));
+        }
+        // One comparison per step while nothing is pending (the common case).
+        if let Some(pickup) = run.pickup
+            && pickup.due(t)
+        {
+            // Mass changes, state does not: the arm now carries more than the pressures hold.
+            run.sim.robot = HydraulicRobot::new(pickup.params);
+            run.pickup = None;
         }
         let sim = &mut run.sim;
         sim.u = u;
@@ -397,6 +464,14 @@ impl CoSimModel for HydraulicRobotFmu {
         w.u64(sim.stats.steps);
         w.u64(sim.stats.rejected);
         w.u64(sim.stats.rhs_evals);
+        match &run.pickup {
+            None => w.bool(false),
+            Some(p) => {
+                w.bool(true);
+                w.f64(p.t);
+                w.f64s(&robot_fmi::to_array(&p.params));
+            }
+        }
     }
 
     fn load_state(&mut self, r: &mut StateReader<'_>) -> Result<(), StateError> {
@@ -423,12 +498,27 @@ impl CoSimModel for HydraulicRobotFmu {
             rejected: r.u64()?,
             rhs_evals: r.u64()?,
         };
+        let pickup = if r.bool()? {
+            let t = r.f64()?;
+            let mut params = [0.0; N_PARAMS];
+            r.f64s_into(&mut params)?;
+            Some(Pickup {
+                t,
+                params: robot_fmi::from_array(&params),
+            })
+        } else {
+            None
+        };
         let robot = HydraulicRobot::new(robot_fmi::from_array(&params));
         let mut sim = PlantSimulator::new(robot, solver, t, x);
         sim.u = u;
         sim.set_solver_state(solver_state);
         sim.stats = stats;
-        self.running = Some(Running { sim, solver });
+        self.running = Some(Running {
+            sim,
+            solver,
+            pickup,
+        });
         Ok(())
     }
 }
@@ -443,6 +533,10 @@ mod tests {
         assert_eq!(VARIABLES[vr::ROBOT as usize].name, "arm.g");
         assert_eq!(VARIABLES[vr::PAYLOAD as usize].name, "payload.m");
         assert_eq!(VARIABLES[vr::H_MAX as usize + 1].name, "solver.h_max");
+        assert_eq!(
+            VARIABLES[vr::PICKUP_T as usize + 1].name,
+            "payload.pickup.t"
+        );
         assert_eq!(INFO.counts(), [N_VARIABLES - 1, 1, 0]);
     }
 }

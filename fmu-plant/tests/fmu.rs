@@ -517,3 +517,94 @@ fn host_tolerance_wins_and_rk4_can_be_chosen() {
     );
     assert_eq!(inst.do_step(0.0, 2e-3), fmi2Status::fmi2OK);
 }
+
+/// `n` steps of `h` from step index `k0` with the input `u` held throughout; the outputs after each step.
+fn run_held(fmu: &Fmu, k0: usize, n: usize, h: f64, u: [f64; 2]) -> Vec<[f64; 14]> {
+    (k0..k0 + n)
+        .map(|k| {
+            assert_eq!(fmu.set_real(&vr::U, &u), OK);
+            assert_eq!(fmu.step(k as f64 * h, h), OK, "step {k}");
+            fmu.get(&OUTPUTS)
+        })
+        .collect()
+}
+
+/// A plant FMU with `payload.pickup.m`, `payload.pickup.t` set (none if `pickup` is `None`), initialized.
+fn with_pickup(pickup: Option<(f64, f64)>) -> Fmu {
+    let fmu = Fmu::new();
+    if let Some((m, t)) = pickup {
+        assert_eq!(fmu.set_real(&[vr::PICKUP_M, vr::PICKUP_T], &[m, t]), OK);
+    }
+    fmu.init();
+    fmu
+}
+
+/// The first step at which two runs' outputs differ in any bit.
+fn first_difference(a: &[[f64; 14]], b: &[[f64; 14]]) -> Option<usize> {
+    bits(a).iter().zip(bits(b)).position(|(x, y)| *x != y)
+}
+
+#[test]
+fn payload_pickup_switches_at_the_first_step_at_or_after_its_time() {
+    let (h, n) = (2e-3, 500);
+    let q0 = [(-15.0f64).to_radians(), 70.0f64.to_radians()];
+    let robot = HydraulicRobot::default();
+    let hold = robot.holding_input(&robot.static_equilibrium(q0).expect("equilibrium"));
+    let plain = run_held(&with_pickup(None), 0, n, h, hold);
+    // The holding input keeps the unloaded arm still, so any motion below is the pick-up's.
+    let moved =
+        |rows: &[[f64; 14]], k: usize| (rows[k][0] - q0[0]).abs().max((rows[k][1] - q0[1]).abs());
+    assert!(moved(&plain, n - 1) < 1e-9);
+
+    // Step 250 starts at t = 0.5 s (250 · 2 ms, rounding included); a time inside step 249 also switches at 250.
+    for (t, switch_step) in [(0.5, 250), (0.499, 250), (0.501, 251), (0.0, 0)] {
+        let picked = run_held(&with_pickup(Some((5.0, t))), 0, n, h, hold);
+        assert_eq!(
+            first_difference(&plain, &picked),
+            Some(switch_step),
+            "pick-up at t = {t} s: the runs must agree bit for bit up to the switching step"
+        );
+        // Mass changed, pressures did not: the arm sags (a 5 kg tip load is about +30 % on link 2's gravity torque).
+        let sag = moved(&picked, n - 1);
+        assert!(
+            sag > 1e-3,
+            "pick-up at t = {t} s: the arm moved only {sag:e} rad"
+        );
+    }
+    // No mass, no switch, whatever the time.
+    let none = run_held(&with_pickup(Some((0.0, 0.5))), 0, n, h, hold);
+    assert_eq!(first_difference(&plain, &none), None);
+}
+
+#[test]
+fn payload_pickup_survives_state_restore_bit_for_bit() {
+    let (h, u) = (2e-3, [0.3, -0.2]);
+    // Saved before the pick-up (pending) and after it (switched parameters).
+    for save_step in [200, 300] {
+        let fmu = with_pickup(Some((5.0, 0.5)));
+        run_held(&fmu, 0, save_step, h, u);
+        let state = fmu.get_state();
+        let first = run_held(&fmu, save_step, 200, h, u);
+        fmu.set_state(state);
+        let again = run_held(&fmu, save_step, 200, h, u);
+        assert!(bits(&first) == bits(&again), "restore at step {save_step}");
+
+        let bytes = fmu.serialize(state);
+        let other = Fmu::new();
+        let restored = other.deserialize(&bytes);
+        other.set_state(restored);
+        other.free_state(restored);
+        let third = run_held(&other, save_step, 200, h, u);
+        assert!(
+            bits(&first) == bits(&third),
+            "deserialized at step {save_step}"
+        );
+        fmu.free_state(state);
+
+        // And the restored runs really include the pick-up: without it they differ.
+        let plain = with_pickup(None);
+        run_held(&plain, 0, save_step, h, u);
+        let without = run_held(&plain, save_step, 200, h, u);
+        assert!(first_difference(&first, &without).is_some());
+    }
+}

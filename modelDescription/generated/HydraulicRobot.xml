@@ -1,5 +1,5 @@
 <?xml version="1.0" encoding="UTF-8"?>
-<fmiModelDescription fmiVersion="2.0" modelName="HydraulicRobot" guid="{1bae9b41-dd89-5dc6-935d-6f8ec964a098}" description="Two-link hydraulic manipulator in a vertical plane: rigid arm with piston masses, valve-controlled symmetric cylinders with oil compliance and leakage, second-order servovalves (10 states). Inputs are held constant over each communication step." author="hydroarm" version="0.1.0" license="MIT OR Apache-2.0" generationTool="hydroarm fmi2-export 0.1.0" variableNamingConvention="structured">
+<fmiModelDescription fmiVersion="2.0" modelName="HydraulicRobot" guid="{0918fa2e-a68a-5bd8-aea8-305713f7e841}" description="Two-link hydraulic manipulator in a vertical plane: rigid arm with piston masses, valve-controlled symmetric cylinders with oil compliance and leakage, second-order servovalves (10 states). Inputs are held constant over each communication step." author="hydroarm" version="0.1.0" license="MIT OR Apache-2.0" generationTool="hydroarm fmi2-export 0.1.0" variableNamingConvention="structured">
   <CoSimulation modelIdentifier="HydraulicRobot" canHandleVariableCommunicationStepSize="true" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true"/>
   <UnitDefinitions>
     <Unit name="s">
@@ -252,6 +252,12 @@
     </ScalarVariable>
     <ScalarVariable name="solver.h_max" valueReference="56" description="Largest sub-step of rk4" causality="parameter" variability="fixed">
       <Real unit="s" min="1e-8" max="1" start="0.0001"/>
+    </ScalarVariable>
+    <ScalarVariable name="payload.pickup.m" valueReference="57" description="Mass added to the tip payload during the run (picked up); 0 = none. The state is kept, so the arm sags until the controller recovers" causality="parameter" variability="fixed">
+      <Real unit="kg" min="0" start="0"/>
+    </ScalarVariable>
+    <ScalarVariable name="payload.pickup.t" valueReference="58" description="Pick-up time: the tip mass becomes payload.m + payload.pickup.m from the first communication step that starts at or after it" causality="parameter" variability="fixed">
+      <Real unit="s" start="0"/>
     </ScalarVariable>
   </ModelVariables>
   <ModelStructure>

@@ -84,8 +84,17 @@ pub fn draw_all(
         figures.push(("fig10_estimates", estimates(main)));
     }
     figures.push(("fig8_complete_vs_geometric", complete_vs_geometric(&runs)));
-    if results.iter().any(|r| r.spec.study != Study::Main) {
+    if results
+        .iter()
+        .any(|r| matches!(r.spec.study, Study::Payload | Study::Mu))
+    {
         figures.push(("fig11_payload_mu", studies(&runs, results)));
+    }
+    if let Some(f) = crate::cycles::errors_figure(results, scenario) {
+        figures.push(("fig12_cycles", f));
+    }
+    if let Some(f) = crate::cycles::factors_figure(results, scenario) {
+        figures.push(("fig13_learned_factors", f));
     }
     let mut written = Vec::new();
     for (name, figure) in figures {

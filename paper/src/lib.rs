@@ -1,7 +1,9 @@
 //! Reproduces the paper's simulation study end to end: every controller scheme of spec sec. 9
 //! co-simulated with the plant through the orchestrator (FMI 2.0 CS, Gauss-Seidel, controller
 //! first, one communication step per sample), the results table, the figures (analogues of [Z]
-//! Figs. 5-9), the payload and μ studies, the controller's cost per sample, and `docs/RESULTS.md`.
+//! Figs. 5-9), the payload and μ studies, the repeated-cycle study on off-nominal plants (learned
+//! feedforward factors against the paper's hand-tuned ones, [`cycles`]), the controller's cost per
+//! sample, and `docs/RESULTS.md`.
 //!
 //! ```no_run
 //! let options = paper::Options::new("target/fmu".into(), "out".into());
@@ -12,6 +14,7 @@
 #![forbid(unsafe_code)]
 
 pub mod cost;
+pub mod cycles;
 pub mod error;
 pub mod figures;
 pub mod metrics;
@@ -130,6 +133,10 @@ pub fn reproduce(
     write(
         &options.out.join("results.csv"),
         &report::table_csv(&outcome.results),
+    )?;
+    write(
+        &options.out.join("cycles.csv"),
+        &cycles::cycles_csv(&outcome.results),
     )?;
     write(
         &options.out.join("results.md"),

@@ -132,3 +132,114 @@ pub fn rms(x: &[f64]) -> f64 {
     }
     (x.iter().map(|v| v * v).sum::<f64>() / x.len() as f64).sqrt()
 }
+
+/// Tracking errors over one cycle of a repeated trajectory.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct CycleErrors {
+    /// max |δq_i| over the cycle's samples [deg].
+    pub max_deg: [f64; 2],
+    /// RMS of δq_i over the cycle's samples [deg].
+    pub rms_deg: [f64; 2],
+}
+
+impl CycleErrors {
+    /// The errors of each of the `cycles` periods of `trace`: cycle `c` holds the samples
+    /// `t_k ∈ [c·T, (c+1)·T)`, `T` = [`Scenario::period`] (with a single cycle: the whole run).
+    pub fn per_cycle(
+        trace: &Trace,
+        scenario: &Scenario,
+        cycles: u32,
+    ) -> Result<Vec<Self>, PaperError> {
+        let samples = trace.time.len();
+        let per_cycle = if cycles <= 1 {
+            samples
+        } else {
+            (scenario.period() / scenario.ts).round() as usize
+        };
+        let errors = [
+            trace.column("controller.error[1]")?,
+            trace.column("controller.error[2]")?,
+        ];
+        Ok((0..cycles.max(1) as usize)
+            .map(|c| {
+                let range = (c * per_cycle).min(samples)..((c + 1) * per_cycle).min(samples);
+                let of = |i: usize| &errors[i][range.clone()];
+                CycleErrors {
+                    max_deg: [arg_max_abs(of(0)).1 * DEG, arg_max_abs(of(1)).1 * DEG],
+                    rms_deg: [rms(of(0)) * DEG, rms(of(1)) * DEG],
+                }
+            })
+            .collect())
+    }
+}
+
+/// Whether a run stayed bounded: what "no run diverges" is checked against.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Health {
+    /// Every recorded value of every sample is finite.
+    pub finite: bool,
+    /// max over both joints and all samples of the applied |u_i| [V].
+    pub peak_u: f64,
+    /// Every RGLS estimate is finite and within its declared bounds at every sample: b0 with the
+    /// sign of θ0 and |b0| within `b0_range`·|θ0.b0|, (d1, d2) inside the `d_max` triangle.
+    pub estimates_in_bounds: bool,
+    /// Smallest and largest learned factor `aff[i].down`, `aff[i].up` over the run.
+    pub factor_range: [f64; 2],
+    /// Samples with `est[i].b0_on_bound` true.
+    pub b0_on_bound_samples: [usize; 2],
+}
+
+impl Health {
+    /// The checks on `trace`, with the bounds from the controller's start values in `scenario`.
+    pub fn of(trace: &Trace, scenario: &Scenario) -> Result<Self, PaperError> {
+        let finite = trace.data.iter().flatten().all(|v| v.is_finite());
+        let mut peak_u = 0.0f64;
+        let mut in_bounds = true;
+        let mut factor_range = [f64::INFINITY, f64::NEG_INFINITY];
+        let mut on_bound = [0; 2];
+        // Rounding slack for values that sit exactly on a bound.
+        let slack = 1e-12;
+        let [lower, upper] = scenario.b0_range;
+        let m = scenario.d_max;
+        for (i, on_bound) in on_bound.iter_mut().enumerate() {
+            let j = i + 1;
+            let column = |name: &str| trace.column(&format!("controller.{name}"));
+            peak_u = peak_u.max(arg_max_abs(column(&format!("valve[{j}].u"))?).1);
+            let b0_0 = scenario.theta0_b0[i];
+            for name in ["a1", "a2", "b1"] {
+                in_bounds &= column(&format!("est[{j}].{name}"))?
+                    .iter()
+                    .all(|v| v.is_finite());
+            }
+            let b0 = column(&format!("est[{j}].b0"))?;
+            in_bounds &= b0.iter().all(|&b| {
+                let relative = b / b0_0; // positive iff b0 has θ0's sign
+                relative >= lower * (1.0 - slack) && relative <= upper * (1.0 + slack)
+            });
+            let (d1, d2) = (
+                column(&format!("est[{j}].d1"))?,
+                column(&format!("est[{j}].d2"))?,
+            );
+            in_bounds &= d1
+                .iter()
+                .zip(d2)
+                .all(|(&d1, &d2)| d2.abs() <= m + slack && d1.abs() <= m * (1.0 + d2) + slack);
+            for name in ["down", "up"] {
+                for &g in column(&format!("aff[{j}].{name}"))? {
+                    factor_range = [factor_range[0].min(g), factor_range[1].max(g)];
+                }
+            }
+            *on_bound = column(&format!("est[{j}].b0_on_bound"))?
+                .iter()
+                .filter(|&&v| v != 0.0)
+                .count();
+        }
+        Ok(Self {
+            finite,
+            peak_u,
+            estimates_in_bounds: in_bounds,
+            factor_range,
+            b0_on_bound_samples: on_bound,
+        })
+    }
+}

@@ -43,12 +43,31 @@ pub struct Scenario {
     pub t_rest: f64,
     /// Segment durations `traj.T[1]`, `traj.T[2]` [s].
     pub segment: [f64; 2],
+    /// End of one cycle `traj.t_end` [s].
+    pub t_end: f64,
+    /// The controller's initial `theta0[i].b0` [mrad/V] (its sign is the known sign of b0).
+    pub theta0_b0: [f64; 2],
+    /// `b0_range.lower`, `b0_range.upper`: allowed |b0| as multiples of |theta0[i].b0|.
+    pub b0_range: [f64; 2],
+    /// `d_max`: margin of the noise model's stability projection.
+    pub d_max: f64,
+    /// `aff.gamma_min`, `aff.gamma_max`: clip of the learned factors.
+    pub gamma_range: [f64; 2],
+    /// Saturation voltage `valve.u_max` of the controller [V].
+    pub u_max: f64,
 }
 
 impl Scenario {
     /// Start of the last half of the trajectory (segment 2).
     pub fn half_time(&self) -> f64 {
         self.t_rest + self.segment[0]
+    }
+
+    /// Period of the repeated trajectory (`traj.cycles`): max(t_end, t_rest + T1 + T2), as the
+    /// controller defines it.
+    pub fn period(&self) -> f64 {
+        self.t_end
+            .max(self.t_rest + self.segment[0] + self.segment[1])
     }
 }
 
@@ -85,6 +104,21 @@ impl Models {
             leakage: real_start(p, "cylinder.c_sl")?,
             t_rest: real_start(c, "traj.t_rest")?,
             segment: [real_start(c, "traj.T[1]")?, real_start(c, "traj.T[2]")?],
+            t_end: real_start(c, "traj.t_end")?,
+            theta0_b0: [
+                real_start(c, "theta0[1].b0")?,
+                real_start(c, "theta0[2].b0")?,
+            ],
+            b0_range: [
+                real_start(c, "b0_range.lower")?,
+                real_start(c, "b0_range.upper")?,
+            ],
+            d_max: real_start(c, "d_max")?,
+            gamma_range: [
+                real_start(c, "aff.gamma_min")?,
+                real_start(c, "aff.gamma_max")?,
+            ],
+            u_max: real_start(c, "valve.u_max")?,
         };
         Ok(Self {
             schemes: enumeration_items(c, "scheme")?,

@@ -43,6 +43,8 @@ fn find<'a>(
                 Study::Payload => r.spec.study == Study::Payload && r.spec.payload_kg == value,
                 Study::Mu if value == 1.0 => r.spec.study == Study::Main,
                 Study::Mu => r.spec.study == Study::Mu && r.spec.mu_scale == value,
+                // Looked up by plant case instead (`cycles::find`).
+                Study::Cycles => false,
             }
     })
 }
@@ -586,9 +588,12 @@ pub fn results_document(outcome: &Outcome) -> String {
          on [t_k, t_k+1): the zero-delay sampling of spec sec. 5. The plant integrates with its default \
          Dormand-Prince 5(4) at rtol 1e-9. Only start values differ between runs: `controller.scheme` (its \
          enumeration item, read from the FMU's model description), `plant.payload.m`, and \
-         `controller.mu[i]` scaled from their start values ({mu1:.4}, {mu2:.4} mrad²/V²).\n\n\
+         `controller.mu[i]` scaled from their start values ({mu1:.4}, {mu2:.4} mrad²/V²); the \
+         repeated-cycle study at the end also sets `controller.traj.cycles` (and runs that many periods), \
+         two Boolean RGLS options, and the plant's `supply.p`, `oil.beta`, `payload.pickup.m/t`.\n\n\
          **Measures.** δq = q_d − q from the controller's `error[i]` output at every sample k = 0 … {last} \
-         (all samples of the run); max and RMS over all samples, in degrees. Peak |u| is over the applied \
+         (all samples of the run; the repeated-cycle study reports its last cycle); max and RMS over all \
+         samples, in degrees. Peak |u| is over the applied \
          (saturated) `valve[i].u`. The time series of every run (rows aligned as spec sec. 5 logs them: \
          plant state at t_k, controller sample k) are in `out/runs/<study>/<run>.csv`; all figures of \
          merit in `out/results.csv`.\n",
@@ -639,6 +644,7 @@ pub fn results_document(outcome: &Outcome) -> String {
         format!("μ×{f}")
     }));
     s.push_str(&mu_discussion(results));
+    s.push_str(&crate::cycles::section(results, &outcome.scenario));
     s.push_str(
         "\n## Controller cost per sample versus the DSP32\n\n\
          [Z]: 0.23 ms for the complete compensation and 1.48 ms for the whole scheme per sample on the AT&T \

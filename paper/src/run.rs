@@ -12,7 +12,7 @@ use orchestrator::{
 };
 
 use crate::error::PaperError;
-use crate::metrics::Metrics;
+use crate::metrics::{CycleErrors, Health, Metrics};
 use crate::models::Models;
 
 /// Which study a run belongs to (also its sub-directory of `out/runs/`).
@@ -24,6 +24,8 @@ pub enum Study {
     Payload,
     /// The GMV weights scaled.
     Mu,
+    /// The trajectory repeated, on off-nominal plants.
+    Cycles,
 }
 
 impl Study {
@@ -33,8 +35,26 @@ impl Study {
             Self::Main => "main",
             Self::Payload => "payload",
             Self::Mu => "mu",
+            Self::Cycles => "cycles",
         }
     }
+}
+
+/// An off-nominal plant of the repeated-cycle study; the controller keeps its nominal design.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PlantCase {
+    /// Short name, part of the run's file stem.
+    pub name: &'static str,
+    /// Heading in the report.
+    pub label: &'static str,
+    /// `plant.payload.m` [kg].
+    pub payload_kg: f64,
+    /// `plant.supply.p` [Pa]; `None` = the nominal.
+    pub supply_p: Option<f64>,
+    /// `plant.oil.beta` [Pa]; `None` = the nominal.
+    pub oil_beta: Option<f64>,
+    /// (mass [kg], time [s]) picked up during the run: `plant.payload.pickup.m`, `.t`.
+    pub pickup: Option<(f64, f64)>,
 }
 
 /// What to run.
@@ -48,6 +68,12 @@ pub struct RunSpec {
     pub payload_kg: f64,
     /// Factor on both GMV weights `mu[i]` (1 = the design of spec sec. 8).
     pub mu_scale: f64,
+    /// Repetitions of the trajectory (`controller.traj.cycles`); the run lasts this many periods.
+    pub cycles: u32,
+    /// The plant of the repeated-cycle study (`None` elsewhere).
+    pub case: Option<PlantCase>,
+    /// Boolean controller options switched on (e.g. `rgls.hold_b`), on top of the scheme.
+    pub flags: &'static [&'static str],
 }
 
 impl RunSpec {
@@ -58,6 +84,36 @@ impl RunSpec {
             scheme: scheme.to_owned(),
             payload_kg: 0.0,
             mu_scale: 1.0,
+            cycles: 1,
+            case: None,
+            flags: &[],
+        }
+    }
+
+    /// The scheme with its options, e.g. `modgeo_GMV+rgls.hold_b`.
+    pub fn label(&self) -> String {
+        let mut label = self.scheme.clone();
+        for flag in self.flags {
+            label.push('+');
+            label.push_str(flag);
+        }
+        label
+    }
+
+    /// A run of the repeated-cycle study on `case`.
+    pub fn cycles(
+        scheme: &str,
+        flags: &'static [&'static str],
+        case: PlantCase,
+        cycles: u32,
+    ) -> Self {
+        Self {
+            study: Study::Cycles,
+            flags,
+            payload_kg: case.payload_kg,
+            cycles,
+            case: Some(case),
+            ..Self::main(scheme)
         }
     }
 
@@ -67,6 +123,12 @@ impl RunSpec {
             Study::Main => self.scheme.clone(),
             Study::Payload => format!("{}_payload_{}kg", self.scheme, self.payload_kg),
             Study::Mu => format!("{}_mu_x{}", self.scheme, self.mu_scale),
+            Study::Cycles => format!(
+                "{}_{}_{}cycles",
+                self.label(),
+                self.case.map_or("nominal", |c| c.name),
+                self.cycles
+            ),
         }
     }
 }
@@ -149,6 +211,10 @@ pub struct RunResult {
     pub trace: Trace,
     /// Its figures of merit.
     pub metrics: Metrics,
+    /// Tracking errors of each cycle of the trajectory (one entry for a single cycle).
+    pub cycle_errors: Vec<CycleErrors>,
+    /// Whether the run stayed bounded.
+    pub health: Health,
     /// Wall-clock time of the co-simulation.
     pub wall: Duration,
 }
@@ -174,6 +240,29 @@ pub fn run(models: &Models, spec: &RunSpec) -> Result<RunResult, PaperError> {
         .component(PLANT, &models.plant)
         .parameter("controller.scheme", Value::Integer(scheme.value))
         .parameter("plant.payload.m", Value::Real(spec.payload_kg));
+    if spec.cycles != 1 {
+        let cycles = i32::try_from(spec.cycles).map_err(|_| PaperError::Interface {
+            fmu: "paper plan".to_owned(),
+            detail: format!("{} cycles do not fit traj.cycles", spec.cycles),
+        })?;
+        builder = builder.parameter("controller.traj.cycles", Value::Integer(cycles));
+    }
+    for flag in spec.flags {
+        builder = builder.parameter(&format!("controller.{flag}"), Value::Boolean(true));
+    }
+    if let Some(case) = &spec.case {
+        if let Some(p) = case.supply_p {
+            builder = builder.parameter("plant.supply.p", Value::Real(p));
+        }
+        if let Some(beta) = case.oil_beta {
+            builder = builder.parameter("plant.oil.beta", Value::Real(beta));
+        }
+        if let Some((m, t)) = case.pickup {
+            builder = builder
+                .parameter("plant.payload.pickup.m", Value::Real(m))
+                .parameter("plant.payload.pickup.t", Value::Real(t));
+        }
+    }
     for (i, mu) in scenario.mu.iter().enumerate() {
         builder = builder.parameter(
             &format!("controller.mu[{}]", i + 1),
@@ -200,7 +289,11 @@ pub fn run(models: &Models, spec: &RunSpec) -> Result<RunResult, PaperError> {
     })?;
     let config = SimulationConfig {
         start_time: Some(0.0),
-        stop_time: Some(scenario.stop_time),
+        stop_time: Some(if spec.cycles == 1 {
+            scenario.stop_time
+        } else {
+            f64::from(spec.cycles) * scenario.period()
+        }),
         step_size: Some(scenario.ts),
         algorithm: Algorithm::GaussSeidel,
         ..SimulationConfig::default()
@@ -215,10 +308,14 @@ pub fn run(models: &Models, spec: &RunSpec) -> Result<RunResult, PaperError> {
     let wall = started.elapsed();
     let trace = Trace::from_recorder(&recorder);
     let metrics = Metrics::of(&trace, scenario)?;
+    let cycle_errors = CycleErrors::per_cycle(&trace, scenario, spec.cycles)?;
+    let health = Health::of(&trace, scenario)?;
     Ok(RunResult {
         spec: spec.clone(),
         trace,
         metrics,
+        cycle_errors,
+        health,
         wall,
     })
 }
