@@ -3,13 +3,15 @@
 //! Every foreign call of the crate is made here, through the function table of the library. The
 //! stepping path (`set_real`, `do_step`, `get_real`, and the integer and boolean variants) is
 //! `#[inline]` so that a master in another crate compiles it into its own loop, and does only: a
-//! length check, a (relaxed, i.e. plain) load of the library's fatal flag, a load of the log
-//! marker, the call through a function pointer copied into the instance, and a comparison of the
-//! status with `fmi2OK`. Everything else (status mapping, warnings, error values, which may
-//! allocate) is out of line on the failure path.
+//! length check, one (plain) load of the library's state word (fatal flag and log marker), the
+//! call through a function pointer copied into the instance, and a comparison of the status with
+//! `fmi2OK`. Everything else (status mapping, warnings, error values, which may allocate) is out
+//! of line on the failure path. The `*_deferred` variants for a master's loop also keep the
+//! error itself in the instance, so that the caller tests a flag instead of a large `Result`.
 
 use std::ffi::{CStr, CString, c_char, c_int};
 use std::ptr::NonNull;
+use std::sync::atomic::{AtomicU64, Ordering};
 use std::sync::{Arc, Mutex};
 
 use fmi2_sys::{
@@ -18,7 +20,7 @@ use fmi2_sys::{
 };
 
 use crate::error::FmiError;
-use crate::library::{Fmi2Functions, Fmi2Library};
+use crate::library::{FATAL, Fmi2Functions, Fmi2Library};
 use crate::logger::{LogSink, LoggerContext};
 
 /// Values converted on the stack per foreign call for booleans and strings, so that these
@@ -38,6 +40,15 @@ pub enum StepOutcome {
         terminated: bool,
     },
 }
+
+/// A call of the deferred stepping API ([`Instance::set_real_deferred`], ...) that did not
+/// succeed; what it returned is held by the instance until [`Instance::take_deferred_failure`].
+///
+/// A zero-sized error, so that the caller's test of the result is one branch on the returned
+/// flag: the full `Result<_, FmiError>` of the ordinary API is a large value that the compiler
+/// builds and tests on the stack after every call.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Deferred;
 
 /// What an instance and its saved states share; frees the component when the last one goes.
 struct Core {
@@ -139,15 +150,19 @@ impl Drop for FmuState {
 /// `fmi2FreeInstance` is called when the instance and all its saved states are dropped, unless the
 /// FMU reported `fmi2Fatal`. The library stays loaded as long as any instance of it exists.
 pub struct Instance {
-    // The stepping path reads only the first four fields, each one load away from `self`: a
+    // The stepping path reads only the first three fields, each one load away from `self`: a
     // copy of the component pointer and of the function table (both immutable for the life of
-    // the component), the logger context for the error marker, and the library for its fatal
-    // flag. Going through `core` would cost a dependent load per field on every call.
+    // the component), and the library's state word (fatal flag and error marker). Going through
+    // `core` would cost a dependent load per field on every call.
     component: fmi2Component,
     functions: Fmi2Functions,
+    /// The library's state word: fatal flag and log marker in one load.
+    state: Arc<AtomicU64>,
     context: NonNull<LoggerContext>,
     library: Arc<Fmi2Library>,
     core: Arc<Core>,
+    /// The outcome of the last deferred call that did not succeed (written on the cold path).
+    deferred: Option<Result<StepOutcome, FmiError>>,
 }
 
 // SAFETY: the raw pointers are copies of `core.component` and `core.context`, kept alive by
@@ -204,7 +219,7 @@ impl Instance {
             });
         }
 
-        let context = LoggerContext::new_raw(sink);
+        let context = LoggerContext::new_raw(sink, Arc::clone(lib.state()));
         // SAFETY: `context` is a live allocation from `new_raw`; only shared access is taken.
         let context_ref = unsafe { context.as_ref() };
         let mark = context_ref.mark();
@@ -236,6 +251,7 @@ impl Instance {
         Ok(Self {
             component,
             functions: *lib.functions(),
+            state: Arc::clone(lib.state()),
             context,
             library: Arc::clone(&lib),
             core: Arc::new(Core {
@@ -246,6 +262,7 @@ impl Instance {
                 _name_c: name_c,
                 orphaned_states: Mutex::new(Vec::new()),
             }),
+            deferred: None,
         })
     }
 
@@ -356,6 +373,126 @@ impl Instance {
             (self.functions.set_real)(self.component, vrs.as_ptr(), vrs.len(), values.as_ptr())
         };
         self.finish(FUNCTION, raw, mark)
+    }
+
+    /// [`Instance::get_real`] for a master's stepping loop: on failure the error is held by the
+    /// instance (see [`Deferred`], [`Instance::take_deferred_failure`]).
+    #[inline]
+    pub fn get_real_deferred(&mut self, vrs: &[u32], out: &mut [f64]) -> Result<(), Deferred> {
+        const FUNCTION: &str = "fmi2GetReal";
+        if vrs.len() != out.len() {
+            return self.defer_length(FUNCTION, vrs.len(), out.len());
+        }
+        // As `begin`, without building its error on the stepping path.
+        let mark = self.state.load(Ordering::Acquire);
+        if mark & FATAL != 0 {
+            return self.defer_fatal(FUNCTION);
+        }
+        // SAFETY: `vrs` and `out` have the same length, passed as `nvr`; the FMU writes `nvr` values.
+        let raw = unsafe {
+            (self.functions.get_real)(self.component, vrs.as_ptr(), vrs.len(), out.as_mut_ptr())
+        };
+        if raw == fmi2Status::fmi2OK as c_int {
+            return Ok(());
+        }
+        self.defer_other(FUNCTION, raw, mark)
+    }
+
+    /// [`Instance::set_real`] for a master's stepping loop (see [`Instance::get_real_deferred`]).
+    #[inline]
+    pub fn set_real_deferred(&mut self, vrs: &[u32], values: &[f64]) -> Result<(), Deferred> {
+        const FUNCTION: &str = "fmi2SetReal";
+        if vrs.len() != values.len() {
+            return self.defer_length(FUNCTION, vrs.len(), values.len());
+        }
+        // As `begin`, without building its error on the stepping path.
+        let mark = self.state.load(Ordering::Acquire);
+        if mark & FATAL != 0 {
+            return self.defer_fatal(FUNCTION);
+        }
+        // SAFETY: both slices have length `nvr` and are only read by the FMU.
+        let raw = unsafe {
+            (self.functions.set_real)(self.component, vrs.as_ptr(), vrs.len(), values.as_ptr())
+        };
+        if raw == fmi2Status::fmi2OK as c_int {
+            return Ok(());
+        }
+        self.defer_other(FUNCTION, raw, mark)
+    }
+
+    /// [`Instance::do_step`] for a master's stepping loop: `Ok` when the step reached `t + h`;
+    /// a discard is held like an error ([`Instance::take_deferred_failure`] returns it as
+    /// `Ok(StepOutcome::Discard { .. })`).
+    #[inline]
+    pub fn do_step_deferred(&mut self, t: f64, h: f64, no_set_prior: bool) -> Result<(), Deferred> {
+        // As `begin`, without building its error on the stepping path.
+        let mark = self.state.load(Ordering::Acquire);
+        if mark & FATAL != 0 {
+            return self.defer_fatal("fmi2DoStep");
+        }
+        // SAFETY: the component is live and only scalars are passed.
+        let raw = unsafe { (self.functions.do_step)(self.component, t, h, fmi_bool(no_set_prior)) };
+        if raw == fmi2Status::fmi2OK as c_int {
+            return Ok(());
+        }
+        self.defer_step(raw, mark)
+    }
+
+    /// What the last deferred call that returned [`Deferred`] returned, once: an error, or
+    /// `Ok(StepOutcome::Discard { .. })` for a discarded step. (A `BadResult` error if nothing is
+    /// held.)
+    pub fn take_deferred_failure(&mut self) -> Result<StepOutcome, FmiError> {
+        self.deferred.take().unwrap_or_else(|| {
+            Err(self.bad_result("fmi2DoStep", "no failed deferred call to report".to_owned()))
+        })
+    }
+
+    #[cold]
+    #[inline(never)]
+    fn defer_length(
+        &mut self,
+        function: &'static str,
+        nvr: usize,
+        nvalues: usize,
+    ) -> Result<(), Deferred> {
+        self.deferred = Some(Err(self.length_error(function, nvr, nvalues)));
+        Err(Deferred)
+    }
+
+    #[cold]
+    #[inline(never)]
+    fn defer_fatal(&mut self, function: &'static str) -> Result<(), Deferred> {
+        self.deferred = Some(Err(self.fatal_before(function)));
+        Err(Deferred)
+    }
+
+    #[cold]
+    #[inline(never)]
+    fn defer_other(
+        &mut self,
+        function: &'static str,
+        raw: c_int,
+        mark: u64,
+    ) -> Result<(), Deferred> {
+        match self.finish_other(function, raw, mark) {
+            Ok(()) => Ok(()),
+            Err(error) => {
+                self.deferred = Some(Err(error));
+                Err(Deferred)
+            }
+        }
+    }
+
+    #[cold]
+    #[inline(never)]
+    fn defer_step(&mut self, raw: c_int, mark: u64) -> Result<(), Deferred> {
+        match self.step_other(raw, mark) {
+            Ok(StepOutcome::Ok) => Ok(()),
+            other => {
+                self.deferred = Some(other);
+                Err(Deferred)
+            }
+        }
     }
 
     /// `fmi2GetInteger`.
@@ -685,16 +822,18 @@ impl Instance {
     /// Refuses calls after `fmi2Fatal` and returns the log marker for [`Self::finish`].
     ///
     /// The fatal flag is library-wide (FMI 2.0: after `fmi2Fatal` no instance of the model may be
-    /// called), so it is read from the library rather than kept per instance; the relaxed load is
-    /// a plain load on the platforms this crate runs on, one hop from `self`, and independent of
-    /// the call itself, so it overlaps with it. The marker is the logger's error count before the
-    /// call, so that a failure is only paired with a message logged during that call.
+    /// called), so it is read from the library's state word rather than kept per instance. The
+    /// marker is the rest of the same word, the library's count of logged errors before the call,
+    /// so that a failure is only paired with a message its instance logged during that call: one
+    /// load (a plain load on the platforms this crate runs on), one hop from `self`, independent
+    /// of the call itself, so it overlaps with it.
     #[inline(always)]
     fn begin(&self, function: &'static str) -> Result<u64, FmiError> {
-        if self.library.is_fatal() {
+        let mark = self.state.load(Ordering::Acquire);
+        if mark & FATAL != 0 {
             return Err(self.fatal_before(function));
         }
-        Ok(self.context().mark())
+        Ok(mark)
     }
 
     /// `fmi2OK` is tested first and inline; every other status (Warning included) goes through

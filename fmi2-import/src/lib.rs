@@ -48,6 +48,6 @@ mod logger;
 pub use archive::{ExtractLimits, ExtractedFmu};
 pub use error::{FmiError, ImportError};
 pub use fmi2_sys::fmi2Status;
-pub use instance::{FmuState, Instance, StepOutcome};
+pub use instance::{Deferred, FmuState, Instance, StepOutcome};
 pub use library::Fmi2Library;
 pub use logger::{LogSink, StderrSink};

@@ -3,7 +3,8 @@
 use std::ffi::{CStr, CString, c_void};
 use std::os::unix::ffi::OsStrExt;
 use std::path::{Path, PathBuf};
-use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::Arc;
+use std::sync::atomic::{AtomicU64, Ordering};
 
 use fmi2_sys::*;
 
@@ -89,16 +90,22 @@ pub struct Fmi2Library {
     handle: *mut c_void,
     functions: Fmi2Functions,
     path: PathBuf,
-    /// Set when any instance returned `fmi2Fatal`: the standard then makes every instance of this
-    /// model unusable, so no further call is made and nothing is freed or closed.
-    fatal: AtomicBool,
+    /// The library's call state, shared with its instances and their loggers: the [`FATAL`] bit,
+    /// set when any instance returned `fmi2Fatal` (the standard then makes every instance of this
+    /// model unusable, so no further call is made and nothing is freed or closed), and below it
+    /// the number of error-level messages logged by any of its instances. One word, so that the
+    /// stepping path tests the flag and takes the log marker with one load.
+    state: Arc<AtomicU64>,
 }
+
+/// The fatal bit of [`Fmi2Library`]'s state word; the bits below count logged errors.
+pub(crate) const FATAL: u64 = 1 << 63;
 
 // SAFETY: the handle is only passed to `dlclose` in `Drop` (which has exclusive access); the
 // function table is plain code pointers. FMI 2.0 allows different instances of one library to be
 // used from different threads, and per-instance exclusivity is enforced by `Instance` (`&mut self`).
 unsafe impl Send for Fmi2Library {}
-// SAFETY: see `Send`; the only mutable state is the atomic `fatal` flag.
+// SAFETY: see `Send`; the only mutable state is the atomic state word.
 unsafe impl Sync for Fmi2Library {}
 
 impl std::fmt::Debug for Fmi2Library {
@@ -159,7 +166,7 @@ impl Fmi2Library {
                 handle,
                 functions,
                 path: path.to_path_buf(),
-                fatal: AtomicBool::new(false),
+                state: Arc::new(AtomicU64::new(0)),
             }),
             Err(error) => {
                 // SAFETY: `handle` came from a successful dlopen and nothing from it is in use.
@@ -193,11 +200,16 @@ impl Fmi2Library {
 
     #[inline(always)]
     pub(crate) fn is_fatal(&self) -> bool {
-        self.fatal.load(Ordering::Relaxed)
+        self.state.load(Ordering::Relaxed) & FATAL != 0
+    }
+
+    /// The state word (see the field), for instances and their loggers.
+    pub(crate) fn state(&self) -> &Arc<AtomicU64> {
+        &self.state
     }
 
     pub(crate) fn mark_fatal(&self) {
-        self.fatal.store(true, Ordering::Relaxed);
+        self.state.fetch_or(FATAL, Ordering::Relaxed);
     }
 }
 

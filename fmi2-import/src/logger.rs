@@ -13,6 +13,8 @@ use std::sync::{Arc, Mutex};
 
 use fmi2_sys::{fmi2CallbackFunctions, fmi2Status};
 
+use crate::library::FATAL;
+
 /// Receives every message an instance logs, already formatted.
 pub trait LogSink: Send + Sync {
     /// One message. `category` is empty when the FMU passed NULL.
@@ -57,9 +59,10 @@ pub(crate) struct LoggerContext {
     /// Read by logger.c; must stay the first field.
     deliver: DeliverFn,
     sink: Arc<dyn LogSink>,
-    /// Number of error-level messages seen so far; lets a failing call tell whether the last error
-    /// message was logged during that call.
-    errors_seen: AtomicU64,
+    /// The library's state word (see `Fmi2Library`): its low bits count the error-level messages
+    /// of all instances of the library, which numbers this instance's messages so that a failing
+    /// call can tell whether the last one was logged during that call.
+    errors_seen: Arc<AtomicU64>,
     last_error: Mutex<Option<(u64, String)>>,
     /// The callback struct given to `fmi2Instantiate`; kept here so that it outlives the instance
     /// even for FMUs that keep the pointer instead of copying the struct.
@@ -68,11 +71,11 @@ pub(crate) struct LoggerContext {
 
 impl LoggerContext {
     /// Allocates a context and fills in the callback struct that points back to it.
-    pub(crate) fn new_raw(sink: Arc<dyn LogSink>) -> NonNull<LoggerContext> {
+    pub(crate) fn new_raw(sink: Arc<dyn LogSink>, state: Arc<AtomicU64>) -> NonNull<LoggerContext> {
         let context = NonNull::from(Box::leak(Box::new(LoggerContext {
             deliver,
             sink,
-            errors_seen: AtomicU64::new(0),
+            errors_seen: state,
             last_error: Mutex::new(None),
             callbacks: fmi2CallbackFunctions {
                 logger: Some(hydroarm_fmi2_logger),
@@ -90,7 +93,7 @@ impl LoggerContext {
     /// A marker to pass to [`Self::error_since`] after a call.
     #[inline(always)]
     pub(crate) fn mark(&self) -> u64 {
-        self.errors_seen.load(Ordering::Acquire)
+        self.errors_seen.load(Ordering::Acquire) & !FATAL
     }
 
     /// The last error-level message, if it was logged after `mark` was taken.
@@ -101,7 +104,7 @@ impl LoggerContext {
             .unwrap_or_else(|poisoned| poisoned.into_inner());
         guard
             .as_ref()
-            .filter(|(sequence, _)| *sequence > mark)
+            .filter(|(sequence, _)| *sequence > mark & !FATAL)
             .map(|(_, text)| text.clone())
     }
 
@@ -120,9 +123,11 @@ impl LoggerContext {
                 .last_error
                 .lock()
                 .unwrap_or_else(|poisoned| poisoned.into_inner());
-            let sequence = self.errors_seen.load(Ordering::Relaxed) + 1;
+            // Shared with the other instances of the library: numbers are unique and increasing,
+            // so that a message of this instance is newer than a marker exactly if it was logged
+            // after the marker was taken.
+            let sequence = (self.errors_seen.fetch_add(1, Ordering::AcqRel) + 1) & !FATAL;
             *guard = Some((sequence, message.to_owned()));
-            self.errors_seen.store(sequence, Ordering::Release);
         }
         self.sink.log(instance, status, category, message);
     }

@@ -18,8 +18,10 @@ const STEPS: u32 = 10;
 
 fn main() -> ExitCode {
     let mut args = std::env::args().skip(1);
-    let (Some(path), cycles) = (args.next().map(PathBuf::from), args.next().and_then(|n| n.parse::<u32>().ok()))
-    else {
+    let (Some(path), cycles) = (
+        args.next().map(PathBuf::from),
+        args.next().and_then(|n| n.parse::<u32>().ok()),
+    ) else {
         eprintln!("usage: lifecycle FILE.fmu [CYCLES]");
         return ExitCode::from(2);
     };
@@ -36,25 +38,39 @@ fn main() -> ExitCode {
                 }
             }
         }
-        let Some(f) = fmu.clone() else { return ExitCode::FAILURE };
-        let step = f.description().default_experiment.and_then(|e| e.step_size).unwrap_or(1e-3);
+        let Some(f) = fmu.clone() else {
+            return ExitCode::FAILURE;
+        };
+        let step = f
+            .description()
+            .default_experiment
+            .and_then(|e| e.step_size)
+            .unwrap_or(1e-3);
         let config = SimulationConfig {
             start_time: Some(0.0),
             stop_time: Some(f64::from(STEPS) * step),
             step_size: Some(step),
             ..Default::default()
         };
-        let result = SystemBuilder::new()
-            .component("m", f)
-            .build()
-            .map_err(orchestrator::OrchestratorError::from)
-            .and_then(|system| Simulation::new(system, &config))
-            .and_then(|mut sim| sim.run(&mut NoRecorder));
-        if let Err(e) = result {
+        let failure = |e: &dyn std::fmt::Display| {
             eprintln!("lifecycle: cycle {cycle}: {e}");
-            return ExitCode::FAILURE;
+            ExitCode::FAILURE
+        };
+        let system = match SystemBuilder::new().component("m", f).build() {
+            Ok(system) => system,
+            Err(e) => return failure(&e),
+        };
+        let mut simulation = match Simulation::new(system, &config) {
+            Ok(simulation) => simulation,
+            Err(e) => return failure(&e),
+        };
+        if let Err(e) = simulation.run(&mut NoRecorder) {
+            return failure(&e);
         }
     }
-    println!("lifecycle: {cycles} instantiate/simulate/free cycles of {} done", path.display());
+    println!(
+        "lifecycle: {cycles} instantiate/simulate/free cycles of {} done",
+        path.display()
+    );
     ExitCode::SUCCESS
 }

@@ -7,7 +7,7 @@ use std::ops::Range;
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
-use fmi2_import::{FmiError, LogSink, StepOutcome};
+use fmi2_import::{Deferred, FmiError, LogSink, StepOutcome};
 use model_description::{
     BaseType, Causality, EnumItem, ModelDescription, SimpleTypeKind, VariableValue,
 };
@@ -794,6 +794,40 @@ fn op_component(op: &Op, program: &Program) -> usize {
 pub(crate) struct Program {
     ops: Vec<Op>,
     stages: Vec<Stage>,
+    /// The same plan as uniform per-component loops, when it has that shape (see [`Sweep`]);
+    /// then `ops` is empty and [`System::run_sweep`] runs it.
+    sweep: Option<Sweep>,
+}
+
+/// One component's share of a [`Sweep`]: the Real inputs it sets before its step and the Real
+/// outputs it reads right after (none: empty value references, one well-predicted branch). The
+/// value references are copied here and the buffer positions are ranges, so that each call costs
+/// two range checks and no further lookup.
+#[derive(Debug, Clone)]
+struct Lane {
+    component: usize,
+    in_vrs: Box<[u32]>,
+    /// The input values: `out_values[inputs]` of the Real exchange, or, if `gathered`,
+    /// `in_values[inputs]` after gathering them from the published outputs.
+    inputs: Range<usize>,
+    gathered: bool,
+    out_vrs: Box<[u32]>,
+    /// Where the outputs are published: `out_values[outputs]`.
+    outputs: Range<usize>,
+}
+
+/// The plan of an undecimated system whose connections are all Real, as loops without a per-call
+/// dispatch: for each lane {set its inputs, step, read its outputs}, then for each entry of
+/// `publish` {read its outputs}. Gauss-Seidel is all lanes (each reads its outputs right after
+/// its step); Jacobi's lanes read nothing, and `publish` reads every output after all steps, so
+/// inputs only ever see the outputs of the last communication point.
+#[derive(Debug, Clone, Default)]
+struct Sweep {
+    lanes: Vec<Lane>,
+    publish: Vec<Lane>,
+    /// Whether `lanes`, and `publish` unless empty, are the components in order (Jacobi): then
+    /// the loops walk the components alongside, without an index and its bounds check.
+    in_order: bool,
 }
 
 /// One component of a running system.
@@ -946,6 +980,50 @@ impl<T: Scalar> Exchange<T> {
             &self.out_vrs[range.clone()],
             &mut self.out_values[range],
         )
+    }
+}
+
+impl Exchange<f64> {
+    /// One lane of a [`Sweep`]: set the inputs, step from `t` by `h`, read the outputs. On a
+    /// failure (held by the instance) the tick offset of its time: 0, or 1 for the outputs.
+    #[inline(always)]
+    fn run_lane(&mut self, slave: &mut Slave, lane: &Lane, t: f64, h: f64) -> Result<(), u64> {
+        if !lane.in_vrs.is_empty() {
+            let values = if lane.gathered {
+                self.gather(lane.inputs.clone())
+            } else {
+                &self.out_values[lane.inputs.clone()]
+            };
+            if slave.set_real_deferred(&lane.in_vrs, values).is_err() {
+                return Err(0);
+            }
+        }
+        if slave.do_step_deferred(t, h).is_err() {
+            return Err(0);
+        }
+        self.publish_lane(slave, lane).map_err(|_| 1)
+    }
+
+    /// The output half of [`Exchange::run_lane`].
+    #[inline(always)]
+    fn publish_lane(&mut self, slave: &mut Slave, lane: &Lane) -> Result<(), Deferred> {
+        if lane.out_vrs.is_empty() {
+            return Ok(());
+        }
+        slave.get_real_deferred(&lane.out_vrs, &mut self.out_values[lane.outputs.clone()])
+    }
+
+    /// Gathers the published values of the inputs at `range` of the input buffers (inputs that do
+    /// not read a contiguous run of outputs); out of line, like any other uncommon exchange.
+    #[inline(never)]
+    fn gather(&mut self, range: Range<usize>) -> &[f64] {
+        for (value, source) in self.in_values[range.clone()]
+            .iter_mut()
+            .zip(&self.gather[range.clone()])
+        {
+            *value = self.out_values[*source as usize];
+        }
+        &self.in_values[range]
     }
 }
 
@@ -1154,6 +1232,13 @@ impl System {
         if self.decimated {
             return None;
         }
+        if let Some(sweep) = self.sweep(plan) {
+            return Some(Program {
+                ops: Vec::new(),
+                stages: plan.to_vec(),
+                sweep: Some(sweep),
+            });
+        }
         let mut ops = Vec::new();
         for (index, stage) in plan.iter().enumerate() {
             let component = stage.component;
@@ -1194,7 +1279,123 @@ impl System {
         Some(Program {
             ops,
             stages: plan.to_vec(),
+            sweep: None,
         })
+    }
+
+    /// `plan` as a [`Sweep`], if it has that shape: only Real exchanges, every stage that steps
+    /// before every stage that does not, and those only read outputs.
+    fn sweep(&self, plan: &[Stage]) -> Option<Sweep> {
+        let mut sweep = Sweep::default();
+        for stage in plan {
+            if stage.has(Stage::OTHER_IN | Stage::OTHER_OUT) {
+                return None;
+            }
+            let input = stage.real_in;
+            let output = stage.real_out.range();
+            let lane = Lane {
+                component: stage.component as usize,
+                in_vrs: self.real.in_vrs[input.span.range()].into(),
+                inputs: match input.direct {
+                    Some(start) => start as usize..start as usize + input.span.range().len(),
+                    None => input.span.range(),
+                },
+                gathered: input.direct.is_none(),
+                out_vrs: self.real.out_vrs[output.clone()].into(),
+                outputs: output,
+            };
+            if stage.has(Stage::STEP) {
+                if !sweep.publish.is_empty() {
+                    return None;
+                }
+                sweep.lanes.push(lane);
+            } else if stage.has(Stage::REAL_IN) {
+                return None;
+            } else {
+                sweep.publish.push(lane);
+            }
+        }
+        let n = self.components.len();
+        let ascending = |lanes: &[Lane]| lanes.windows(2).all(|w| w[0].component < w[1].component);
+        if sweep.lanes.len() == n && ascending(&sweep.lanes) && ascending(&sweep.publish) {
+            // Components without outputs get an empty publish lane, so that both loops walk
+            // all components in order.
+            let mut publish = sweep.publish.into_iter().peekable();
+            sweep.publish = if publish.peek().is_none() {
+                Vec::new()
+            } else {
+                (0..n)
+                    .map(|c| {
+                        publish.next_if(|lane| lane.component == c).unwrap_or(Lane {
+                            component: c,
+                            in_vrs: Box::default(),
+                            inputs: 0..0,
+                            gathered: false,
+                            out_vrs: Box::default(),
+                            outputs: 0..0,
+                        })
+                    })
+                    .collect()
+            };
+            sweep.in_order = true;
+        }
+        Some(sweep)
+    }
+
+    /// Runs ticks `*tick..end` of a [`Sweep`], advancing `*tick` after each (as
+    /// [`System::run_program`]). The calls hold their failure in the instance (a one-branch
+    /// test); the error is built out of line.
+    #[inline]
+    fn run_sweep(&mut self, sweep: &Sweep, tick: &mut u64, end: u64) -> Result<(), StepError> {
+        let clock = self.clock;
+        // A local counter (stored back at the end or on an error), not a store per tick.
+        let mut n = *tick;
+        while n < end {
+            let t = clock.time(n);
+            if sweep.in_order {
+                for (component, lane) in self.components.iter_mut().zip(&sweep.lanes) {
+                    if let Err(at) = self
+                        .real
+                        .run_lane(&mut component.slave, lane, t, clock.step)
+                    {
+                        *tick = n;
+                        return Err(self.deferred_error(lane.component, n + at));
+                    }
+                }
+                for (component, lane) in self.components.iter_mut().zip(&sweep.publish) {
+                    if self.real.publish_lane(&mut component.slave, lane).is_err() {
+                        *tick = n;
+                        return Err(self.deferred_error(lane.component, n + 1));
+                    }
+                }
+            } else {
+                for lane in &sweep.lanes {
+                    let slave = &mut self.components[lane.component].slave;
+                    if let Err(at) = self.real.run_lane(slave, lane, t, clock.step) {
+                        *tick = n;
+                        return Err(self.deferred_error(lane.component, n + at));
+                    }
+                }
+                for lane in &sweep.publish {
+                    let slave = &mut self.components[lane.component].slave;
+                    if self.real.publish_lane(slave, lane).is_err() {
+                        *tick = n;
+                        return Err(self.deferred_error(lane.component, n + 1));
+                    }
+                }
+            }
+            n += 1;
+        }
+        *tick = n;
+        Ok(())
+    }
+
+    /// The error of component `c`'s failed deferred call at `tick`.
+    #[cold]
+    #[inline(never)]
+    fn deferred_error(&mut self, c: usize, tick: u64) -> StepError {
+        let outcome = self.components[c].slave.take_deferred_failure();
+        self.step_error(c, tick, outcome)
     }
 
     /// Runs ticks `*tick..end` of a compiled plan, advancing `*tick` after each: the tight loop
@@ -1208,6 +1409,9 @@ impl System {
         tick: &mut u64,
         end: u64,
     ) -> Result<(), StepError> {
+        if let Some(sweep) = &program.sweep {
+            return self.run_sweep(sweep, tick, end);
+        }
         let clock = self.clock;
         let mut failure = None;
         while *tick < end {

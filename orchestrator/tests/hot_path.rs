@@ -23,14 +23,17 @@ fn ticks_do_not_allocate() {
     let src = write_fmu(dir.path(), Model::Source);
     let gain = write_fmu(dir.path(), Model::Gain);
     let int = write_fmu(dir.path(), Model::Integrator);
-    // Decimation 3 runs the stage executor; 1 the compiled plan (`Op`s).
-    for (algorithm, decimation) in [
-        (Algorithm::Jacobi, 3),
-        (Algorithm::GaussSeidel, 3),
-        (Algorithm::Jacobi, 1),
-        (Algorithm::GaussSeidel, 1),
+    // Decimation 3 runs the stage executor; 1 the compiled plan (`Op`s), or, with Real
+    // connections only, its per-component loops (`Sweep`).
+    for (algorithm, decimation, all_real) in [
+        (Algorithm::Jacobi, 3, false),
+        (Algorithm::GaussSeidel, 3, false),
+        (Algorithm::Jacobi, 1, false),
+        (Algorithm::GaussSeidel, 1, false),
+        (Algorithm::Jacobi, 1, true),
+        (Algorithm::GaussSeidel, 1, true),
     ] {
-        let system = SystemBuilder::new()
+        let mut builder = SystemBuilder::new()
             .component("src", &src)
             .component("g1", &gain)
             .component("int", &int)
@@ -38,11 +41,13 @@ fn ticks_do_not_allocate() {
             .component("g2", &gain)
             .connect("src.y", "g1.u")
             .connect("g1.y", "int.u")
-            .connect("int.y", "g2.u")
-            .connect("src.steps", "g2.offset")
-            .connect("src.positive", "g1.hold")
-            .build()
-            .expect("build");
+            .connect("int.y", "g2.u");
+        if !all_real {
+            builder = builder
+                .connect("src.steps", "g2.offset")
+                .connect("src.positive", "g1.hold");
+        }
+        let system = builder.build().expect("build");
         let config = SimulationConfig {
             stop_time: Some(10.0),
             step_size: Some(1e-3),
