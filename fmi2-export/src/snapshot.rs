@@ -38,15 +38,7 @@ pub fn serialize<M: CoSimModel>(core: &Core<M>, guid: &str) -> Vec<u8> {
     p.bool(core.dirty);
     p.bool(core.terminated);
     p.f64(core.last_successful_time);
-    p.f64s(&core.values.reals);
-    p.u64(core.values.integers.len() as u64);
-    for &i in &core.values.integers {
-        p.i32(i);
-    }
-    p.u64(core.values.booleans.len() as u64);
-    for &b in &core.values.booleans {
-        p.bool(b);
-    }
+    core.values.write_to(&mut p);
     let mut model = StateWriter::new();
     core.model.save_state(&mut model);
     p.bytes(&model.into_bytes());
@@ -116,19 +108,7 @@ pub fn deserialize<M: CoSimModel>(bytes: &[u8], guid: &str) -> Result<Core<M>, S
     let terminated = p.bool()?;
     let last_successful_time = p.f64()?;
     let mut values = Values::from_start_values(info);
-    p.f64s_into(&mut values.reals)?;
-    if p.u64()? != values.integers.len() as u64 {
-        return Err(StateError("integer count does not match this FMU".into()));
-    }
-    for i in values.integers.iter_mut() {
-        *i = p.i32()?;
-    }
-    if p.u64()? != values.booleans.len() as u64 {
-        return Err(StateError("boolean count does not match this FMU".into()));
-    }
-    for b in values.booleans.iter_mut() {
-        *b = p.bool()?;
-    }
+    values.read_from(&mut p)?;
     let model_bytes = p.bytes()?;
     p.finish()?;
     let mut model = M::new();

@@ -3,6 +3,7 @@
 //! Sized once from the declaration table at instantiation; get/set on the hot path is a bounds check
 //! and an index, never a lookup by name.
 
+use crate::codec::{StateError, StateReader, StateWriter};
 use crate::table::{BaseType, ModelInfo};
 
 /// Current values of every declared variable.
@@ -17,6 +18,39 @@ pub struct Values {
 }
 
 impl Values {
+    /// Writes every value, each base type length-prefixed, in the layout [`Values::read_from`] reads
+    /// (the layer's own FMU state and a model's saved parameter store share it).
+    pub fn write_to(&self, w: &mut StateWriter) {
+        w.f64s(&self.reals);
+        w.u64(self.integers.len() as u64);
+        for &i in &self.integers {
+            w.i32(i);
+        }
+        w.u64(self.booleans.len() as u64);
+        for &b in &self.booleans {
+            w.bool(b);
+        }
+    }
+
+    /// Overwrites every value with those [`Values::write_to`] wrote for the same table; fails if a count
+    /// differs from this store's.
+    pub fn read_from(&mut self, r: &mut StateReader<'_>) -> Result<(), StateError> {
+        r.f64s_into(&mut self.reals)?;
+        if r.u64()? != self.integers.len() as u64 {
+            return Err(StateError("integer count does not match this FMU".into()));
+        }
+        for i in self.integers.iter_mut() {
+            *i = r.i32()?;
+        }
+        if r.u64()? != self.booleans.len() as u64 {
+            return Err(StateError("boolean count does not match this FMU".into()));
+        }
+        for b in self.booleans.iter_mut() {
+            *b = r.bool()?;
+        }
+        Ok(())
+    }
+
     /// The values a fresh instance has: every start value applied, everything else zero.
     pub fn from_start_values(info: &ModelInfo) -> Self {
         let [nr, ni, nb] = info.counts();

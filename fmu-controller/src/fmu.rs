@@ -281,16 +281,7 @@ impl CoSimModel for AdaptiveControllerFmu {
     }
 
     fn save_state(&self, w: &mut StateWriter) {
-        let p = &self.parameters;
-        w.f64s(&p.reals);
-        w.u64(p.integers.len() as u64);
-        for &i in &p.integers {
-            w.i32(i);
-        }
-        w.u64(p.booleans.len() as u64);
-        for &b in &p.booleans {
-            w.bool(b);
-        }
+        self.parameters.write_to(w);
         w.f64(self.t_start);
         w.u64(self.next_sample);
         let c = &self.previous_command;
@@ -303,19 +294,7 @@ impl CoSimModel for AdaptiveControllerFmu {
 
     fn load_state(&mut self, r: &mut StateReader<'_>) -> Result<(), StateError> {
         let mut p = Values::from_start_values(&INFO);
-        r.f64s_into(&mut p.reals)?;
-        if r.u64()? != p.integers.len() as u64 {
-            return Err(StateError("integer count does not match this FMU".into()));
-        }
-        for i in p.integers.iter_mut() {
-            *i = r.i32()?;
-        }
-        if r.u64()? != p.booleans.len() as u64 {
-            return Err(StateError("boolean count does not match this FMU".into()));
-        }
-        for b in p.booleans.iter_mut() {
-            *b = r.bool()?;
-        }
+        p.read_from(r)?;
         let (config, options) = configure(&p)
             .map_err(|e| StateError(format!("saved parameters are invalid: {}", e.message)))?;
         let t_start = r.f64()?;

@@ -176,13 +176,16 @@ impl<'x, 'e> Node<'x, 'e> {
         self.text(attribute).map(str::to_owned)
     }
 
-    fn required_string(&self, attribute: &str) -> Result<String, ParseError> {
-        self.string(attribute).ok_or_else(|| {
-            self.error(ParseErrorKind::MissingAttribute {
-                element: self.element.name.clone(),
-                attribute: attribute.to_owned(),
-            })
+    fn missing_attribute(&self, attribute: &str) -> ParseError {
+        self.error(ParseErrorKind::MissingAttribute {
+            element: self.element.name.clone(),
+            attribute: attribute.to_owned(),
         })
+    }
+
+    fn required_string(&self, attribute: &str) -> Result<String, ParseError> {
+        self.string(attribute)
+            .ok_or_else(|| self.missing_attribute(attribute))
     }
 
     fn invalid(&self, attribute: &str, value: &str, expected: &str) -> ParseError {
@@ -218,13 +221,14 @@ impl<'x, 'e> Node<'x, 'e> {
         self.parsed(attribute, "xs:unsignedInt")
     }
 
+    fn required_i32(&self, attribute: &str) -> Result<i32, ParseError> {
+        self.i32(attribute)?
+            .ok_or_else(|| self.missing_attribute(attribute))
+    }
+
     fn required_u32(&self, attribute: &str) -> Result<u32, ParseError> {
-        self.u32(attribute)?.ok_or_else(|| {
-            self.error(ParseErrorKind::MissingAttribute {
-                element: self.element.name.clone(),
-                attribute: attribute.to_owned(),
-            })
-        })
+        self.u32(attribute)?
+            .ok_or_else(|| self.missing_attribute(attribute))
     }
 
     /// xs:boolean accepts `true`, `false`, `1` and `0`.
@@ -243,14 +247,19 @@ impl<'x, 'e> Node<'x, 'e> {
 
     /// An enumeration keyword such as `causality`.
     fn keyword<T: FromStr>(&self, attribute: &str, what: &str) -> Result<Option<T>, ParseError> {
-        match self.text(attribute) {
-            None => Ok(None),
-            Some(raw) => raw
-                .trim()
-                .parse()
-                .map(Some)
-                .map_err(|_| self.invalid(attribute, raw, what)),
-        }
+        self.parsed(attribute, what)
+    }
+
+    /// The one type element (`Real`, `Integer`, …) of a `SimpleType` or `ScalarVariable`.
+    fn type_child(&self) -> Result<Node<'x, 'e>, ParseError> {
+        self.children()
+            .find(|c| TYPE_CHOICE.split('|').any(|k| k == c.name()))
+            .ok_or_else(|| {
+                self.error(ParseErrorKind::MissingElement {
+                    parent: self.element.name.clone(),
+                    child: TYPE_CHOICE.to_owned(),
+                })
+            })
     }
 
     /// A whitespace-separated list attribute.
@@ -399,16 +408,7 @@ const TYPE_CHOICE: &str = "Real|Integer|Boolean|String|Enumeration";
 
 fn simple_type(n: &Node<'_, '_>) -> Result<SimpleType, ParseError> {
     let name = n.required_string("name")?;
-    let missing = || {
-        n.error(ParseErrorKind::MissingElement {
-            parent: "SimpleType".to_owned(),
-            child: TYPE_CHOICE.to_owned(),
-        })
-    };
-    let t = n
-        .children()
-        .find(|c| TYPE_CHOICE.split('|').any(|k| k == c.name()))
-        .ok_or_else(missing)?;
+    let t = n.type_child()?;
     let kind = match t.name() {
         "Real" => SimpleTypeKind::Real {
             quantity: t.string("quantity"),
@@ -430,12 +430,7 @@ fn simple_type(n: &Node<'_, '_>) -> Result<SimpleType, ParseError> {
                 .map(|item| {
                     Ok(EnumItem {
                         name: item.required_string("name")?,
-                        value: item.i32("value")?.ok_or_else(|| {
-                            item.error(ParseErrorKind::MissingAttribute {
-                                element: "Item".to_owned(),
-                                attribute: "value".to_owned(),
-                            })
-                        })?,
+                        value: item.required_i32("value")?,
                         description: item.string("description"),
                     })
                 })
@@ -467,16 +462,7 @@ fn default_experiment(n: &Node<'_, '_>) -> Result<DefaultExperiment, ParseError>
 
 fn scalar_variable(n: &Node<'_, '_>) -> Result<ScalarVariable, ParseError> {
     let name = n.required_string("name")?;
-    let missing = || {
-        n.error(ParseErrorKind::MissingElement {
-            parent: "ScalarVariable".to_owned(),
-            child: TYPE_CHOICE.to_owned(),
-        })
-    };
-    let t = n
-        .children()
-        .find(|c| TYPE_CHOICE.split('|').any(|k| k == c.name()))
-        .ok_or_else(missing)?;
+    let t = n.type_child()?;
     let value = match t.name() {
         "Real" => VariableValue::Real {
             declared_type: t.string("declaredType"),

@@ -59,12 +59,52 @@ impl Attrs {
         if value { self.str(key, "true") } else { self }
     }
 
-    fn nonzero(self, key: &'static str, value: i32) -> Self {
-        if value != 0 {
+    /// Writes an integer only when it differs from the schema default 0.
+    fn nonzero<T: std::fmt::Display + Default + PartialEq>(
+        self,
+        key: &'static str,
+        value: T,
+    ) -> Self {
+        if value != T::default() {
             self.display(key, value)
         } else {
             self
         }
+    }
+
+    /// Writes a double only when it differs from the schema default.
+    fn f64_unless(self, key: &'static str, value: f64, default: f64) -> Self {
+        if value != default {
+            self.f64(key, value)
+        } else {
+            self
+        }
+    }
+
+    fn opt_range(
+        self,
+        min: Option<impl std::fmt::Display>,
+        max: Option<impl std::fmt::Display>,
+    ) -> Self {
+        self.opt_display("min", min).opt_display("max", max)
+    }
+
+    /// The attributes a `Real` type definition and a `Real` variable share, in schema order.
+    fn real(
+        self,
+        quantity: Option<&str>,
+        unit: Option<&str>,
+        display_unit: Option<&str>,
+        min: Option<f64>,
+        max: Option<f64>,
+        nominal: Option<f64>,
+    ) -> Self {
+        self.opt_str("quantity", quantity)
+            .opt_str("unit", unit)
+            .opt_str("displayUnit", display_unit)
+            .opt_f64("min", min)
+            .opt_f64("max", max)
+            .opt_f64("nominal", nominal)
     }
 }
 
@@ -230,20 +270,15 @@ impl ModelDescription {
 }
 
 fn co_simulation_attrs(cs: &CoSimulation) -> Attrs {
-    let attrs = Attrs::default()
+    Attrs::default()
         .str("modelIdentifier", &cs.model_identifier)
         .flag("needsExecutionTool", cs.needs_execution_tool)
         .flag(
             "canHandleVariableCommunicationStepSize",
             cs.can_handle_variable_communication_step_size,
         )
-        .flag("canInterpolateInputs", cs.can_interpolate_inputs);
-    let attrs = if cs.max_output_derivative_order != 0 {
-        attrs.display("maxOutputDerivativeOrder", cs.max_output_derivative_order)
-    } else {
-        attrs
-    };
-    attrs
+        .flag("canInterpolateInputs", cs.can_interpolate_inputs)
+        .nonzero("maxOutputDerivativeOrder", cs.max_output_derivative_order)
         .flag("canRunAsynchronuously", cs.can_run_asynchronuously)
         .flag(
             "canBeInstantiatedOnlyOncePerProcess",
@@ -262,7 +297,7 @@ fn co_simulation_attrs(cs: &CoSimulation) -> Attrs {
 }
 
 fn base_unit_attrs(b: &BaseUnit) -> Attrs {
-    let attrs = Attrs::default()
+    Attrs::default()
         .nonzero("kg", b.kg)
         .nonzero("m", b.m)
         .nonzero("s", b.s)
@@ -270,17 +305,9 @@ fn base_unit_attrs(b: &BaseUnit) -> Attrs {
         .nonzero("K", b.k)
         .nonzero("mol", b.mol)
         .nonzero("cd", b.cd)
-        .nonzero("rad", b.rad);
-    let attrs = if b.factor != 1.0 {
-        attrs.f64("factor", b.factor)
-    } else {
-        attrs
-    };
-    if b.offset != 0.0 {
-        attrs.f64("offset", b.offset)
-    } else {
-        attrs
-    }
+        .nonzero("rad", b.rad)
+        .f64_unless("factor", b.factor, 1.0)
+        .f64_unless("offset", b.offset, 0.0)
 }
 
 fn write_unit(w: &mut XmlWriter, unit: &Unit) {
@@ -294,17 +321,10 @@ fn write_unit(w: &mut XmlWriter, unit: &Unit) {
         w.empty("BaseUnit", base_unit_attrs(b));
     }
     for d in &unit.display_units {
-        let attrs = Attrs::default().str("name", &d.name);
-        let attrs = if d.factor != 1.0 {
-            attrs.f64("factor", d.factor)
-        } else {
-            attrs
-        };
-        let attrs = if d.offset != 0.0 {
-            attrs.f64("offset", d.offset)
-        } else {
-            attrs
-        };
+        let attrs = Attrs::default()
+            .str("name", &d.name)
+            .f64_unless("factor", d.factor, 1.0)
+            .f64_unless("offset", d.offset, 0.0);
         w.empty("DisplayUnit", attrs);
     }
     w.end("Unit");
@@ -326,22 +346,18 @@ fn write_simple_type(w: &mut XmlWriter, t: &SimpleType) {
             max,
             nominal,
         } => {
-            let attrs = Attrs::default()
-                .opt_str("quantity", quantity.as_deref())
-                .opt_str("unit", unit.as_deref())
-                .opt_str("displayUnit", display_unit.as_deref())
-                .opt_f64("min", *min)
-                .opt_f64("max", *max)
-                .opt_f64("nominal", *nominal);
+            let attrs = Attrs::default().real(
+                quantity.as_deref(),
+                unit.as_deref(),
+                display_unit.as_deref(),
+                *min,
+                *max,
+                *nominal,
+            );
             w.empty("Real", attrs);
         }
         SimpleTypeKind::Integer { min, max } => {
-            w.empty(
-                "Integer",
-                Attrs::default()
-                    .opt_display("min", *min)
-                    .opt_display("max", *max),
-            );
+            w.empty("Integer", Attrs::default().opt_range(*min, *max));
         }
         SimpleTypeKind::Boolean => w.empty("Boolean", Attrs::default()),
         SimpleTypeKind::String => w.empty("String", Attrs::default()),
@@ -372,7 +388,8 @@ fn write_scalar_variable(w: &mut XmlWriter, v: &ScalarVariable) {
         .str("variability", v.variability.as_str())
         .opt_str("initial", v.initial.map(|i| i.as_str()));
     w.start("ScalarVariable", attrs);
-    match &v.value {
+    // Every type element is empty: only its attributes differ.
+    let (element, attrs) = match &v.value {
         VariableValue::Real {
             declared_type,
             quantity,
@@ -383,64 +400,65 @@ fn write_scalar_variable(w: &mut XmlWriter, v: &ScalarVariable) {
             nominal,
             start,
             derivative,
-        } => {
-            let attrs = Attrs::default()
+        } => (
+            "Real",
+            Attrs::default()
                 .opt_str("declaredType", declared_type.as_deref())
-                .opt_str("quantity", quantity.as_deref())
-                .opt_str("unit", unit.as_deref())
-                .opt_str("displayUnit", display_unit.as_deref())
-                .opt_f64("min", *min)
-                .opt_f64("max", *max)
-                .opt_f64("nominal", *nominal)
+                .real(
+                    quantity.as_deref(),
+                    unit.as_deref(),
+                    display_unit.as_deref(),
+                    *min,
+                    *max,
+                    *nominal,
+                )
                 .opt_f64("start", *start)
-                .opt_display("derivative", *derivative);
-            w.empty("Real", attrs);
-        }
+                .opt_display("derivative", *derivative),
+        ),
         VariableValue::Integer {
             declared_type,
             min,
             max,
             start,
-        } => {
-            let attrs = Attrs::default()
+        } => (
+            "Integer",
+            Attrs::default()
                 .opt_str("declaredType", declared_type.as_deref())
-                .opt_display("min", *min)
-                .opt_display("max", *max)
-                .opt_display("start", *start);
-            w.empty("Integer", attrs);
-        }
+                .opt_range(*min, *max)
+                .opt_display("start", *start),
+        ),
         VariableValue::Boolean {
             declared_type,
             start,
-        } => {
-            let attrs = Attrs::default()
+        } => (
+            "Boolean",
+            Attrs::default()
                 .opt_str("declaredType", declared_type.as_deref())
-                .opt_display("start", *start);
-            w.empty("Boolean", attrs);
-        }
+                .opt_display("start", *start),
+        ),
         VariableValue::String {
             declared_type,
             start,
-        } => {
-            let attrs = Attrs::default()
+        } => (
+            "String",
+            Attrs::default()
                 .opt_str("declaredType", declared_type.as_deref())
-                .opt_str("start", start.as_deref());
-            w.empty("String", attrs);
-        }
+                .opt_str("start", start.as_deref()),
+        ),
         VariableValue::Enumeration {
             declared_type,
             min,
             max,
             start,
-        } => {
-            let attrs = Attrs::default()
+        } => (
+            "Enumeration",
+            Attrs::default()
                 .str("declaredType", declared_type)
-                .opt_display("min", *min)
-                .opt_display("max", *max)
-                .opt_display("start", *start);
-            w.empty("Enumeration", attrs);
-        }
-    }
+                .opt_range(*min, *max)
+                .opt_display("start", *start),
+        ),
+    };
+    w.empty(element, attrs);
     w.end("ScalarVariable");
 }
 

@@ -65,36 +65,59 @@ fn label(scheme: &str) -> String {
     }
 }
 
+/// Column widths of the terminal table after the scheme column.
+const TEXT_WIDTHS: [usize; 8] = [9, 9, 9, 9, 8, 8, 9, 9];
+
+/// One line of the terminal table: the scheme column, then `cells` right-aligned.
+fn text_row(s: &mut String, first: &str, cells: &[impl std::fmt::Display]) {
+    let _ = write!(s, "{first:<22}");
+    for (cell, width) in cells.iter().zip(TEXT_WIDTHS) {
+        let _ = write!(s, " {cell:>width$}");
+    }
+    s.push('\n');
+}
+
+/// The figures of merit of a main-table row, formatted alike for the terminal and Markdown.
+fn main_cells(r: &RunResult) -> [String; 8] {
+    let m = &r.metrics;
+    [
+        format!("{:.3}", m.max_error_deg[0]),
+        format!("{:.3}", m.max_error_deg[1]),
+        format!("{:.3}", m.rms_error_deg[0]),
+        format!("{:.3}", m.rms_error_deg[1]),
+        format!("{:.2}", m.peak_u[0]),
+        format!("{:.2}", m.peak_u[1]),
+        paper_column(&r.spec.scheme, 0),
+        paper_column(&r.spec.scheme, 1),
+    ]
+}
+
+/// Whether the main study ran a scheme outside spec sec. 9 (the tables then carry a footnote).
+fn has_extension(results: &[RunResult]) -> bool {
+    main_runs(results).iter().any(|r| !in_spec(&r.spec.scheme))
+}
+
 /// The main table for the terminal.
 pub fn table_text(results: &[RunResult]) -> String {
     let mut s = String::new();
-    let _ = writeln!(
-        s,
-        "{:<22} {:>9} {:>9} {:>9} {:>9} {:>8} {:>8} {:>9} {:>9}",
-        "scheme", "max e1", "max e2", "RMS e1", "RMS e2", "|u1|max", "|u2|max", "[Z] e1", "[Z] e2"
+    text_row(
+        &mut s,
+        "scheme",
+        &[
+            "max e1", "max e2", "RMS e1", "RMS e2", "|u1|max", "|u2|max", "[Z] e1", "[Z] e2",
+        ],
     );
-    let _ = writeln!(
-        s,
-        "{:<22} {:>9} {:>9} {:>9} {:>9} {:>8} {:>8} {:>9} {:>9}",
-        "", "[deg]", "[deg]", "[deg]", "[deg]", "[V]", "[V]", "[deg]", "[deg]"
+    text_row(
+        &mut s,
+        "",
+        &[
+            "[deg]", "[deg]", "[deg]", "[deg]", "[V]", "[V]", "[deg]", "[deg]",
+        ],
     );
     for r in main_runs(results) {
-        let m = &r.metrics;
-        let _ = writeln!(
-            s,
-            "{:<22} {:>9.3} {:>9.3} {:>9.3} {:>9.3} {:>8.2} {:>8.2} {:>9} {:>9}",
-            label(&r.spec.scheme),
-            m.max_error_deg[0],
-            m.max_error_deg[1],
-            m.rms_error_deg[0],
-            m.rms_error_deg[1],
-            m.peak_u[0],
-            m.peak_u[1],
-            paper_column(&r.spec.scheme, 0),
-            paper_column(&r.spec.scheme, 1),
-        );
+        text_row(&mut s, &label(&r.spec.scheme), &main_cells(r));
     }
-    if main_runs(results).iter().any(|r| !in_spec(&r.spec.scheme)) {
+    if has_extension(results) {
         s.push_str(
             "* not a scheme of spec sec. 9 / [Z] (an extension offered by the controller FMU)\n",
         );
@@ -147,26 +170,14 @@ pub fn table_markdown(results: &[RunResult]) -> String {
          |---|---:|---:|---:|---:|---:|---:|---:|---:|\n",
     );
     for r in main_runs(results) {
-        let m = &r.metrics;
         let name = if r.spec.scheme == MAIN_SCHEME {
             format!("**{}**", r.spec.scheme)
         } else {
             label(&r.spec.scheme)
         };
-        let _ = writeln!(
-            s,
-            "| {name} | {:.3} | {:.3} | {:.3} | {:.3} | {:.2} | {:.2} | {} | {} |",
-            m.max_error_deg[0],
-            m.max_error_deg[1],
-            m.rms_error_deg[0],
-            m.rms_error_deg[1],
-            m.peak_u[0],
-            m.peak_u[1],
-            paper_column(&r.spec.scheme, 0),
-            paper_column(&r.spec.scheme, 1),
-        );
+        let _ = writeln!(s, "| {name} | {} |", main_cells(r).join(" | "));
     }
-    if main_runs(results).iter().any(|r| !in_spec(&r.spec.scheme)) {
+    if has_extension(results) {
         s.push_str("\n\\* not a scheme of spec sec. 9 / [Z]: an extension offered by the controller FMU.\n");
     }
     s
@@ -418,13 +429,16 @@ fn findings(outcome: &Outcome) -> String {
     if let (Some(main), Some(fixed)) = (runs(MAIN_SCHEME), m.max("modgeo_GMVfixed")) {
         let adaptive = main.metrics.max_error_deg;
         let change = [pct(fixed[0], adaptive[0]), pct(fixed[1], adaptive[1])];
-        let last = |name: &str| {
+        // First and last sample of a logged estimate (NaN if the run did not log it).
+        let ends = |name: &str| {
             main.trace
                 .column(name)
                 .ok()
-                .and_then(|c| c.last().copied())
-                .unwrap_or(f64::NAN)
+                .and_then(|c| Some((*c.first()?, *c.last()?)))
+                .unwrap_or((f64::NAN, f64::NAN))
         };
+        let first = |name: &str| ends(name).0;
+        let last = |name: &str| ends(name).1;
         let _ = writeln!(
             s,
             "7. *What the adaptation contributes* (not quantified in [Z]). Adaptive modgeo_GMV {:.3} / {:.3} \
@@ -452,27 +466,11 @@ fn findings(outcome: &Outcome) -> String {
             last("controller.est[1].a2"),
             last("controller.est[2].a1"),
             last("controller.est[2].a2"),
-            main.trace
-                .column("controller.est[1].a1")
-                .ok()
-                .and_then(|c| c.first().copied())
-                .unwrap_or(f64::NAN),
-            main.trace
-                .column("controller.est[1].a2")
-                .ok()
-                .and_then(|c| c.first().copied())
-                .unwrap_or(f64::NAN),
-            main.trace
-                .column("controller.est[1].b0")
-                .ok()
-                .and_then(|c| c.first().copied())
-                .unwrap_or(f64::NAN),
+            first("controller.est[1].a1"),
+            first("controller.est[1].a2"),
+            first("controller.est[1].b0"),
             last("controller.est[1].b0"),
-            main.trace
-                .column("controller.est[2].b0")
-                .ok()
-                .and_then(|c| c.first().copied())
-                .unwrap_or(f64::NAN),
+            first("controller.est[2].b0"),
             last("controller.est[2].b0"),
         );
     }
