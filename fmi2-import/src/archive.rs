@@ -63,25 +63,8 @@ impl ExtractedFmu {
         limits: &ExtractLimits,
     ) -> Result<Self, ImportError> {
         let fmu = path.to_path_buf();
-        let open_err = |source| ImportError::Open {
-            fmu: fmu.clone(),
-            source,
-        };
-        let file = File::open(path).map_err(open_err)?;
-        let mut archive =
-            ZipArchive::new(BufReader::new(file)).map_err(|source| ImportError::Zip {
-                fmu: fmu.clone(),
-                source,
-            })?;
-
-        if archive.len() > limits.max_entries {
-            return Err(ImportError::LimitExceeded {
-                fmu,
-                what: "number of entries",
-                limit: limits.max_entries as u64,
-            });
-        }
-
+        // Opened and counted before the directory exists, so a bad file leaves nothing behind.
+        let mut archive = open_zip(path, limits)?;
         let dir_err = |source| ImportError::Extract {
             fmu: fmu.clone(),
             entry: format!("<temporary directory in {}>", parent.display()),
@@ -92,76 +75,8 @@ impl ExtractedFmu {
             .tempdir_in(parent)
             .map_err(dir_err)?;
         let root = fs::canonicalize(dir.path()).map_err(dir_err)?;
-        let extracted = Self { dir, root, fmu };
-        extracted.unpack(&mut archive, limits)?;
-        Ok(extracted)
-    }
-
-    fn unpack<R: Read + io::Seek>(
-        &self,
-        archive: &mut ZipArchive<R>,
-        limits: &ExtractLimits,
-    ) -> Result<(), ImportError> {
-        // The declared sizes are checked first so an honest oversized archive fails before any
-        // writing; the byte count during copying below catches a dishonest one.
-        let mut declared: u64 = 0;
-        for index in 0..archive.len() {
-            let entry = archive
-                .by_index(index)
-                .map_err(|source| self.zip_err(source))?;
-            declared = declared.saturating_add(entry.size());
-        }
-        if declared > limits.max_total_bytes {
-            return Err(self.too_large(limits));
-        }
-
-        let mut written: u64 = 0;
-        for index in 0..archive.len() {
-            let mut entry = archive
-                .by_index(index)
-                .map_err(|source| self.zip_err(source))?;
-            let name = String::from_utf8_lossy(entry.name_raw()).into_owned();
-            let relative =
-                safe_relative_path(&name).map_err(|reason| self.unsafe_entry(&name, reason))?;
-            if entry.encrypted() {
-                return Err(self.unsafe_entry(&name, "encrypted entries are not allowed in an FMU"));
-            }
-            if entry.is_symlink() {
-                return Err(self.unsafe_entry(&name, "symbolic links are not allowed in an FMU"));
-            }
-            let file_type = entry
-                .unix_mode()
-                .map(|mode| mode & S_IFMT)
-                .filter(|t| *t != 0);
-            let target = self.root.join(&relative);
-            let is_dir = entry.is_dir() || file_type == Some(S_IFDIR);
-            if is_dir {
-                fs::create_dir_all(&target).map_err(|source| self.extract_err(&name, source))?;
-                continue;
-            }
-            if file_type.is_some_and(|t| t != S_IFREG) {
-                return Err(
-                    self.unsafe_entry(&name, "only regular files and directories are allowed")
-                );
-            }
-            if let Some(parent) = target.parent() {
-                fs::create_dir_all(parent).map_err(|source| self.extract_err(&name, source))?;
-            }
-            // `create_new` refuses duplicates instead of letting a later entry replace an earlier one.
-            let mut out = OpenOptions::new()
-                .write(true)
-                .create_new(true)
-                .open(&target)
-                .map_err(|source| self.extract_err(&name, source))?;
-            let budget = limits.max_total_bytes - written;
-            let copied = io::copy(&mut (&mut entry).take(budget + 1), &mut out)
-                .map_err(|source| self.extract_err(&name, source))?;
-            if copied > budget {
-                return Err(self.too_large(limits));
-            }
-            written += copied;
-        }
-        Ok(())
+        unpack(&mut archive, &fmu, &root, limits)?;
+        Ok(Self { dir, root, fmu })
     }
 
     /// The text of `modelDescription.xml`.
@@ -172,7 +87,7 @@ impl ExtractedFmu {
                 fmu: self.fmu.clone(),
                 entry: "modelDescription.xml".to_owned(),
             },
-            _ => self.extract_err("modelDescription.xml", source),
+            _ => extract_err(&self.fmu, "modelDescription.xml", source),
         })
     }
 
@@ -212,36 +127,145 @@ impl ExtractedFmu {
             .close()
             .map_err(|source| ImportError::Open { fmu, source })
     }
+}
 
-    fn zip_err(&self, source: zip::result::ZipError) -> ImportError {
-        ImportError::Zip {
-            fmu: self.fmu.clone(),
-            source,
-        }
+/// Unpacks the zip archive at `archive` into the existing directory `dest`, with the same checks
+/// and caps as an FMU (other zip-based formats such as `.ssp` use it too).
+///
+/// `dest` should be a fresh, canonical directory: the entry names are confined to it, but a
+/// symlink already inside it would be followed. Errors name `archive` as the `fmu`.
+pub fn extract_zip_into(
+    archive: &Path,
+    dest: &Path,
+    limits: &ExtractLimits,
+) -> Result<(), ImportError> {
+    let mut zip = open_zip(archive, limits)?;
+    unpack(&mut zip, archive, dest, limits)
+}
+
+/// Opens `path` as a zip archive and checks the entry cap.
+fn open_zip(
+    path: &Path,
+    limits: &ExtractLimits,
+) -> Result<ZipArchive<BufReader<File>>, ImportError> {
+    let file = File::open(path).map_err(|source| ImportError::Open {
+        fmu: path.to_path_buf(),
+        source,
+    })?;
+    let archive = ZipArchive::new(BufReader::new(file)).map_err(|source| zip_err(path, source))?;
+    if archive.len() > limits.max_entries {
+        return Err(ImportError::LimitExceeded {
+            fmu: path.to_path_buf(),
+            what: "number of entries",
+            limit: limits.max_entries as u64,
+        });
+    }
+    Ok(archive)
+}
+
+/// Writes every entry of `archive` (read from the file `fmu`) below `root`.
+fn unpack<R: Read + io::Seek>(
+    archive: &mut ZipArchive<R>,
+    fmu: &Path,
+    root: &Path,
+    limits: &ExtractLimits,
+) -> Result<(), ImportError> {
+    // The declared sizes are checked first so an honest oversized archive fails before any
+    // writing; the byte count during copying below catches a dishonest one.
+    let mut declared: u64 = 0;
+    for index in 0..archive.len() {
+        let entry = archive
+            .by_index(index)
+            .map_err(|source| zip_err(fmu, source))?;
+        declared = declared.saturating_add(entry.size());
+    }
+    if declared > limits.max_total_bytes {
+        return Err(too_large(fmu, limits));
     }
 
-    fn unsafe_entry(&self, entry: &str, reason: &'static str) -> ImportError {
-        ImportError::UnsafeEntry {
-            fmu: self.fmu.clone(),
-            entry: entry.to_owned(),
-            reason,
+    let mut written: u64 = 0;
+    for index in 0..archive.len() {
+        let mut entry = archive
+            .by_index(index)
+            .map_err(|source| zip_err(fmu, source))?;
+        let name = String::from_utf8_lossy(entry.name_raw()).into_owned();
+        let relative =
+            safe_relative_path(&name).map_err(|reason| unsafe_entry(fmu, &name, reason))?;
+        if entry.encrypted() {
+            return Err(unsafe_entry(
+                fmu,
+                &name,
+                "encrypted entries are not allowed",
+            ));
         }
+        if entry.is_symlink() {
+            return Err(unsafe_entry(fmu, &name, "symbolic links are not allowed"));
+        }
+        let file_type = entry
+            .unix_mode()
+            .map(|mode| mode & S_IFMT)
+            .filter(|t| *t != 0);
+        let target = root.join(&relative);
+        let is_dir = entry.is_dir() || file_type == Some(S_IFDIR);
+        if is_dir {
+            fs::create_dir_all(&target).map_err(|source| extract_err(fmu, &name, source))?;
+            continue;
+        }
+        if file_type.is_some_and(|t| t != S_IFREG) {
+            return Err(unsafe_entry(
+                fmu,
+                &name,
+                "only regular files and directories are allowed",
+            ));
+        }
+        if let Some(parent) = target.parent() {
+            fs::create_dir_all(parent).map_err(|source| extract_err(fmu, &name, source))?;
+        }
+        // `create_new` refuses duplicates instead of letting a later entry replace an earlier one.
+        let mut out = OpenOptions::new()
+            .write(true)
+            .create_new(true)
+            .open(&target)
+            .map_err(|source| extract_err(fmu, &name, source))?;
+        let budget = limits.max_total_bytes - written;
+        let copied = io::copy(&mut (&mut entry).take(budget + 1), &mut out)
+            .map_err(|source| extract_err(fmu, &name, source))?;
+        if copied > budget {
+            return Err(too_large(fmu, limits));
+        }
+        written += copied;
     }
+    Ok(())
+}
 
-    fn extract_err(&self, entry: &str, source: io::Error) -> ImportError {
-        ImportError::Extract {
-            fmu: self.fmu.clone(),
-            entry: entry.to_owned(),
-            source,
-        }
+fn zip_err(fmu: &Path, source: zip::result::ZipError) -> ImportError {
+    ImportError::Zip {
+        fmu: fmu.to_path_buf(),
+        source,
     }
+}
 
-    fn too_large(&self, limits: &ExtractLimits) -> ImportError {
-        ImportError::LimitExceeded {
-            fmu: self.fmu.clone(),
-            what: "uncompressed size in bytes",
-            limit: limits.max_total_bytes,
-        }
+fn unsafe_entry(fmu: &Path, entry: &str, reason: &'static str) -> ImportError {
+    ImportError::UnsafeEntry {
+        fmu: fmu.to_path_buf(),
+        entry: entry.to_owned(),
+        reason,
+    }
+}
+
+fn extract_err(fmu: &Path, entry: &str, source: io::Error) -> ImportError {
+    ImportError::Extract {
+        fmu: fmu.to_path_buf(),
+        entry: entry.to_owned(),
+        source,
+    }
+}
+
+fn too_large(fmu: &Path, limits: &ExtractLimits) -> ImportError {
+    ImportError::LimitExceeded {
+        fmu: fmu.to_path_buf(),
+        what: "uncompressed size in bytes",
+        limit: limits.max_total_bytes,
     }
 }
 

@@ -45,7 +45,7 @@ mod instance;
 mod library;
 mod logger;
 
-pub use archive::{ExtractLimits, ExtractedFmu};
+pub use archive::{ExtractLimits, ExtractedFmu, extract_zip_into};
 pub use error::{FmiError, ImportError};
 pub use fmi2_sys::fmi2Status;
 pub use instance::{Deferred, FmuState, Instance, StepOutcome};

@@ -1,14 +1,15 @@
 //! Test fixtures: the C test FMU compiled on the fly, zipped into `.fmu` files.
 
 use std::fs;
-use std::io::{Cursor, Write};
 use std::path::{Path, PathBuf};
-use std::process::Command;
 use std::sync::{Arc, Mutex, OnceLock};
 
 use fmi2_import::{ExtractLimits, ExtractedFmu, Fmi2Library, Instance, LogSink, fmi2Status};
-use zip::write::SimpleFileOptions;
-use zip::{CompressionMethod, ZipWriter};
+
+#[path = "../c_fmu/fixture.rs"]
+mod fixture;
+use fixture::compile_c_library;
+pub use fixture::write_zip;
 
 pub const MODEL_IDENTIFIER: &str = "feedthrough";
 pub const GUID: &str = "{feedthrough-test-guid-0001}";
@@ -48,21 +49,8 @@ pub fn compiled_library(variant: Variant) -> &'static Path {
     cell.get_or_init(|| {
         let source = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/c_fmu/feedthrough.c");
         let out_dir = Path::new(env!("CARGO_TARGET_TMPDIR")).join("fmi2-import-tests");
-        fs::create_dir_all(&out_dir).expect("create test output directory");
-        // Compile to a per-process name and rename, so concurrent test runs never see half a file.
-        let staging = out_dir.join(format!("{stem}.{}.so", std::process::id()));
-        let status = Command::new("cc")
-            .args(["-shared", "-fPIC", "-O1", "-Wall", "-Wextra"])
-            .args(defines)
-            .arg("-o")
-            .arg(&staging)
-            .arg(&source)
-            .status()
-            .expect("run cc");
-        assert!(status.success(), "cc failed on {}", source.display());
-        let target = out_dir.join(format!("{stem}.so"));
-        fs::rename(&staging, &target).expect("rename compiled FMU binary");
-        target
+        let flags = [&["-shared", "-fPIC", "-O1", "-Wall", "-Wextra"], defines].concat();
+        compile_c_library(&source, &out_dir, stem, &flags, &[])
     })
 }
 
@@ -81,18 +69,6 @@ pub fn model_description() -> String {
 </fmiModelDescription>
 "#
     )
-}
-
-/// Writes a zip with the given (name, content) entries, deflated.
-pub fn write_zip(path: &Path, entries: &[(&str, &[u8])]) {
-    let mut zip = ZipWriter::new(Cursor::new(Vec::new()));
-    let options = SimpleFileOptions::default().compression_method(CompressionMethod::Deflated);
-    for (name, content) in entries {
-        zip.start_file(*name, options).expect("start zip entry");
-        zip.write_all(content).expect("write zip entry");
-    }
-    let bytes = zip.finish().expect("finish zip").into_inner();
-    fs::write(path, bytes).expect("write .fmu");
 }
 
 /// A well-formed test FMU in `dir`.

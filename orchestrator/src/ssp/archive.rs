@@ -1,25 +1,26 @@
 //! `.ssp` archives: a zip with `SystemStructure.ssd` at its root and the FMUs (usually under
 //! `resources/`), unpacked into a private temporary directory.
 //!
-//! The archive is untrusted input: entry names are checked part by part before anything is
+//! The archive is untrusted input. It is unpacked by the same routine as an FMU
+//! ([`fmi2_import::extract_zip_into`]): entry names are checked part by part before anything is
 //! written (no absolute paths, no `..`, no backslashes), links and encrypted entries are refused,
 //! and the unpacked size is counted while copying so that a lying header cannot exceed the cap.
 
-use std::fs::{self, File, OpenOptions};
-use std::io::{self, BufReader, Read, Seek};
-use std::path::{Component as PathPart, Path, PathBuf};
+use std::fs;
+use std::path::Path;
 
+use fmi2_import::{ExtractLimits, ImportError, extract_zip_into};
 use tempfile::TempDir;
-use zip::ZipArchive;
 
 use super::SspError;
 use super::read::{Place, parse_ssd, read_text};
 use crate::spec::SystemSpec;
 
-/// Total uncompressed bytes an archive may unpack to.
-const MAX_TOTAL_BYTES: u64 = 2 * 1024 * 1024 * 1024;
-/// Number of entries an archive may hold.
-const MAX_ENTRIES: usize = 10_000;
+/// Caps for an archive: SSPs bundle several FMUs, hence more room than a single FMU gets.
+const LIMITS: ExtractLimits = ExtractLimits {
+    max_total_bytes: 2 * 1024 * 1024 * 1024,
+    max_entries: 10_000,
+};
 /// The SSD every `.ssp` has at its root.
 const ROOT_SSD: &str = "SystemStructure.ssd";
 
@@ -46,9 +47,6 @@ impl SspArchive {
 pub fn read_ssp(path: &Path) -> Result<SspArchive, SspError> {
     let label = path.display().to_string();
     let err = |message: String| SspError::at(&label, 0, message);
-    let file = File::open(path).map_err(|e| err(format!("cannot open: {e}")))?;
-    let mut zip = ZipArchive::new(BufReader::new(file))
-        .map_err(|e| err(format!("not a valid zip archive: {e}")))?;
     let dir = tempfile::Builder::new()
         .prefix("hydroarm-ssp-")
         .tempdir()
@@ -56,7 +54,7 @@ pub fn read_ssp(path: &Path) -> Result<SspArchive, SspError> {
     // Canonical, so that every resolved source is absolute and free of symlinks.
     let root = fs::canonicalize(dir.path())
         .map_err(|e| err(format!("cannot resolve the temporary directory: {e}")))?;
-    unpack(&mut zip, &root, &label)?;
+    extract_zip_into(path, &root, &LIMITS).map_err(|e| unpack_error(e, &label))?;
 
     let ssd = root.join(ROOT_SSD);
     if !ssd.is_file() {
@@ -75,132 +73,26 @@ pub fn read_ssp(path: &Path) -> Result<SspArchive, SspError> {
     Ok(SspArchive { dir, spec })
 }
 
-/// `S_IFMT` and the file types allowed in an archive.
-const S_IFMT: u32 = 0o170_000;
-const S_IFREG: u32 = 0o100_000;
-const S_IFDIR: u32 = 0o040_000;
-
-fn unpack<R: Read + Seek>(
-    zip: &mut ZipArchive<R>,
-    root: &Path,
-    label: &str,
-) -> Result<(), SspError> {
-    let fail =
+/// Restates an unpacking error in the SSP reader's terms: the archive, or `archive!/entry`.
+fn unpack_error(error: ImportError, label: &str) -> SspError {
+    let at_entry =
         |entry: &str, message: String| SspError::at(&format!("{label}!/{entry}"), 0, message);
-    let zip_err =
-        |e: zip::result::ZipError| SspError::at(label, 0, format!("corrupt archive: {e}"));
-    if zip.len() > MAX_ENTRIES {
-        return Err(SspError::at(
-            label,
-            0,
-            format!("more than {MAX_ENTRIES} entries"),
-        ));
-    }
-    let too_large = || {
-        SspError::at(
-            label,
-            0,
-            format!("unpacks to more than {MAX_TOTAL_BYTES} bytes"),
-        )
-    };
-    // Honest oversized archives fail before anything is written; the count below catches
-    // dishonest headers.
-    let mut declared: u64 = 0;
-    for index in 0..zip.len() {
-        declared = declared.saturating_add(zip.by_index(index).map_err(zip_err)?.size());
-    }
-    if declared > MAX_TOTAL_BYTES {
-        return Err(too_large());
-    }
-    let mut written: u64 = 0;
-    for index in 0..zip.len() {
-        let mut entry = zip.by_index(index).map_err(zip_err)?;
-        let name = String::from_utf8_lossy(entry.name_raw()).into_owned();
-        let relative = safe_relative_path(&name)
-            .map_err(|reason| fail(&name, format!("unsafe entry name: {reason}")))?;
-        if entry.encrypted() {
-            return Err(fail(
-                &name,
-                "encrypted entries are not supported".to_owned(),
-            ));
+    match error {
+        ImportError::Open { source, .. } => {
+            SspError::at(label, 0, format!("cannot open: {source}"))
         }
-        let file_type = entry.unix_mode().map(|m| m & S_IFMT).filter(|&t| t != 0);
-        if entry.is_symlink() || file_type.is_some_and(|t| t != S_IFREG && t != S_IFDIR) {
-            return Err(fail(
-                &name,
-                "only regular files and directories are allowed".to_owned(),
-            ));
+        ImportError::Zip { source, .. } => {
+            SspError::at(label, 0, format!("not a valid zip archive: {source}"))
         }
-        let target = root.join(&relative);
-        let io_fail = |e: io::Error| fail(&name, format!("cannot unpack: {e}"));
-        if entry.is_dir() || file_type == Some(S_IFDIR) {
-            fs::create_dir_all(&target).map_err(io_fail)?;
-            continue;
+        ImportError::UnsafeEntry { entry, reason, .. } => {
+            at_entry(&entry, format!("unsafe entry name or kind: {reason}"))
         }
-        if let Some(parent) = target.parent() {
-            fs::create_dir_all(parent).map_err(io_fail)?;
+        ImportError::LimitExceeded { what, limit, .. } => {
+            SspError::at(label, 0, format!("{what} exceeds the limit of {limit}"))
         }
-        // `create_new` refuses a second entry of the same name instead of letting it win.
-        let mut out = OpenOptions::new()
-            .write(true)
-            .create_new(true)
-            .open(&target)
-            .map_err(io_fail)?;
-        let budget = MAX_TOTAL_BYTES - written;
-        let copied = io::copy(&mut (&mut entry).take(budget + 1), &mut out).map_err(io_fail)?;
-        if copied > budget {
-            return Err(too_large());
+        ImportError::Extract { entry, source, .. } => {
+            at_entry(&entry, format!("cannot unpack: {source}"))
         }
-        written += copied;
-    }
-    Ok(())
-}
-
-/// Turns a zip entry name into a relative path that stays inside the extraction directory.
-fn safe_relative_path(name: &str) -> Result<PathBuf, &'static str> {
-    if name.contains('\\') {
-        return Err("backslash (zip entries use `/`)");
-    }
-    if name.contains('\0') {
-        return Err("NUL byte");
-    }
-    if name.starts_with('/') {
-        return Err("absolute path");
-    }
-    if name.as_bytes().get(1) == Some(&b':') {
-        return Err("drive letter");
-    }
-    let mut relative = PathBuf::new();
-    for part in name.split('/') {
-        match part {
-            "" | "." => {}
-            ".." => return Err("`..` component"),
-            _ => relative.push(part),
-        }
-    }
-    if relative.as_os_str().is_empty()
-        || !relative
-            .components()
-            .all(|c| matches!(c, PathPart::Normal(_)))
-    {
-        return Err("empty path");
-    }
-    Ok(relative)
-}
-
-#[cfg(test)]
-mod tests {
-    use super::safe_relative_path;
-    use std::path::PathBuf;
-
-    #[test]
-    fn entry_names() {
-        assert_eq!(
-            safe_relative_path("./resources//a.fmu"),
-            Ok(PathBuf::from("resources/a.fmu"))
-        );
-        for bad in ["../x", "a/../../x", "/etc/passwd", "C:/x", "a\\b", "", "./"] {
-            assert!(safe_relative_path(bad).is_err(), "{bad:?} accepted");
-        }
+        other => SspError::at(label, 0, other.to_string()),
     }
 }

@@ -7,14 +7,16 @@
 )]
 
 use std::fs;
-use std::io::{Cursor, Write};
 use std::path::{Path, PathBuf};
-use std::process::Command;
 use std::sync::{Arc, OnceLock};
 
 use fmi2_import::{ExtractLimits, ExtractedFmu, Fmi2Library, Instance, StderrSink};
-use zip::write::SimpleFileOptions;
-use zip::{CompressionMethod, ZipWriter};
+
+// The compile and zip steps are shared with the importer's test fixtures.
+#[path = "../../../fmi2-import/tests/c_fmu/fixture.rs"]
+mod fixture;
+use fixture::compile_c_library;
+pub use fixture::write_zip;
 
 pub const VR_U: u32 = 0;
 pub const VR_Y: u32 = 1;
@@ -110,28 +112,15 @@ pub fn library(model: Model) -> &'static Path {
     cell.get_or_init(|| {
         let source = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/c_fmu/models.c");
         let out_dir = Path::new(env!("CARGO_TARGET_TMPDIR")).join("orchestrator-models");
-        fs::create_dir_all(&out_dir).expect("create model output directory");
-        let name = model.identifier();
-        let staging = out_dir.join(format!("{name}.{}.so", std::process::id()));
-        let status = Command::new("cc")
-            .args([
-                "-O2",
-                "-shared",
-                "-fPIC",
-                "-Wall",
-                "-Wextra",
-                model.define(),
-            ])
-            .arg("-o")
-            .arg(&staging)
-            .arg(&source)
-            .arg("-lm")
-            .status()
-            .expect("run cc");
-        assert!(status.success(), "cc failed on {}", source.display());
-        let target = out_dir.join(format!("{name}.so"));
-        fs::rename(&staging, &target).expect("rename compiled model");
-        target
+        let flags = [
+            "-O2",
+            "-shared",
+            "-fPIC",
+            "-Wall",
+            "-Wextra",
+            model.define(),
+        ];
+        compile_c_library(&source, &out_dir, model.identifier(), &flags, &["-lm"])
     })
 }
 
@@ -269,18 +258,6 @@ pub fn model_description_with(model: Model, fmi_version: &str, interface: &str) 
 /// The regular FMI 2.0 Co-Simulation description of `model`.
 pub fn model_description(model: Model) -> String {
     model_description_with(model, "2.0", "CoSimulation")
-}
-
-/// Writes a zip with the given (name, content) entries, deflated.
-pub fn write_zip(path: &Path, entries: &[(&str, &[u8])]) {
-    let mut zip = ZipWriter::new(Cursor::new(Vec::new()));
-    let options = SimpleFileOptions::default().compression_method(CompressionMethod::Deflated);
-    for (name, content) in entries {
-        zip.start_file(*name, options).expect("start zip entry");
-        zip.write_all(content).expect("write zip entry");
-    }
-    let bytes = zip.finish().expect("finish zip").into_inner();
-    fs::write(path, bytes).expect("write .fmu");
 }
 
 /// A well-formed `.fmu` of `model` in `dir`, named `<model>.fmu`.
