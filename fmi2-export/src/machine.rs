@@ -74,6 +74,15 @@ const fn m(states: &[State]) -> Mask {
 
 use State::*;
 
+const NOT_FATAL: Mask = m(&[
+    Instantiated,
+    InitializationMode,
+    StepComplete,
+    StepFailed,
+    Terminated,
+    Error,
+]);
+
 /// The API functions whose legality depends on the state, with their allowed states (the table of
 /// the standard; stepInProgress and stepCanceled never occur because our FMUs step synchronously).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -138,22 +147,10 @@ impl Func {
     /// The states in which the function may be called.
     pub fn mask(self) -> Mask {
         match self {
-            Func::SetDebugLogging => m(&[
-                Instantiated,
-                InitializationMode,
-                StepComplete,
-                StepFailed,
-                Terminated,
-                Error,
-            ]),
-            Func::Reset => m(&[
-                Instantiated,
-                InitializationMode,
-                StepComplete,
-                StepFailed,
-                Terminated,
-                Error,
-            ]),
+            // Every state but fatal (FreeInstance is not checked at all).
+            Func::SetDebugLogging | Func::Reset | Func::GetFmuState | Func::SetFmuState => {
+                NOT_FATAL
+            }
             Func::SetupExperiment | Func::EnterInitializationMode => m(&[Instantiated]),
             Func::ExitInitializationMode => m(&[InitializationMode]),
             Func::Terminate => m(&[StepComplete, StepFailed]),
@@ -165,23 +162,7 @@ impl Func {
                 Terminated,
                 Error,
             ]),
-            Func::GetFmuState => m(&[
-                Instantiated,
-                InitializationMode,
-                StepComplete,
-                StepFailed,
-                Terminated,
-                Error,
-            ]),
             Func::Set => m(&[Instantiated, InitializationMode, StepComplete]),
-            Func::SetFmuState => m(&[
-                Instantiated,
-                InitializationMode,
-                StepComplete,
-                StepFailed,
-                Terminated,
-                Error,
-            ]),
             Func::SetRealInputDerivatives => m(&[Instantiated, InitializationMode, StepComplete]),
             Func::GetRealOutputDerivatives => m(&[StepComplete, StepFailed, Terminated, Error]),
             Func::DoStep => m(&[StepComplete]),

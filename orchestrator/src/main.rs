@@ -353,46 +353,31 @@ fn describe(md: &ModelDescription, platforms: &[String]) -> String {
             "  Model Identifier                 {}",
             cs.model_identifier
         );
-        let _ = writeln!(
-            out,
-            "  Variable Communication Step      {}",
-            yes_no(cs.can_handle_variable_communication_step_size)
-        );
-        let _ = writeln!(
-            out,
-            "  Interpolate Inputs               {}",
-            yes_no(cs.can_interpolate_inputs)
-        );
-        let _ = writeln!(
-            out,
-            "  Max Output Derivative Order      {}",
-            cs.max_output_derivative_order
-        );
-        let _ = writeln!(
-            out,
-            "  Get/Set FMU State                {}",
-            yes_no(cs.can_get_and_set_fmu_state)
-        );
-        let _ = writeln!(
-            out,
-            "  Serialize FMU State              {}",
-            yes_no(cs.can_serialize_fmu_state)
-        );
-        let _ = writeln!(
-            out,
-            "  Directional Derivatives          {}",
-            yes_no(cs.provides_directional_derivative)
-        );
-        let _ = writeln!(
-            out,
-            "  Only One Instance per Process    {}",
-            yes_no(cs.can_be_instantiated_only_once_per_process)
-        );
-        let _ = writeln!(
-            out,
-            "  Needs Execution Tool             {}",
-            yes_no(cs.needs_execution_tool)
-        );
+        let capabilities = [
+            (
+                "Variable Communication Step",
+                yes_no(cs.can_handle_variable_communication_step_size),
+            ),
+            ("Interpolate Inputs", yes_no(cs.can_interpolate_inputs)),
+            (
+                "Max Output Derivative Order",
+                &cs.max_output_derivative_order.to_string(),
+            ),
+            ("Get/Set FMU State", yes_no(cs.can_get_and_set_fmu_state)),
+            ("Serialize FMU State", yes_no(cs.can_serialize_fmu_state)),
+            (
+                "Directional Derivatives",
+                yes_no(cs.provides_directional_derivative),
+            ),
+            (
+                "Only One Instance per Process",
+                yes_no(cs.can_be_instantiated_only_once_per_process),
+            ),
+            ("Needs Execution Tool", yes_no(cs.needs_execution_tool)),
+        ];
+        for (label, value) in capabilities {
+            let _ = writeln!(out, "  {label:<33}{value}");
+        }
     }
     if let Some(de) = &md.default_experiment {
         let number = |v: Option<f64>| v.map_or_else(|| "-".to_owned(), |x| x.to_string());
