@@ -362,6 +362,33 @@ impl Instance {
         self.finish(FUNCTION, raw, mark)
     }
 
+    /// `fmi2SetRealInputDerivatives`: sets the `orders[i]`-th time derivative of input `vrs[i]`
+    /// to `values[i]`, for an FMU that declares `canInterpolateInputs` (it then evaluates each
+    /// input over the next step as the polynomial the derivatives give).
+    pub fn set_real_input_derivatives(
+        &mut self,
+        vrs: &[u32],
+        orders: &[i32],
+        values: &[f64],
+    ) -> Result<(), FmiError> {
+        const FUNCTION: &str = "fmi2SetRealInputDerivatives";
+        self.check_lengths(FUNCTION, vrs.len(), values.len())?;
+        self.check_lengths(FUNCTION, vrs.len(), orders.len())?;
+        let mark = self.begin(FUNCTION)?;
+        // SAFETY: the three slices have length `nvr` and are only read by the FMU; `i32` is
+        // `fmi2Integer`.
+        let raw = unsafe {
+            (self.functions.set_real_input_derivatives)(
+                self.component,
+                vrs.as_ptr(),
+                vrs.len(),
+                orders.as_ptr(),
+                values.as_ptr(),
+            )
+        };
+        self.finish(FUNCTION, raw, mark)
+    }
+
     /// `fmi2GetInteger`.
     #[inline]
     pub fn get_integer(&mut self, vrs: &[u32], out: &mut [i32]) -> Result<(), FmiError> {

@@ -66,6 +66,9 @@ pub enum BuildError {
     /// The system has no component.
     #[error("the system has no components")]
     Empty,
+    /// The coupling loop's options do not fit the system.
+    #[error("coupling: {0}")]
+    Coupling(String),
     /// Two components share a name.
     #[error("{}component name `{component}` is used twice", at(origin))]
     DuplicateComponent {
@@ -300,6 +303,19 @@ pub enum StepError {
         time: f64,
         /// The importer's error.
         source: FmiError,
+    },
+    /// An algebraic loop had no solution the coupling loop's solver could find.
+    #[error(
+        "t = {time}: the algebraic loop through {} did not converge (largest relative change {residual:e}); loosen the loop tolerance, or check that the loop has a solution",
+        inputs.join(", ")
+    )]
+    AlgebraicLoop {
+        /// The loop's inputs, `instance.variable`.
+        inputs: Vec<String>,
+        /// Communication point.
+        time: f64,
+        /// The last relative change of the inputs.
+        residual: f64,
     },
     /// `fmi2DoStep` returned `fmi2Discard`; a fixed-step master without rollback cannot go on.
     #[error(

@@ -65,4 +65,7 @@ pub use record::{CsvRecorder, MemoryRecorder, NoRecorder, RecordOptions, Recorde
 pub use run::{RunSummary, Simulation, SimulationConfig};
 pub use slave::Slave;
 pub use spec::Value;
-pub use system::{Clock, Connection, FmuSource, NonFinite, System, SystemBuilder};
+pub use system::{
+    Bond, BondReport, Clock, Connection, CouplingOptions, CouplingReport, Extrapolation, FmuSource,
+    LoopSolver, NonFinite, OutputEstimate, StepControl, System, SystemBuilder,
+};

@@ -7,6 +7,7 @@
 #![forbid(unsafe_code)]
 
 mod cli_common;
+mod coupling_cli;
 mod host_cli;
 mod sweep_cli;
 
@@ -130,6 +131,8 @@ struct RunArgs {
     quiet: bool,
     #[command(flatten)]
     placement: host_cli::PlacementArgs,
+    #[command(flatten)]
+    coupling: coupling_cli::CouplingArgs,
 }
 
 #[derive(Clone, Copy, ValueEnum)]
@@ -277,6 +280,9 @@ fn run(args: &RunArgs) -> Result<(), Failure> {
 
     let mut simulation = Simulation::new(system, &config)?;
     let steps = simulation.clock().steps;
+    if let Some(options) = args.coupling.options(simulation.clock().step)? {
+        simulation.set_coupling(options)?;
+    }
 
     let output = if args.no_output {
         None
@@ -388,6 +394,9 @@ fn run(args: &RunArgs) -> Result<(), Failure> {
                 .map(|p| format!(", {rows} rows in {}", p.display()))
                 .unwrap_or_default()
         );
+        if let Some(report) = simulation.coupling_report() {
+            eprintln!("{}", coupling_cli::report_text(&report));
+        }
     }
     Ok(())
 }

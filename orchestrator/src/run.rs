@@ -9,7 +9,7 @@ use crate::interrupt::Interrupt;
 use crate::record::Recorder;
 use crate::spec::ExperimentSpec;
 use crate::spec::Value;
-use crate::system::{Clock, InitPlan, Plan, System};
+use crate::system::{Clock, Coupling, CouplingOptions, CouplingReport, InitPlan, Plan, System};
 use crate::watchdog::{self, AbortHook, Call, ExitGuard, Watchdog};
 
 /// Ticks per loop between two polls of the interrupt when nothing is recorded: small enough
@@ -98,6 +98,8 @@ pub struct Simulation {
     plan: Plan,
     /// The propagation order of initialization.
     init: InitPlan,
+    /// The coupling loop, when installed: it runs instead of the tick plan.
+    coupling: Option<Box<Coupling>>,
     tolerance: Option<f64>,
     tick: u64,
     initialized: bool,
@@ -129,6 +131,7 @@ impl Simulation {
             algorithm: config.algorithm,
             plan,
             init,
+            coupling: None,
             tolerance: config.tolerance,
             tick: 0,
             initialized: false,
@@ -136,6 +139,25 @@ impl Simulation {
             call_timeout: None,
             on_abort: None,
         })
+    }
+
+    /// Runs the system with the coupling loop instead of the algorithm's tick plan: input
+    /// extrapolation, the error-controlled step with rollback, power-bond energy residuals and
+    /// algebraic loops solved at every communication point (see docs/COSIM.md). The clock's
+    /// base step is then the grid of communication points and the shortest step. Call before
+    /// the first step.
+    pub fn set_coupling(&mut self, options: CouplingOptions) -> Result<(), OrchestratorError> {
+        let mut coupling = Box::new(Coupling::new(&self.system, options, self.algorithm)?);
+        if self.initialized {
+            self.system.start_coupling(&mut coupling, self.tick)?;
+        }
+        self.coupling = Some(coupling);
+        Ok(())
+    }
+
+    /// What the coupling loop did and believed (`None` without one).
+    pub fn coupling_report(&self) -> Option<CouplingReport> {
+        self.coupling.as_ref().map(|c| c.report())
     }
 
     /// Polls `interrupt` once per tick of [`Simulation::run`] (a relaxed load): once it is
@@ -263,14 +285,25 @@ impl Simulation {
         }
         self.tick = 0;
         self.initialized = true;
+        if let Some(coupling) = self.coupling.as_mut() {
+            // Loops solved and the history begun before tick 0 is recorded.
+            self.system.start_coupling(coupling, 0)?;
+        }
         Ok(())
     }
 
     /// One base step; `Ok(false)` once the stop time is reached (nothing is done then).
     #[inline]
     pub fn step(&mut self) -> Result<bool, StepError> {
-        if self.tick >= self.system.clock().steps {
+        let steps = self.system.clock().steps;
+        if self.tick >= steps {
             return Ok(false);
+        }
+        if let Some(coupling) = self.coupling.as_mut() {
+            // One communication step of the coupling loop, however many base steps it spans.
+            self.system
+                .run_coupled(coupling, &mut self.tick, steps, 1)?;
+            return Ok(true);
         }
         Ok(self.advance(1)? == 1)
     }
@@ -282,7 +315,12 @@ impl Simulation {
     pub fn advance(&mut self, ticks: u64) -> Result<u64, StepError> {
         let start = self.tick;
         let end = start.saturating_add(ticks).min(self.system.clock().steps);
-        self.system.run(&self.plan, &mut self.tick, end)?;
+        match self.coupling.as_mut() {
+            Some(coupling) => self
+                .system
+                .run_coupled(coupling, &mut self.tick, end, u64::MAX)?,
+            None => self.system.run(&self.plan, &mut self.tick, end)?,
+        }
         Ok(self.tick - start)
     }
 

@@ -318,6 +318,37 @@ impl Slave {
         dispatch!(self, b => b.set_real(vrs, values))
     }
 
+    /// Whether [`Slave::set_real_input_derivatives`] reaches the FMU: it declares
+    /// `canInterpolateInputs` and runs in this process as FMI 2.0 (FMI 3.0 Co-Simulation has no
+    /// input derivatives; the host protocol does not carry them).
+    pub fn can_interpolate_inputs(&self) -> bool {
+        matches!(self.backend, Backend::Local(_))
+            && self
+                .fmu
+                .description()
+                .co_simulation
+                .as_ref()
+                .is_some_and(|cs| cs.can_interpolate_inputs)
+    }
+
+    /// `fmi2SetRealInputDerivatives` (see [`Slave::can_interpolate_inputs`]).
+    pub fn set_real_input_derivatives(
+        &mut self,
+        vrs: &[u32],
+        orders: &[i32],
+        values: &[f64],
+    ) -> Result<(), FmiError> {
+        match self.part() {
+            Part::Local(instance) => instance.set_real_input_derivatives(vrs, orders, values),
+            Part::Local3(_) | Part::Hosted(_) => Err(FmiError::Argument {
+                instance: self.name().to_owned(),
+                function: "fmi2SetRealInputDerivatives",
+                detail: "input derivatives reach only an FMI 2.0 FMU in the master's process"
+                    .to_owned(),
+            }),
+        }
+    }
+
     /// `fmi2SetReal` of connected inputs: made now in-process; for a hosted instance sent with
     /// its next call that needs an answer (the step), whose error it then is.
     #[inline(always)]

@@ -228,6 +228,24 @@ impl<T: Scalar> Exchange<T> {
         self.out_vrs[position]
     }
 
+    /// The value reference of the input at `slot`.
+    pub(crate) fn in_vr(&self, slot: usize) -> u32 {
+        self.in_vrs[slot]
+    }
+
+    /// The published position of the source of the input at `slot`.
+    pub(crate) fn source_of(&self, slot: usize) -> u32 {
+        self.sources[slot]
+    }
+
+    /// The unit conversion of the input at `slot`, if it has one.
+    pub(crate) fn conversion_of(&self, slot: usize) -> Option<Conversion> {
+        self.converted
+            .binary_search_by_key(&(slot as u32), |&(s, _)| s)
+            .ok()
+            .map(|k| self.converted[k].1)
+    }
+
     /// The value references of the inputs in `span`.
     pub(crate) fn in_vrs(&self, span: Span) -> &[u32] {
         &self.in_vrs[span.range()]
@@ -338,6 +356,11 @@ impl Exchange<f64> {
     /// Published value `position`.
     pub(crate) fn out_value(&self, position: usize) -> f64 {
         self.out_values[position]
+    }
+
+    /// Overwrites published value `position` (the coupling loop's rollback).
+    pub(crate) fn set_out_value(&mut self, position: usize, value: f64) {
+        self.out_values[position] = value;
     }
 }
 

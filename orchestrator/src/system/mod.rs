@@ -7,12 +7,20 @@
 //! - `exchange.rs`: the per-type buffers that carry outputs to inputs.
 //! - `executor.rs`: the one executor of a master algorithm's tick plan, and the propagation of
 //!   initialization.
+//! - `coupling.rs`: the coupling loop (extrapolation, error-controlled step with rollback,
+//!   algebraic loops solved), on the same clock.
 
 mod builder;
+mod coupling;
 mod exchange;
 mod executor;
 
 pub use builder::{FmuSource, SystemBuilder};
+pub(crate) use coupling::Coupling;
+pub use coupling::{
+    Bond, BondReport, CouplingOptions, CouplingReport, Extrapolation, LoopSolver, OutputEstimate,
+    StepControl,
+};
 pub(crate) use executor::{InitPlan, Plan};
 
 use fmi2_import::{FmiError, StepOutcome};

@@ -1,0 +1,145 @@
+//! The `run` options of the coupling loop (input extrapolation, error-controlled step, algebraic
+//! loops, power bonds) and its report.
+
+use clap::ValueEnum;
+use orchestrator::{Bond, CouplingOptions, CouplingReport, Extrapolation, LoopSolver, StepControl};
+
+use crate::cli_common::{Failure, bad_input};
+
+#[derive(Clone, Copy, ValueEnum)]
+pub(crate) enum ExtrapolationArg {
+    Constant,
+    Linear,
+    Quadratic,
+}
+
+/// Any of these options runs the system with the coupling loop instead of the fixed-step tick
+/// plan (docs/COSIM.md).
+#[derive(clap::Args)]
+pub(crate) struct CouplingArgs {
+    /// Extrapolate the Real inputs of continuously stepping components from the last
+    /// communication points: as value and derivatives (fmi2SetRealInputDerivatives) for FMUs
+    /// that declare canInterpolateInputs, else as the polynomial's mean over the step. Outputs
+    /// of decimated (sampled) components are always held.
+    #[arg(long, value_enum, value_name = "ORDER")]
+    extrapolate: Option<ExtrapolationArg>,
+    /// Give every FMU the extrapolation's mean over the step, even those that can interpolate.
+    #[arg(long)]
+    no_input_derivatives: bool,
+    /// Control the communication step: a step whose extrapolated outputs miss their actual
+    /// values at its end by more than TOL * max(|y|, nominal) is rolled back and retried
+    /// shorter; --step is then the shortest step and the grid of communication points.
+    #[arg(long, value_name = "TOL")]
+    step_tolerance: Option<f64>,
+    /// The longest communication step of the step control [default: 100 base steps].
+    #[arg(long, value_name = "SECONDS", requires = "step_tolerance")]
+    max_step: Option<f64>,
+    /// Without rollback: a step over the tolerance is kept, and only the next one is shorter.
+    #[arg(long, requires = "step_tolerance")]
+    no_rollback: bool,
+    /// Solve algebraic loops at every communication point (fixed-point iteration, then Newton
+    /// with a finite-difference Jacobian) instead of running them one step lagged.
+    #[arg(long)]
+    solve_loops: bool,
+    /// Convergence tolerance of --solve-loops (relative change of the loop's inputs).
+    #[arg(
+        long,
+        value_name = "TOL",
+        requires = "solve_loops",
+        default_value_t = 1e-10
+    )]
+    loop_tolerance: f64,
+    /// Report the energy residual of a power bond: the effort output of one component and the
+    /// flow output of the other, `--bond drive.joint[1].tau,arm.joint[1].dq` (repeatable).
+    #[arg(long, value_name = "EFFORT,FLOW")]
+    bond: Vec<String>,
+}
+
+impl CouplingArgs {
+    /// The coupling options, if any option asks for the coupling loop; `step` is the base step.
+    pub(crate) fn options(&self, step: f64) -> Result<Option<CouplingOptions>, Failure> {
+        if self.extrapolate.is_none()
+            && self.step_tolerance.is_none()
+            && !self.solve_loops
+            && self.bond.is_empty()
+        {
+            return Ok(None);
+        }
+        let bonds = self
+            .bond
+            .iter()
+            .map(|text| {
+                let Some((effort, flow)) = text.split_once(',') else {
+                    return Err(bad_input(format!(
+                        "--bond `{text}`: expected EFFORT,FLOW (two instance.variable names)"
+                    )));
+                };
+                Ok(Bond {
+                    effort: effort.trim().to_owned(),
+                    flow: flow.trim().to_owned(),
+                })
+            })
+            .collect::<Result<Vec<_>, _>>()?;
+        let loops = if self.solve_loops {
+            if !(self.loop_tolerance.is_finite() && self.loop_tolerance > 0.0) {
+                return Err(bad_input(format!(
+                    "--loop-tolerance {}: must be a positive number",
+                    self.loop_tolerance
+                )));
+            }
+            Some(LoopSolver {
+                tolerance: self.loop_tolerance,
+                ..LoopSolver::default()
+            })
+        } else {
+            None
+        };
+        Ok(Some(CouplingOptions {
+            extrapolation: match self.extrapolate {
+                None | Some(ExtrapolationArg::Constant) => Extrapolation::Constant,
+                Some(ExtrapolationArg::Linear) => Extrapolation::Linear,
+                Some(ExtrapolationArg::Quadratic) => Extrapolation::Quadratic,
+            },
+            input_derivatives: !self.no_input_derivatives,
+            step_control: self.step_tolerance.map(|tolerance| StepControl {
+                tolerance,
+                max_step: self.max_step.unwrap_or(100.0 * step),
+                rollback: !self.no_rollback,
+            }),
+            loops,
+            bonds,
+        }))
+    }
+}
+
+/// The report's lines for standard error.
+pub(crate) fn report_text(report: &CouplingReport) -> String {
+    let mut text = format!(
+        "coupling: {} steps ({} rolled back, {} kept over the tolerance at the shortest step), step {:.3e} to {:.3e} s, {} FMU calls",
+        report.steps,
+        report.rejected,
+        report.forced,
+        report.min_step,
+        report.max_step,
+        report.calls
+    );
+    if report.loop_evaluations > 0 {
+        text += &format!(
+            "\n  algebraic loops: {} evaluations, Newton at {} points",
+            report.loop_evaluations, report.newton_solves
+        );
+    }
+    for output in &report.outputs {
+        text += &format!(
+            "\n  {}: largest extrapolation mismatch {:.3e}",
+            output.name, output.max_mismatch
+        );
+    }
+    for bond in &report.bonds {
+        text += &format!(
+            "\n  bond {} x {}: energy residual {:.4e} J of {:.4e} J transferred",
+            bond.bond.effort, bond.bond.flow, bond.residual, bond.transferred
+        );
+    }
+    text
+}

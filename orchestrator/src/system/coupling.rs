@@ -1,0 +1,1122 @@
+//! The coupling loop: input extrapolation, an error-controlled communication step with
+//! rollback, the energy residual of power bonds, and algebraic loops solved at every
+//! communication point (docs/COSIM.md).
+//!
+//! The tick executor (`executor.rs`) runs the fixed-step, zero-order-hold plans and is tuned to
+//! the last instruction. Coupling two continuous subsystems well needs more per step than it
+//! does: a history of outputs, polynomials per input, FMU states to roll back to, a step that
+//! changes from one communication point to the next. That is this loop. Both run on the same
+//! integer clock: every communication step here is a whole number of the clock's base steps
+//! (`t0 + n h`, never accumulated), so that the recorder, the interrupt, decimated components
+//! and the stop time work as with the tick executor, and the base step is the smallest step the
+//! control may take.
+//!
+//! One macro step from tick `n` (time `t`):
+//! 1. Decimated components (sampled controllers) due at `n` get their inputs from the published
+//!    outputs and step over their own period. Under Jacobi their outputs are published when the
+//!    system reaches the end of that period; under Gauss-Seidel right after their step (the
+//!    continuous components then see the new sample over the whole period, as a controller
+//!    stepped first does in the tick executor). A macro step never crosses such an end, so a
+//!    controller's sample instants stay communication points whatever the step control does.
+//! 2. Every other ("continuous") component gets each connected Real input as the extrapolation
+//!    polynomial of its source through the last accepted communication points (constant,
+//!    linear or quadratic): value and derivatives through `fmi2SetRealInputDerivatives` if it
+//!    declares `canInterpolateInputs`, else the polynomial's mean over the step (held). Outputs
+//!    of decimated components are held, never extrapolated: they are piecewise constant.
+//! 3. All continuous components step from `t` over `H = k h`, from the same data (Jacobi among
+//!    themselves, whatever the algorithm: the extrapolation is what replaces the sequence).
+//! 4. The error estimate is the mismatch between each extrapolated output's polynomial at
+//!    `t + H` and its actual value there, scaled by `tolerance * max(|y|, nominal)`. With step
+//!    control, a step whose estimate exceeds 1 is rolled back (`fmi2SetFMUstate` on every
+//!    continuous component) and retried shorter, unless it is already one base step.
+//! 5. The new outputs are published, algebraic loops solved, bonds' energy residuals summed,
+//!    and the next `k` chosen from the estimate.
+
+use fmi2_import::{FmiError, StepOutcome};
+use model_description::{BaseType, VariableValue};
+use nalgebra::{DMatrix, DVector};
+
+use super::System;
+use crate::algorithm::{Algorithm, DependencyGraph, strongly_connected};
+use crate::error::{BuildError, StepError};
+use crate::slave::SlaveState;
+use crate::units::Conversion;
+
+/// How a continuous component's inputs follow their sources over a communication step.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Extrapolation {
+    /// Zero-order hold of the last communication point's value.
+    #[default]
+    Constant,
+    /// The line through the last two communication points.
+    Linear,
+    /// The parabola through the last three communication points.
+    Quadratic,
+}
+
+impl Extrapolation {
+    /// Every extrapolation, lowest order first.
+    pub const ALL: [Self; 3] = [Self::Constant, Self::Linear, Self::Quadratic];
+
+    /// The polynomial's degree: 0, 1 or 2.
+    pub fn order(self) -> usize {
+        match self {
+            Self::Constant => 0,
+            Self::Linear => 1,
+            Self::Quadratic => 2,
+        }
+    }
+
+    /// `constant`, `linear` or `quadratic`.
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::Constant => "constant",
+            Self::Linear => "linear",
+            Self::Quadratic => "quadratic",
+        }
+    }
+
+    /// The extrapolation called `name`.
+    pub fn from_name(name: &str) -> Option<Self> {
+        Self::ALL.into_iter().find(|e| e.name() == name)
+    }
+}
+
+/// The error-controlled communication step.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct StepControl {
+    /// The bound on each extrapolated output's mismatch at the end of a step, relative to
+    /// `max(|y|, nominal)` (the variable's `nominal`, 1 if it has none).
+    pub tolerance: f64,
+    /// The largest communication step (s); the clock's base step is the smallest one and the
+    /// grid every step is a multiple of.
+    pub max_step: f64,
+    /// Whether a step over the tolerance is rolled back and retried shorter (needs
+    /// `canGetAndSetFMUstate` on every continuous component); without, the controller only
+    /// shortens the next step.
+    pub rollback: bool,
+}
+
+/// The solution of algebraic loops (cycles of connections and direct feedthrough).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct LoopSolver {
+    /// Converged when every loop input changes by at most `tolerance * max(1, |u|)`.
+    pub tolerance: f64,
+    /// Fixed-point iterations before Newton takes over (also when the residual grows).
+    pub fixed_point_iterations: u32,
+    /// Newton iterations (finite-difference Jacobian) before the loop is reported unsolved.
+    pub newton_iterations: u32,
+}
+
+impl Default for LoopSolver {
+    fn default() -> Self {
+        Self {
+            tolerance: 1e-10,
+            fixed_point_iterations: 20,
+            newton_iterations: 20,
+        }
+    }
+}
+
+/// A power bond between two components: the effort output of one and the flow output of the
+/// other (`drive.joint[1].tau` and `arm.joint[1].dq`), each connected to an input of the other.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct Bond {
+    /// `instance.variable` of the effort output (torque, force, pressure).
+    pub effort: String,
+    /// `instance.variable` of the flow output (angular velocity, velocity, volume flow).
+    pub flow: String,
+}
+
+/// The options of the coupling loop; [`Simulation::set_coupling`](crate::Simulation::set_coupling)
+/// installs them.
+#[derive(Debug, Clone, PartialEq)]
+pub struct CouplingOptions {
+    /// Input extrapolation.
+    pub extrapolation: Extrapolation,
+    /// Hand the polynomial's derivatives to FMUs that declare `canInterpolateInputs` (else
+    /// they get its mean over the step, as all other FMUs do).
+    pub input_derivatives: bool,
+    /// Error-controlled step; `None`: every step is the clock's base step.
+    pub step_control: Option<StepControl>,
+    /// Solve algebraic loops at every communication point; `None`: a loop runs lagged, as
+    /// under Jacobi.
+    pub loops: Option<LoopSolver>,
+    /// Power bonds whose energy residual is reported.
+    pub bonds: Vec<Bond>,
+}
+
+impl Default for CouplingOptions {
+    fn default() -> Self {
+        Self {
+            extrapolation: Extrapolation::Constant,
+            input_derivatives: true,
+            step_control: None,
+            loops: None,
+            bonds: Vec::new(),
+        }
+    }
+}
+
+/// What the coupling loop did and believed.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct CouplingReport {
+    /// Accepted communication steps.
+    pub steps: u64,
+    /// Steps rolled back and retried.
+    pub rejected: u64,
+    /// Steps accepted over the tolerance because they were already one base step long.
+    pub forced: u64,
+    /// Shortest and longest accepted step (s).
+    pub min_step: f64,
+    /// See `min_step`.
+    pub max_step: f64,
+    /// FMU calls the loop made (steps, gets, sets, state saves and restores).
+    pub calls: u64,
+    /// Evaluations of algebraic loops (fixed-point iterations and Newton's evaluations).
+    pub loop_evaluations: u64,
+    /// Communication points at which Newton took over from the fixed-point iteration.
+    pub newton_solves: u64,
+    /// Per extrapolated output: the largest mismatch it had at the end of an accepted step
+    /// (in the output's unit), the master's own estimate of the coupling error.
+    pub outputs: Vec<OutputEstimate>,
+    /// Per bond: the energy residual.
+    pub bonds: Vec<BondReport>,
+}
+
+/// The master's error estimate for one extrapolated output.
+#[derive(Debug, Clone, PartialEq)]
+pub struct OutputEstimate {
+    /// `instance.variable`.
+    pub name: String,
+    /// The largest `|y(t + H) - p(t + H)|` over the accepted steps.
+    pub max_mismatch: f64,
+}
+
+/// The energy residual of one power bond.
+#[derive(Debug, Clone, PartialEq)]
+pub struct BondReport {
+    /// The bond as given.
+    pub bond: Bond,
+    /// `∫ (e_in f_out - e_out f_in) dt` (J): the energy the effort side's consumer received
+    /// minus what the producer delivered, through the inputs each saw. Zero for an exact
+    /// coupling; ECCO's indicator of the coupling error.
+    pub residual: f64,
+    /// `∫ |e f| dt` (J) of the actual outputs: the scale of the residual.
+    pub transferred: f64,
+}
+
+/// One Real input of a continuous component.
+#[derive(Debug, Clone, Copy)]
+struct Input {
+    vr: u32,
+    /// Position of its source among the published outputs.
+    source: u32,
+    conversion: Conversion,
+}
+
+/// A continuous component and its Real inputs, with the buffers of their calls.
+#[derive(Debug)]
+struct Consumer {
+    component: usize,
+    interpolate: bool,
+    inputs: Vec<Input>,
+    vrs: Vec<u32>,
+    values: Vec<f64>,
+    /// Orders 1 (and 2) for every input, for `fmi2SetRealInputDerivatives`.
+    der_vrs: Vec<u32>,
+    der_orders: Vec<i32>,
+    der_values: Vec<f64>,
+    /// Its published Real outputs.
+    outputs: std::ops::Range<usize>,
+    /// Whether it has Integer, Boolean or String exchanges (published through the general path).
+    others: bool,
+}
+
+/// A resolved bond: published positions of effort and flow, and whether each consumer
+/// interpolates.
+#[derive(Debug, Clone, Copy)]
+struct ResolvedBond {
+    effort: usize,
+    flow: usize,
+    effort_interpolated: bool,
+    flow_interpolated: bool,
+}
+
+/// One algebraic loop: its Real inputs and the components whose outputs close it.
+#[derive(Debug)]
+struct AlgebraicLoop {
+    /// (component, input).
+    inputs: Vec<(usize, Input)>,
+    /// Components with outputs in the loop, each with its published span.
+    owners: Vec<usize>,
+    names: Vec<String>,
+}
+
+/// The coupling loop's resolved system and state.
+#[derive(Debug)]
+pub(crate) struct Coupling {
+    options: CouplingOptions,
+    consumers: Vec<Consumer>,
+    /// Decimated components.
+    sampled: Vec<usize>,
+    /// Gauss-Seidel: a decimated component's outputs are published right after its step, so
+    /// that the continuous components see the new sample over the whole period (a controller
+    /// that computes in no time); Jacobi: at the end of its period.
+    sampled_at_once: bool,
+    /// Per published output: whether it is extrapolated (its owner is continuous).
+    extrapolated: Vec<bool>,
+    /// Per published output: its entry in the report's `outputs` (`usize::MAX` if none).
+    estimate: Vec<usize>,
+    scale: Vec<f64>,
+    /// History of accepted communication points, newest first: times and published values.
+    times: [f64; 3],
+    history: Vec<f64>,
+    depth: usize,
+    /// Derivatives of each output's polynomial at the newest point.
+    d1: Vec<f64>,
+    d2: Vec<f64>,
+    states: Vec<Option<SlaveState>>,
+    rollback: bool,
+    /// The step the controller asks for, in base steps.
+    k: u64,
+    k_max: u64,
+    loops: Vec<AlgebraicLoop>,
+    bonds: Vec<ResolvedBond>,
+    report: CouplingReport,
+    started: bool,
+}
+
+fn identity() -> Conversion {
+    Conversion {
+        factor: 1.0,
+        offset: 0.0,
+    }
+}
+
+impl Coupling {
+    /// Resolves `options` against `system`.
+    pub(crate) fn new(
+        system: &System,
+        options: CouplingOptions,
+        algorithm: Algorithm,
+    ) -> Result<Self, BuildError> {
+        let n_out = system.real.outputs();
+        let clock = system.clock;
+        let mut owner = vec![usize::MAX; n_out];
+        for (c, component) in system.components.iter().enumerate() {
+            for position in component.ports.real.output.range() {
+                owner[position] = c;
+            }
+        }
+        let continuous = |c: usize| system.components[c].decimation == 1;
+        let extrapolated: Vec<bool> = owner.iter().map(|&c| continuous(c)).collect();
+        let scale: Vec<f64> = (0..n_out)
+            .map(|p| {
+                let c = owner[p];
+                let vr = system.real.out_vr(p);
+                let description = system.components[c].slave.fmu().description();
+                description
+                    .model_variables
+                    .iter()
+                    .find(|v| {
+                        v.value_reference == vr && matches!(v.value, VariableValue::Real { .. })
+                    })
+                    .and_then(|v| match v.value {
+                        VariableValue::Real { nominal, .. } => nominal,
+                        _ => None,
+                    })
+                    .map_or(1.0, f64::abs)
+            })
+            .collect();
+
+        let mut consumers = Vec::new();
+        let mut sampled = Vec::new();
+        for (c, component) in system.components.iter().enumerate() {
+            if !continuous(c) {
+                sampled.push(c);
+                continue;
+            }
+            let interpolate = options.input_derivatives
+                && options.extrapolation != Extrapolation::Constant
+                && component.slave.can_interpolate_inputs();
+            let port = component.ports.real.input;
+            let inputs: Vec<Input> = port
+                .inputs
+                .range()
+                .map(|slot| Input {
+                    vr: system.real.in_vr(slot),
+                    source: system.real.source_of(slot),
+                    conversion: system.real.conversion_of(slot).unwrap_or_else(identity),
+                })
+                .collect();
+            let orders = options.extrapolation.order();
+            let der_vrs: Vec<u32> = inputs
+                .iter()
+                .flat_map(|i| std::iter::repeat_n(i.vr, orders))
+                .collect();
+            let der_orders: Vec<i32> = inputs
+                .iter()
+                .flat_map(|_| (1..=orders as i32).collect::<Vec<_>>())
+                .collect();
+            let ports = component.ports;
+            consumers.push(Consumer {
+                component: c,
+                interpolate,
+                vrs: inputs.iter().map(|i| i.vr).collect(),
+                values: vec![0.0; inputs.len()],
+                der_values: vec![0.0; der_vrs.len()],
+                der_vrs,
+                der_orders,
+                inputs,
+                outputs: ports.real.output.range(),
+                others: !(ports.integer.input.inputs.is_empty()
+                    && ports.integer.output.is_empty()
+                    && ports.boolean.input.inputs.is_empty()
+                    && ports.boolean.output.is_empty()
+                    && ports.string.input.inputs.is_empty()
+                    && ports.string.output.is_empty()),
+            });
+        }
+
+        let rollback = options.step_control.is_some_and(|s| s.rollback)
+            && consumers.iter().all(|c| {
+                system.components[c.component]
+                    .slave
+                    .fmu()
+                    .description()
+                    .co_simulation
+                    .as_ref()
+                    .is_some_and(|cs| cs.can_get_and_set_fmu_state)
+            });
+        let k_max = match options.step_control {
+            Some(control) => {
+                if !(control.tolerance.is_finite() && control.tolerance > 0.0) {
+                    return Err(BuildError::Coupling(format!(
+                        "the step control's tolerance must be a positive number, not {}",
+                        control.tolerance
+                    )));
+                }
+                if !(control.max_step.is_finite() && control.max_step >= clock.step) {
+                    return Err(BuildError::Coupling(format!(
+                        "the largest step {} must be at least the base step {}",
+                        control.max_step, clock.step
+                    )));
+                }
+                ((control.max_step / clock.step) * (1.0 + 1e-12)).floor() as u64
+            }
+            None => 1,
+        };
+        let bonds = options
+            .bonds
+            .iter()
+            .map(|bond| resolve_bond(system, &consumers, &owner, bond))
+            .collect::<Result<Vec<_>, _>>()?;
+        let loops = if options.loops.is_some() {
+            find_loops(system)
+        } else {
+            Vec::new()
+        };
+        let report = CouplingReport {
+            outputs: (0..n_out)
+                .filter(|&p| extrapolated[p])
+                .map(|p| OutputEstimate {
+                    name: published_name(system, &owner, p),
+                    max_mismatch: 0.0,
+                })
+                .collect(),
+            bonds: options
+                .bonds
+                .iter()
+                .map(|bond| BondReport {
+                    bond: bond.clone(),
+                    residual: 0.0,
+                    transferred: 0.0,
+                })
+                .collect(),
+            min_step: f64::INFINITY,
+            ..CouplingReport::default()
+        };
+        let mut next = 0;
+        let estimate = extrapolated
+            .iter()
+            .map(|&e| {
+                if e {
+                    next += 1;
+                    next - 1
+                } else {
+                    usize::MAX
+                }
+            })
+            .collect();
+        Ok(Self {
+            sampled_at_once: algorithm == Algorithm::GaussSeidel,
+            estimate,
+            states: consumers.iter().map(|_| None).collect(),
+            consumers,
+            sampled,
+            extrapolated,
+            scale,
+            times: [clock.start; 3],
+            history: vec![0.0; 3 * n_out],
+            depth: 0,
+            d1: vec![0.0; n_out],
+            d2: vec![0.0; n_out],
+            rollback,
+            k: 1,
+            k_max,
+            loops,
+            bonds,
+            report,
+            started: false,
+            options,
+        })
+    }
+
+    /// What the loop did so far.
+    pub(crate) fn report(&self) -> CouplingReport {
+        let mut report = self.report.clone();
+        if report.steps == 0 {
+            report.min_step = 0.0;
+        }
+        report
+    }
+
+    /// The newest published values, history slot 0.
+    fn push_history(&mut self, system: &System, t: f64) {
+        let n = self.d1.len();
+        self.history.copy_within(0..2 * n, n);
+        for p in 0..n {
+            self.history[p] = system.real.out_value(p);
+        }
+        self.times = [t, self.times[0], self.times[1]];
+        self.depth = (self.depth + 1).min(3);
+        let order = self.options.extrapolation.order().min(self.depth - 1);
+        let (t0, t1, t2) = (self.times[0], self.times[1], self.times[2]);
+        for p in 0..n {
+            let (d1, d2) = if !self.extrapolated[p] || order == 0 {
+                (0.0, 0.0)
+            } else {
+                let (y0, y1) = (self.history[p], self.history[n + p]);
+                let f01 = (y0 - y1) / (t0 - t1);
+                if order == 1 {
+                    (f01, 0.0)
+                } else {
+                    let y2 = self.history[2 * n + p];
+                    let f12 = (y1 - y2) / (t1 - t2);
+                    let f012 = (f01 - f12) / (t0 - t2);
+                    (f01 + f012 * (t0 - t1), 2.0 * f012)
+                }
+            };
+            self.d1[p] = d1;
+            self.d2[p] = d2;
+        }
+    }
+
+    /// The polynomial of output `p` at `s` after the newest point.
+    #[inline]
+    fn at(&self, p: usize, s: f64) -> f64 {
+        self.history[p] + self.d1[p] * s + 0.5 * self.d2[p] * s * s
+    }
+
+    /// Its mean over `[0, h]`.
+    #[inline]
+    fn mean(&self, p: usize, h: f64) -> f64 {
+        self.history[p] + 0.5 * self.d1[p] * h + self.d2[p] * h * h / 6.0
+    }
+}
+
+fn published_name(system: &System, owner: &[usize], p: usize) -> String {
+    let c = owner[p];
+    let slave = &system.components[c].slave;
+    let vr = system.real.out_vr(p);
+    let name = slave
+        .fmu()
+        .description()
+        .model_variables
+        .iter()
+        .find(|v| v.value_reference == vr && matches!(v.value, VariableValue::Real { .. }))
+        .map_or("?", |v| v.name.as_str());
+    format!("{}.{name}", slave.name())
+}
+
+fn resolve_bond(
+    system: &System,
+    consumers: &[Consumer],
+    owner: &[usize],
+    bond: &Bond,
+) -> Result<ResolvedBond, BuildError> {
+    let find = |name: &str| -> Result<usize, BuildError> {
+        (0..owner.len())
+            .find(|&p| published_name(system, owner, p) == name)
+            .ok_or_else(|| {
+                BuildError::Coupling(format!(
+                    "bond {} / {}: `{name}` is not a connected Real output",
+                    bond.effort, bond.flow
+                ))
+            })
+    };
+    let (effort, flow) = (find(&bond.effort)?, find(&bond.flow)?);
+    // Each side must feed the other's owner.
+    let feeds = |source: usize, component: usize| {
+        consumers
+            .iter()
+            .find(|c| c.component == component)
+            .map(|c| {
+                (
+                    c.inputs.iter().any(|i| i.source as usize == source),
+                    c.interpolate,
+                )
+            })
+    };
+    let (Some((true, effort_interpolated)), Some((true, flow_interpolated))) =
+        (feeds(effort, owner[flow]), feeds(flow, owner[effort]))
+    else {
+        return Err(BuildError::Coupling(format!(
+            "bond {} / {}: each output must be connected to an input of the other's component, \
+             and both components must step continuously (decimation 1)",
+            bond.effort, bond.flow
+        )));
+    };
+    Ok(ResolvedBond {
+        effort,
+        flow,
+        effort_interpolated,
+        flow_interpolated,
+    })
+}
+
+/// The algebraic loops of `system`: strongly connected parts of its variable graph with more
+/// than one node, through Real connections only (others are reported by the builder).
+fn find_loops(system: &System) -> Vec<AlgebraicLoop> {
+    let graph = DependencyGraph::of(system);
+    let mut loops = Vec::new();
+    for scc in strongly_connected(&graph.adjacency) {
+        if scc.len() < 2 {
+            continue;
+        }
+        let mut inputs = Vec::new();
+        let mut owners = Vec::new();
+        let mut names = Vec::new();
+        for &node in &scc {
+            let connection = system.connections[graph.connection[node]];
+            if connection.ty != BaseType::Real {
+                continue;
+            }
+            if graph.is_output[node] {
+                owners.push(connection.src);
+            } else {
+                let slot = system.slots[graph.connection[node]] as usize;
+                inputs.push((
+                    connection.dst,
+                    Input {
+                        vr: connection.dst_vr,
+                        source: system.real.source_of(slot),
+                        conversion: system.real.conversion_of(slot).unwrap_or_else(identity),
+                    },
+                ));
+                let slave = &system.components[connection.dst].slave;
+                let name = slave
+                    .fmu()
+                    .description()
+                    .model_variables
+                    .get(connection.dst_var)
+                    .map_or("?", |v| v.name.as_str());
+                names.push(format!("{}.{name}", slave.name()));
+            }
+        }
+        owners.sort_unstable();
+        owners.dedup();
+        if !inputs.is_empty() {
+            loops.push(AlgebraicLoop {
+                inputs,
+                owners,
+                names,
+            });
+        }
+    }
+    loops
+}
+
+impl System {
+    /// Runs macro steps of `coupling` from `*tick` until `end` or `max_steps` steps, advancing
+    /// `*tick`; on an error `*tick` is the communication point the failed step started from.
+    pub(crate) fn run_coupled(
+        &mut self,
+        coupling: &mut Coupling,
+        tick: &mut u64,
+        end: u64,
+        max_steps: u64,
+    ) -> Result<(), StepError> {
+        if !coupling.started {
+            self.start_coupling(coupling, *tick)?;
+        }
+        let mut taken = 0;
+        while *tick < end && taken < max_steps {
+            let n = *tick;
+            let k = self.macro_step(coupling, n, end)?;
+            *tick = n + k;
+            taken += 1;
+            if let Some((c, last_successful_time)) = self.finishing {
+                return Err(StepError::Terminated {
+                    component: self.components[c].slave.name().to_owned(),
+                    time: self.clock.time(*tick),
+                    last_successful_time,
+                });
+            }
+        }
+        Ok(())
+    }
+
+    /// Solves the algebraic loops at tick `n` (after initialization) and begins the history
+    /// of communication points there.
+    pub(crate) fn start_coupling(
+        &mut self,
+        coupling: &mut Coupling,
+        n: u64,
+    ) -> Result<(), StepError> {
+        coupling.started = true;
+        self.solve_loops(coupling, n)?;
+        coupling.push_history(self, self.clock.time(n));
+        Ok(())
+    }
+
+    /// One macro step from tick `n`; returns its length in base steps.
+    fn macro_step(&mut self, coupling: &mut Coupling, n: u64, end: u64) -> Result<u64, StepError> {
+        let clock = self.clock;
+        let t = clock.time(n);
+        for i in 0..coupling.sampled.len() {
+            let c = coupling.sampled[i];
+            if self.components[c].local_tick != n {
+                continue;
+            }
+            let ticks = u64::from(self.components[c].decimation).min(clock.steps - n);
+            self.apply_all_inputs(c, n)?;
+            let h = ticks as f64 * clock.step;
+            coupling.report.calls += 1;
+            self.step_component(c, n, t, h, ticks)?;
+            self.components[c].local_tick = n + ticks;
+            if coupling.sampled_at_once {
+                coupling.report.calls += 1;
+                self.publish_outputs(c, n)?;
+            }
+        }
+        let boundary = coupling
+            .sampled
+            .iter()
+            .map(|&c| self.components[c].local_tick)
+            .filter(|&end_tick| end_tick > n)
+            .min()
+            .unwrap_or(end)
+            .min(end);
+        let wanted = coupling.k;
+        let mut k = wanted.min(boundary - n).max(1);
+        let order = coupling.options.extrapolation.order();
+        let n_out = coupling.d1.len();
+        let error = loop {
+            if coupling.rollback {
+                self.save_states(coupling, n)?;
+            }
+            let h = k as f64 * clock.step;
+            for i in 0..coupling.consumers.len() {
+                self.feed(coupling, i, n, h)?;
+                let c = coupling.consumers[i].component;
+                coupling.report.calls += 1;
+                self.step_component(c, n, t, h, k)?;
+            }
+            for consumer in &coupling.consumers {
+                if consumer.outputs.is_empty() {
+                    continue;
+                }
+                let c = consumer.component;
+                let span = self.components[c].ports.real.output;
+                coupling.report.calls += 1;
+                let slave = &mut self.components[c].slave;
+                if let Err(source) = self.real.publish(slave, span) {
+                    return Err(self.fmi_error(c, n + k, source));
+                }
+            }
+            let mut error: f64 = 0.0;
+            if let Some(control) = coupling.options.step_control {
+                for p in 0..n_out {
+                    if coupling.extrapolated[p] {
+                        let y = self.real.out_value(p);
+                        let scale = control.tolerance * y.abs().max(coupling.scale[p]);
+                        error = error.max((y - coupling.at(p, h)).abs() / scale);
+                    }
+                }
+                // NaN (a diverging step) counts as too large.
+                if error.is_nan() {
+                    error = f64::INFINITY;
+                }
+                if error > 1.0 && k > 1 && coupling.rollback {
+                    coupling.report.rejected += 1;
+                    self.restore_states(coupling, n)?;
+                    for p in 0..n_out {
+                        if coupling.extrapolated[p] {
+                            self.real.set_out_value(p, coupling.history[p]);
+                        }
+                    }
+                    k = ((k as f64 * shrink(error, order)) as u64).clamp(1, k - 1);
+                    continue;
+                }
+                if error > 1.0 {
+                    coupling.report.forced += 1;
+                }
+            }
+            break error;
+        };
+        let h = k as f64 * clock.step;
+        for p in 0..n_out {
+            if coupling.extrapolated[p] {
+                let mismatch = (self.real.out_value(p) - coupling.at(p, h)).abs();
+                if let Some(estimate) = coupling.report.outputs.get_mut(coupling.estimate[p])
+                    && (mismatch > estimate.max_mismatch || mismatch.is_nan())
+                {
+                    estimate.max_mismatch = mismatch;
+                }
+            }
+        }
+        for b in 0..coupling.bonds.len() {
+            let bond = coupling.bonds[b];
+            let (e, f) = (bond.effort, bond.flow);
+            let seen = |p: usize, interpolated: bool, s: f64| {
+                if interpolated {
+                    coupling.at(p, s)
+                } else {
+                    coupling.mean(p, h)
+                }
+            };
+            let (e0, f0) = (coupling.history[e], coupling.history[f]);
+            let (e1, f1) = (self.real.out_value(e), self.real.out_value(f));
+            let term = |s: f64, ye: f64, yf: f64| {
+                seen(e, bond.effort_interpolated, s) * yf - ye * seen(f, bond.flow_interpolated, s)
+            };
+            let residual = 0.5 * h * (term(0.0, e0, f0) + term(h, e1, f1));
+            let transferred = 0.5 * h * ((e0 * f0).abs() + (e1 * f1).abs());
+            let report = &mut coupling.report.bonds[b];
+            report.residual += residual;
+            report.transferred += transferred;
+        }
+        for i in 0..coupling.consumers.len() {
+            // The recorder reads a component whose own time is the system's.
+            self.components[coupling.consumers[i].component].local_tick = n + k;
+            if coupling.consumers[i].others {
+                let c = coupling.consumers[i].component;
+                self.publish_outputs(c, n + k)?;
+            }
+        }
+        for i in 0..coupling.sampled.len() {
+            let c = coupling.sampled[i];
+            if !coupling.sampled_at_once && self.components[c].local_tick == n + k {
+                coupling.report.calls += 1;
+                self.publish_outputs(c, n + k)?;
+            }
+        }
+        if !self.outputs_ok() {
+            self.non_finite_outputs(n + k)?;
+        }
+        self.solve_loops(coupling, n + k)?;
+        coupling.push_history(self, clock.time(n + k));
+        let report = &mut coupling.report;
+        report.steps += 1;
+        report.min_step = report.min_step.min(h);
+        report.max_step = report.max_step.max(h);
+        if coupling.options.step_control.is_some() {
+            let next = (k as f64 * shrink(error, order)).floor() as u64;
+            // A step shortened only to meet a sample instant says nothing about the step the
+            // error allows: keep asking for the longer one.
+            coupling.k = if k < wanted && error <= 1.0 {
+                wanted.max(next)
+            } else {
+                next
+            }
+            .clamp(1, coupling.k_max);
+        }
+        Ok(k)
+    }
+
+    /// Sets continuous consumer `i`'s Real inputs for a step of `h` from tick `n`, and its
+    /// other inputs from the published values.
+    fn feed(&mut self, coupling: &mut Coupling, i: usize, n: u64, h: f64) -> Result<(), StepError> {
+        let consumer = &coupling.consumers[i];
+        let c = consumer.component;
+        let order = coupling.options.extrapolation.order();
+        let mut values = std::mem::take(&mut coupling.consumers[i].values);
+        let mut der_values = std::mem::take(&mut coupling.consumers[i].der_values);
+        let consumer = &coupling.consumers[i];
+        for (j, input) in consumer.inputs.iter().enumerate() {
+            let p = input.source as usize;
+            let factor = input.conversion.factor;
+            if consumer.interpolate {
+                values[j] = input.conversion.apply(coupling.history[p]);
+                der_values[j * order] = factor * coupling.d1[p];
+                if order == 2 {
+                    der_values[j * order + 1] = factor * coupling.d2[p];
+                }
+            } else {
+                values[j] = input.conversion.apply(coupling.mean(p, h));
+            }
+        }
+        let slave = &mut self.components[c].slave;
+        let mut result = Ok(());
+        if !consumer.vrs.is_empty() {
+            coupling.report.calls += 1;
+            result = slave.set_real(&consumer.vrs, &values);
+        }
+        if result.is_ok() && consumer.interpolate && !consumer.der_vrs.is_empty() {
+            coupling.report.calls += 1;
+            result = slave.set_real_input_derivatives(
+                &consumer.der_vrs,
+                &consumer.der_orders,
+                &der_values,
+            );
+        }
+        let others = consumer.others;
+        coupling.consumers[i].values = values;
+        coupling.consumers[i].der_values = der_values;
+        result.map_err(|source| self.fmi_error(c, n, source))?;
+        if others {
+            self.apply_other_inputs(c, n)?;
+        }
+        Ok(())
+    }
+
+    /// Sets every connected input of component `c` from the published values.
+    fn apply_all_inputs(&mut self, c: usize, n: u64) -> Result<(), StepError> {
+        let ports = self.components[c].ports;
+        if !ports.real.input.inputs.is_empty() {
+            let slave = &mut self.components[c].slave;
+            if let Err(source) = self.real.apply(slave, ports.real.input) {
+                return Err(self.fmi_error(c, n, source));
+            }
+        }
+        self.apply_other_inputs(c, n)
+    }
+
+    /// Sets component `c`'s Integer, Boolean and String inputs from the published values.
+    fn apply_other_inputs(&mut self, c: usize, n: u64) -> Result<(), StepError> {
+        let ports = self.components[c].ports;
+        let slave = &mut self.components[c].slave;
+        let mut result: Result<(), FmiError> = Ok(());
+        if !ports.integer.input.inputs.is_empty() {
+            result = self.integer.apply(slave, ports.integer.input);
+        }
+        if result.is_ok() && !ports.boolean.input.inputs.is_empty() {
+            result = self.boolean.apply(slave, ports.boolean.input);
+        }
+        if result.is_ok() && !ports.string.input.inputs.is_empty() {
+            result = self.string.apply(slave, ports.string.input);
+        }
+        result.map_err(|source| self.fmi_error(c, n, source))
+    }
+
+    /// `fmi2DoStep` of component `c` from tick `n` over `ticks` base steps (`h` seconds).
+    fn step_component(
+        &mut self,
+        c: usize,
+        n: u64,
+        t: f64,
+        h: f64,
+        ticks: u64,
+    ) -> Result<(), StepError> {
+        match self.components[c].slave.do_step(t, h) {
+            Ok(StepOutcome::Ok) => Ok(()),
+            Ok(StepOutcome::Discard {
+                terminated: true,
+                last_successful_time,
+            }) => {
+                let t_end = self.clock.time(n + ticks);
+                if last_successful_time
+                    .is_some_and(|lt| (lt - t_end).abs() <= 1e-9 * t_end.abs().max(1.0))
+                {
+                    self.finishing.get_or_insert((c, last_successful_time));
+                    return Ok(());
+                }
+                Err(StepError::Terminated {
+                    component: self.components[c].slave.name().to_owned(),
+                    time: t,
+                    last_successful_time,
+                })
+            }
+            other => Err(self.step_error(c, n, other)),
+        }
+    }
+
+    fn save_states(&mut self, coupling: &mut Coupling, n: u64) -> Result<(), StepError> {
+        for i in 0..coupling.consumers.len() {
+            let c = coupling.consumers[i].component;
+            let slave = &mut self.components[c].slave;
+            coupling.report.calls += 1;
+            let result = match coupling.states[i].take() {
+                // Freed and taken anew: the importer hands out owned states.
+                Some(old) => slave.free_state(old).and_then(|()| slave.get_state()),
+                None => slave.get_state(),
+            };
+            match result {
+                Ok(state) => coupling.states[i] = Some(state),
+                Err(source) => return Err(self.fmi_error(c, n, source)),
+            }
+        }
+        Ok(())
+    }
+
+    fn restore_states(&mut self, coupling: &mut Coupling, n: u64) -> Result<(), StepError> {
+        for i in 0..coupling.consumers.len() {
+            let c = coupling.consumers[i].component;
+            let Some(state) = coupling.states[i].as_ref() else {
+                continue;
+            };
+            coupling.report.calls += 1;
+            if let Err(source) = self.components[c].slave.set_state(state) {
+                return Err(self.fmi_error(c, n, source));
+            }
+        }
+        Ok(())
+    }
+
+    /// Solves every algebraic loop at tick `n`: fixed-point iteration on the loop's inputs,
+    /// then Newton with a finite-difference Jacobian if that does not converge.
+    fn solve_loops(&mut self, coupling: &mut Coupling, n: u64) -> Result<(), StepError> {
+        let Some(solver) = coupling.options.loops else {
+            return Ok(());
+        };
+        for l in 0..coupling.loops.len() {
+            let size = coupling.loops[l].inputs.len();
+            let mut x = DVector::from_iterator(
+                size,
+                coupling.loops[l].inputs.iter().map(|(_, input)| {
+                    input
+                        .conversion
+                        .apply(self.real.out_value(input.source as usize))
+                }),
+            );
+            let mut converged = false;
+            let mut last_change = f64::INFINITY;
+            for _ in 0..solver.fixed_point_iterations {
+                let g = self.loop_image(coupling, l, &x, n)?;
+                let change = max_change(&g, &x);
+                x = g;
+                if change <= solver.tolerance {
+                    converged = true;
+                    break;
+                }
+                // Diverging: hand over to Newton at once.
+                if change > last_change && change > 1.0 {
+                    break;
+                }
+                last_change = change;
+            }
+            if !converged {
+                coupling.report.newton_solves += 1;
+                if !x.iter().all(|v| v.is_finite()) {
+                    x = DVector::from_iterator(
+                        size,
+                        coupling.loops[l].inputs.iter().map(|(_, input)| {
+                            input.conversion.apply(
+                                coupling
+                                    .history
+                                    .get(input.source as usize)
+                                    .copied()
+                                    .unwrap_or(0.0),
+                            )
+                        }),
+                    );
+                }
+                for _ in 0..solver.newton_iterations {
+                    let g = self.loop_image(coupling, l, &x, n)?;
+                    let residual = &g - &x;
+                    if max_change(&g, &x) <= solver.tolerance {
+                        converged = true;
+                        x = g;
+                        break;
+                    }
+                    // J = dG/dx - I, column by column.
+                    let mut jacobian = DMatrix::zeros(size, size);
+                    for j in 0..size {
+                        let delta = 1e-7 * x[j].abs().max(1.0);
+                        let mut xj = x.clone();
+                        xj[j] += delta;
+                        let gj = self.loop_image(coupling, l, &xj, n)?;
+                        let column = (&gj - &xj - &residual) / delta;
+                        jacobian.set_column(j, &column);
+                    }
+                    let Some(step) = jacobian.lu().solve(&(-&residual)) else {
+                        break;
+                    };
+                    x += step;
+                }
+            }
+            // Leave the FMUs with the inputs whose outputs are published.
+            let g = self.loop_image(coupling, l, &x, n)?;
+            if !converged || max_change(&g, &x) > solver.tolerance.sqrt() {
+                let residual = max_change(&g, &x);
+                return Err(StepError::AlgebraicLoop {
+                    inputs: coupling.loops[l].names.clone(),
+                    time: self.clock.time(n),
+                    residual,
+                });
+            }
+        }
+        Ok(())
+    }
+
+    /// Sets loop `l`'s inputs to `x`, reads its outputs (published) and returns the inputs
+    /// they give.
+    fn loop_image(
+        &mut self,
+        coupling: &mut Coupling,
+        l: usize,
+        x: &DVector<f64>,
+        n: u64,
+    ) -> Result<DVector<f64>, StepError> {
+        coupling.report.loop_evaluations += 1;
+        let algebraic = &coupling.loops[l];
+        for (j, (c, input)) in algebraic.inputs.iter().enumerate() {
+            coupling.report.calls += 1;
+            if let Err(source) = self.components[*c].slave.set_real(&[input.vr], &[x[j]]) {
+                return Err(self.fmi_error(*c, n, source));
+            }
+        }
+        for &c in &algebraic.owners {
+            let span = self.components[c].ports.real.output;
+            coupling.report.calls += 1;
+            let slave = &mut self.components[c].slave;
+            if let Err(source) = self.real.publish(slave, span) {
+                return Err(self.fmi_error(c, n, source));
+            }
+        }
+        Ok(DVector::from_iterator(
+            algebraic.inputs.len(),
+            algebraic.inputs.iter().map(|(_, input)| {
+                input
+                    .conversion
+                    .apply(self.real.out_value(input.source as usize))
+            }),
+        ))
+    }
+}
+
+/// The largest change between `new` and `old`, relative to `max(1, |old|)`.
+fn max_change(new: &DVector<f64>, old: &DVector<f64>) -> f64 {
+    new.iter()
+        .zip(old.iter())
+        .map(|(a, b)| {
+            let d = (a - b).abs() / b.abs().max(1.0);
+            if d.is_nan() { f64::INFINITY } else { d }
+        })
+        .fold(0.0, f64::max)
+}
+
+/// The step factor for an error estimate `error` (1 = at the tolerance) of an extrapolation of
+/// degree `order`: the mismatch grows as `H^(order + 1)`. Between 0.2 and 4, with a safety
+/// factor of 0.9.
+fn shrink(error: f64, order: usize) -> f64 {
+    if error <= 0.0 {
+        return 4.0;
+    }
+    if !error.is_finite() {
+        return 0.2;
+    }
+    (0.9 * error.powf(-1.0 / (order as f64 + 1.0))).clamp(0.2, 4.0)
+}

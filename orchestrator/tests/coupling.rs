@@ -1,0 +1,359 @@
+//! The coupling loop (docs/COSIM.md): with constant extrapolation it is the Jacobi tick plan bit
+//! for bit; higher orders and the error-controlled step lower the coupling error of two
+//! integrators coupled into an oscillator; decimated components keep their sample instants;
+//! algebraic loops are solved by fixed-point iteration or, where that diverges, by Newton.
+
+mod support;
+
+use orchestrator::{
+    Algorithm, Bond, CouplingOptions, CouplingReport, Extrapolation, LoopSolver, MemoryRecorder,
+    OrchestratorError, RecordOptions, Simulation, SimulationConfig, StepControl, StepError,
+    SystemBuilder, Value,
+};
+use support::*;
+
+fn config(stop: f64, step: f64) -> SimulationConfig {
+    SimulationConfig {
+        start_time: Some(0.0),
+        stop_time: Some(stop),
+        step_size: Some(step),
+        algorithm: Algorithm::Jacobi,
+        ..SimulationConfig::default()
+    }
+}
+
+fn run(
+    builder: SystemBuilder,
+    config: &SimulationConfig,
+    coupling: Option<CouplingOptions>,
+) -> Result<(MemoryRecorder, Option<CouplingReport>), Box<OrchestratorError>> {
+    let system = builder.build().expect("build");
+    let mut recorder = MemoryRecorder::new(RecordOptions::default());
+    let mut simulation = Simulation::new(system, config)?;
+    if let Some(options) = coupling {
+        simulation.set_coupling(options)?;
+    }
+    simulation.run(&mut recorder)?;
+    let report = simulation.coupling_report();
+    Ok((recorder, report))
+}
+
+/// x1' = u1 = x2, x2' = -u2 = -x1 from x1 = 1: x1 = cos t, x2 = -sin t. Each integrator is exact
+/// for an input held constant over its step, so every error is the coupling's.
+fn oscillator(dir: &std::path::Path) -> SystemBuilder {
+    let fmu = write_fmu(dir, Model::Integrator);
+    SystemBuilder::new()
+        .component("x1", &fmu)
+        .component("x2", &fmu)
+        .parameter("x1.y0", Value::Real(1.0))
+        .parameter("x2.k", Value::Real(-1.0))
+        .connect("x2.y", "x1.u")
+        .connect("x1.y", "x2.u")
+}
+
+/// The largest deviation of the oscillator's `x1` from `cos t`.
+fn oscillator_error(recorder: &MemoryRecorder) -> f64 {
+    let x1 = recorder.series("x1.y").expect("x1.y");
+    recorder
+        .times
+        .iter()
+        .zip(&x1)
+        .map(|(t, x)| (x - t.cos()).abs())
+        .fold(0.0, f64::max)
+}
+
+fn options(extrapolation: Extrapolation) -> CouplingOptions {
+    CouplingOptions {
+        extrapolation,
+        ..CouplingOptions::default()
+    }
+}
+
+#[test]
+fn constant_extrapolation_is_the_jacobi_plan_bit_for_bit() {
+    let dir = tempfile::tempdir().expect("dir");
+    let config = config(2.0, 0.01);
+    let (plain, none) = run(oscillator(dir.path()), &config, None).expect("jacobi");
+    assert!(none.is_none());
+    let (coupled, report) = run(
+        oscillator(dir.path()),
+        &config,
+        Some(options(Extrapolation::Constant)),
+    )
+    .expect("coupled");
+    assert_eq!(plain.times, coupled.times);
+    assert_eq!(plain.rows, coupled.rows);
+    let report = report.expect("report");
+    assert_eq!(report.steps, 200);
+    assert_eq!((report.rejected, report.forced), (0, 0));
+}
+
+#[test]
+fn each_extrapolation_order_lowers_the_coupling_error_by_an_order_of_the_step() {
+    let dir = tempfile::tempdir().expect("dir");
+    let mut errors = Vec::new();
+    for extrapolation in Extrapolation::ALL {
+        let error_at = |step: f64| {
+            let (recorder, _) = run(
+                oscillator(dir.path()),
+                &config(4.0, step),
+                Some(options(extrapolation)),
+            )
+            .expect("run");
+            oscillator_error(&recorder)
+        };
+        let (coarse, fine) = (error_at(0.02), error_at(0.01));
+        // Halving the step divides the global error by 2^(order + 1), up to the first steps,
+        // which have too short a history for their order: the first one is held (local error
+        // O(h^2) once), so no order shows more than 2 at a fixed step.
+        let order = (coarse / fine).log2();
+        let expected = (extrapolation.order() as f64 + 1.0).min(2.0);
+        assert!(
+            (order - expected).abs() < 0.35,
+            "{}: observed order {order}, errors {coarse:e} / {fine:e}",
+            extrapolation.name()
+        );
+        errors.push(fine);
+    }
+    assert!(
+        errors[1] < errors[0] / 20.0 && errors[2] < errors[1],
+        "{errors:?}"
+    );
+}
+
+#[test]
+fn step_control_meets_its_tolerance_with_fewer_steps_and_rolls_back() {
+    let dir = tempfile::tempdir().expect("dir");
+    let base = 1e-4;
+    let control = |tolerance: f64| CouplingOptions {
+        extrapolation: Extrapolation::Quadratic,
+        step_control: Some(StepControl {
+            tolerance,
+            max_step: 0.2,
+            rollback: true,
+        }),
+        ..CouplingOptions::default()
+    };
+    let (loose, loose_report) = run(
+        oscillator(dir.path()),
+        &config(4.0, base),
+        Some(control(1e-4)),
+    )
+    .expect("loose");
+    let (tight, tight_report) = run(
+        oscillator(dir.path()),
+        &config(4.0, base),
+        Some(control(1e-7)),
+    )
+    .expect("tight");
+    let (loose_report, tight_report) = (loose_report.unwrap(), tight_report.unwrap());
+    let (loose_error, tight_error) = (oscillator_error(&loose), oscillator_error(&tight));
+    assert!(
+        tight_error < loose_error / 10.0,
+        "{loose_error:e} {tight_error:e}"
+    );
+    assert!(tight_error < 1e-4, "{tight_error:e}");
+    // Far fewer steps than the 40,000 base steps, and more for the tighter tolerance.
+    assert!(loose_report.steps < tight_report.steps, "{loose_report:?}");
+    assert!(tight_report.steps < 2_000, "{tight_report:?}");
+    // The controller starts at one base step and grows by at most 4x a step: no rejection is
+    // needed to start, but the estimate was used; the report's mismatch is within tolerance
+    // of the outputs' scale (1).
+    assert_eq!(loose_report.forced, 0);
+    for output in &loose_report.outputs {
+        assert!(output.max_mismatch <= 1e-4 * 1.0001, "{output:?}");
+    }
+    assert_eq!(loose.times.len() as u64, loose_report.steps + 1);
+    assert!(loose.times.windows(2).any(|w| w[1] - w[0] > 10.0 * base));
+
+    // A jump in the allowed step: the first long step misses and is rolled back.
+    let (_, report) = run(
+        oscillator(dir.path()),
+        &config(4.0, 0.05),
+        Some(CouplingOptions {
+            extrapolation: Extrapolation::Constant,
+            step_control: Some(StepControl {
+                tolerance: 1e-3,
+                max_step: 1.0,
+                rollback: true,
+            }),
+            ..CouplingOptions::default()
+        }),
+    )
+    .expect("coarse grid");
+    let report = report.unwrap();
+    // Every step of 0.05 already misses 1e-3 (the change per step is about 0.05): all are kept
+    // as forced, none can be shortened below the grid.
+    assert!(report.forced > 0, "{report:?}");
+}
+
+#[test]
+fn decimated_components_keep_their_sample_instants_under_step_control() {
+    let dir = tempfile::tempdir().expect("dir");
+    let gain = write_fmu(dir.path(), Model::Gain);
+    let builder = oscillator(dir.path())
+        .component("sampler", &gain)
+        .decimation(25)
+        .connect("x1.y", "sampler.u");
+    let (recorder, report) = run(
+        builder,
+        &config(2.0, 0.001),
+        Some(CouplingOptions {
+            extrapolation: Extrapolation::Linear,
+            step_control: Some(StepControl {
+                tolerance: 1e-3,
+                max_step: 0.1,
+                rollback: true,
+            }),
+            ..CouplingOptions::default()
+        }),
+    )
+    .expect("run");
+    let report = report.unwrap();
+    let ticks: Vec<u64> = recorder
+        .times
+        .iter()
+        .map(|t| (t / 0.001).round() as u64)
+        .collect();
+    for sample in (0..=2000).step_by(25) {
+        assert!(
+            ticks.contains(&sample),
+            "sample tick {sample} is not a communication point"
+        );
+    }
+    // The sampler saw only whole periods.
+    let last_h = recorder.series("sampler.last_h").expect("last_h");
+    let sampled = recorder
+        .times
+        .iter()
+        .zip(&last_h)
+        .filter(|(t, _)| **t >= 0.025 - 1e-12);
+    assert!(sampled.clone().count() > 70);
+    assert!(
+        sampled.into_iter().all(|(_, h)| (h - 0.025).abs() < 1e-12),
+        "{last_h:?}"
+    );
+    // And the steps between instants were not all one base step.
+    assert!(report.steps < 2000 / 2, "{report:?}");
+}
+
+#[test]
+fn bond_energy_residual_shrinks_with_the_extrapolation_order() {
+    let dir = tempfile::tempdir().expect("dir");
+    let residual = |extrapolation: Extrapolation| {
+        let (_, report) = run(
+            oscillator(dir.path()),
+            &config(4.0, 0.01),
+            Some(CouplingOptions {
+                extrapolation,
+                bonds: vec![Bond {
+                    effort: "x1.y".to_owned(),
+                    flow: "x2.y".to_owned(),
+                }],
+                ..CouplingOptions::default()
+            }),
+        )
+        .expect("run");
+        let bond = report.unwrap().bonds[0].clone();
+        assert!(bond.transferred > 0.5, "{bond:?}");
+        bond.residual.abs()
+    };
+    let (constant, linear, quadratic) = (
+        residual(Extrapolation::Constant),
+        residual(Extrapolation::Linear),
+        residual(Extrapolation::Quadratic),
+    );
+    assert!(constant > 1e-4, "{constant:e}");
+    assert!(linear < constant / 10.0, "{constant:e} {linear:e}");
+    assert!(quadratic < linear, "{linear:e} {quadratic:e}");
+
+    let error = run(
+        oscillator(dir.path()),
+        &config(1.0, 0.01),
+        Some(CouplingOptions {
+            bonds: vec![Bond {
+                effort: "x1.y".to_owned(),
+                flow: "x9.y".to_owned(),
+            }],
+            ..CouplingOptions::default()
+        }),
+    )
+    .expect_err("unknown bond output");
+    assert!(error.to_string().contains("x9.y"), "{error}");
+}
+
+/// a.y = ka a.u + offset, b.y = kb b.u, a.u = b.y, b.u = a.y: x = a.y solves x = ka kb x + 1.
+fn gain_loop(dir: &std::path::Path, ka: f64, kb: f64) -> SystemBuilder {
+    let fmu = write_fmu(dir, Model::Gain);
+    SystemBuilder::new()
+        .component("a", &fmu)
+        .component("b", &fmu)
+        .parameter("a.k", Value::Real(ka))
+        .parameter("b.k", Value::Real(kb))
+        .parameter("a.offset", Value::Integer(1))
+        .connect("a.y", "b.u")
+        .connect("b.y", "a.u")
+}
+
+fn solving() -> Option<CouplingOptions> {
+    Some(CouplingOptions {
+        loops: Some(LoopSolver::default()),
+        ..CouplingOptions::default()
+    })
+}
+
+#[test]
+fn algebraic_loop_converging_by_fixed_point_is_solved_at_every_point() {
+    let dir = tempfile::tempdir().expect("dir");
+    let config = config(1.0, 0.1);
+    // x = 0.01 x + 1, solution 100/99. The iteration updates both inputs from the same
+    // outputs (Jacobi), so it contracts by sqrt(0.01) = 0.1 per iteration.
+    let solution = 100.0 / 99.0;
+    let (recorder, report) =
+        run(gain_loop(dir.path(), 0.01, 1.0), &config, solving()).expect("run");
+    let report = report.unwrap();
+    let a = recorder.series("a.y").unwrap();
+    assert!(a.iter().all(|y| (y - solution).abs() < 1e-9), "{a:?}");
+    assert_eq!(report.newton_solves, 0, "{report:?}");
+    assert!(report.loop_evaluations > 0);
+    // Without solving, Jacobi runs the loop one step lagged: not yet at the solution at t = 0.
+    let (lagged, _) = run(gain_loop(dir.path(), 0.01, 1.0), &config, None).expect("lagged");
+    let first = lagged.series("a.y").unwrap()[0];
+    assert!((first - solution).abs() > 1e-5, "{first}");
+}
+
+#[test]
+fn algebraic_loop_diverging_by_fixed_point_is_solved_by_newton() {
+    let dir = tempfile::tempdir().expect("dir");
+    // x = -3 x + 1: the fixed-point map has slope -3 and diverges; the solution is 1/4.
+    let (recorder, report) = run(
+        gain_loop(dir.path(), -3.0, 1.0),
+        &config(1.0, 0.1),
+        solving(),
+    )
+    .expect("run");
+    let report = report.unwrap();
+    let a = recorder.series("a.y").unwrap();
+    assert!(a.iter().all(|y| (y - 0.25).abs() < 1e-9), "{a:?}");
+    assert!(report.newton_solves > 0, "{report:?}");
+}
+
+#[test]
+fn algebraic_loop_without_solution_is_an_error_naming_its_inputs() {
+    let dir = tempfile::tempdir().expect("dir");
+    // x = x + 1 has no solution.
+    let error = run(
+        gain_loop(dir.path(), 1.0, 1.0),
+        &config(1.0, 0.1),
+        solving(),
+    )
+    .expect_err("no solution");
+    let OrchestratorError::Step(StepError::AlgebraicLoop { inputs, .. }) = error.as_ref() else {
+        panic!("unexpected error {error}");
+    };
+    assert!(
+        inputs.iter().any(|i| i == "a.u") && inputs.iter().any(|i| i == "b.u"),
+        "{inputs:?}"
+    );
+    assert!(error.to_string().contains("did not converge"), "{error}");
+}
