@@ -32,179 +32,23 @@
 //! 5. The new outputs are published, algebraic loops solved, bonds' energy residuals summed,
 //!    and the next `k` chosen from the estimate.
 
+mod loops;
+mod options;
+
+pub use options::{
+    Bond, BondReport, CouplingOptions, CouplingReport, Extrapolation, LoopSolver, OutputEstimate,
+    StepControl,
+};
+
 use fmi2_import::{FmiError, StepOutcome};
-use model_description::{BaseType, VariableValue};
-use nalgebra::{DMatrix, DVector};
+use model_description::VariableValue;
 
 use super::System;
-use crate::algorithm::{Algorithm, DependencyGraph, strongly_connected};
+use crate::algorithm::Algorithm;
 use crate::error::{BuildError, StepError};
 use crate::slave::SlaveState;
 use crate::units::Conversion;
-
-/// How a continuous component's inputs follow their sources over a communication step.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
-pub enum Extrapolation {
-    /// Zero-order hold of the last communication point's value.
-    #[default]
-    Constant,
-    /// The line through the last two communication points.
-    Linear,
-    /// The parabola through the last three communication points.
-    Quadratic,
-}
-
-impl Extrapolation {
-    /// Every extrapolation, lowest order first.
-    pub const ALL: [Self; 3] = [Self::Constant, Self::Linear, Self::Quadratic];
-
-    /// The polynomial's degree: 0, 1 or 2.
-    pub fn order(self) -> usize {
-        match self {
-            Self::Constant => 0,
-            Self::Linear => 1,
-            Self::Quadratic => 2,
-        }
-    }
-
-    /// `constant`, `linear` or `quadratic`.
-    pub fn name(self) -> &'static str {
-        match self {
-            Self::Constant => "constant",
-            Self::Linear => "linear",
-            Self::Quadratic => "quadratic",
-        }
-    }
-
-    /// The extrapolation called `name`.
-    pub fn from_name(name: &str) -> Option<Self> {
-        Self::ALL.into_iter().find(|e| e.name() == name)
-    }
-}
-
-/// The error-controlled communication step.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct StepControl {
-    /// The bound on each extrapolated output's mismatch at the end of a step, relative to
-    /// `max(|y|, nominal)` (the variable's `nominal`, 1 if it has none).
-    pub tolerance: f64,
-    /// The largest communication step (s); the clock's base step is the smallest one and the
-    /// grid every step is a multiple of.
-    pub max_step: f64,
-    /// Whether a step over the tolerance is rolled back and retried shorter (needs
-    /// `canGetAndSetFMUstate` on every continuous component); without, the controller only
-    /// shortens the next step.
-    pub rollback: bool,
-}
-
-/// The solution of algebraic loops (cycles of connections and direct feedthrough).
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct LoopSolver {
-    /// Converged when every loop input changes by at most `tolerance * max(1, |u|)`.
-    pub tolerance: f64,
-    /// Fixed-point iterations before Newton takes over (also when the residual grows).
-    pub fixed_point_iterations: u32,
-    /// Newton iterations (finite-difference Jacobian) before the loop is reported unsolved.
-    pub newton_iterations: u32,
-}
-
-impl Default for LoopSolver {
-    fn default() -> Self {
-        Self {
-            tolerance: 1e-10,
-            fixed_point_iterations: 20,
-            newton_iterations: 20,
-        }
-    }
-}
-
-/// A power bond between two components: the effort output of one and the flow output of the
-/// other (`drive.joint[1].tau` and `arm.joint[1].dq`), each connected to an input of the other.
-#[derive(Debug, Clone, PartialEq, Eq)]
-pub struct Bond {
-    /// `instance.variable` of the effort output (torque, force, pressure).
-    pub effort: String,
-    /// `instance.variable` of the flow output (angular velocity, velocity, volume flow).
-    pub flow: String,
-}
-
-/// The options of the coupling loop; [`Simulation::set_coupling`](crate::Simulation::set_coupling)
-/// installs them.
-#[derive(Debug, Clone, PartialEq)]
-pub struct CouplingOptions {
-    /// Input extrapolation.
-    pub extrapolation: Extrapolation,
-    /// Hand the polynomial's derivatives to FMUs that declare `canInterpolateInputs` (else
-    /// they get its mean over the step, as all other FMUs do).
-    pub input_derivatives: bool,
-    /// Error-controlled step; `None`: every step is the clock's base step.
-    pub step_control: Option<StepControl>,
-    /// Solve algebraic loops at every communication point; `None`: a loop runs lagged, as
-    /// under Jacobi.
-    pub loops: Option<LoopSolver>,
-    /// Power bonds whose energy residual is reported.
-    pub bonds: Vec<Bond>,
-}
-
-impl Default for CouplingOptions {
-    fn default() -> Self {
-        Self {
-            extrapolation: Extrapolation::Constant,
-            input_derivatives: true,
-            step_control: None,
-            loops: None,
-            bonds: Vec::new(),
-        }
-    }
-}
-
-/// What the coupling loop did and believed.
-#[derive(Debug, Clone, PartialEq, Default)]
-pub struct CouplingReport {
-    /// Accepted communication steps.
-    pub steps: u64,
-    /// Steps rolled back and retried.
-    pub rejected: u64,
-    /// Steps accepted over the tolerance because they were already one base step long.
-    pub forced: u64,
-    /// Shortest and longest accepted step (s).
-    pub min_step: f64,
-    /// See `min_step`.
-    pub max_step: f64,
-    /// FMU calls the loop made (steps, gets, sets, state saves and restores).
-    pub calls: u64,
-    /// Evaluations of algebraic loops (fixed-point iterations and Newton's evaluations).
-    pub loop_evaluations: u64,
-    /// Communication points at which Newton took over from the fixed-point iteration.
-    pub newton_solves: u64,
-    /// Per extrapolated output: the largest mismatch it had at the end of an accepted step
-    /// (in the output's unit), the master's own estimate of the coupling error.
-    pub outputs: Vec<OutputEstimate>,
-    /// Per bond: the energy residual.
-    pub bonds: Vec<BondReport>,
-}
-
-/// The master's error estimate for one extrapolated output.
-#[derive(Debug, Clone, PartialEq)]
-pub struct OutputEstimate {
-    /// `instance.variable`.
-    pub name: String,
-    /// The largest `|y(t + H) - p(t + H)|` over the accepted steps.
-    pub max_mismatch: f64,
-}
-
-/// The energy residual of one power bond.
-#[derive(Debug, Clone, PartialEq)]
-pub struct BondReport {
-    /// The bond as given.
-    pub bond: Bond,
-    /// `∫ (e_in f_out - e_out f_in) dt` (J): the energy the effort side's consumer received
-    /// minus what the producer delivered, through the inputs each saw. Zero for an exact
-    /// coupling; ECCO's indicator of the coupling error.
-    pub residual: f64,
-    /// `∫ |e f| dt` (J) of the actual outputs: the scale of the residual.
-    pub transferred: f64,
-}
+use loops::{AlgebraicLoop, find_loops};
 
 /// One Real input of a continuous component.
 #[derive(Debug, Clone, Copy)]
@@ -241,16 +85,6 @@ struct ResolvedBond {
     flow: usize,
     effort_interpolated: bool,
     flow_interpolated: bool,
-}
-
-/// One algebraic loop: its Real inputs and the components whose outputs close it.
-#[derive(Debug)]
-struct AlgebraicLoop {
-    /// (component, input).
-    inputs: Vec<(usize, Input)>,
-    /// Components with outputs in the loop, each with its published span.
-    owners: Vec<usize>,
-    names: Vec<String>,
 }
 
 /// The coupling loop's resolved system and state.
@@ -584,58 +418,6 @@ fn resolve_bond(
         effort_interpolated,
         flow_interpolated,
     })
-}
-
-/// The algebraic loops of `system`: strongly connected parts of its variable graph with more
-/// than one node, through Real connections only (others are reported by the builder).
-fn find_loops(system: &System) -> Vec<AlgebraicLoop> {
-    let graph = DependencyGraph::of(system);
-    let mut loops = Vec::new();
-    for scc in strongly_connected(&graph.adjacency) {
-        if scc.len() < 2 {
-            continue;
-        }
-        let mut inputs = Vec::new();
-        let mut owners = Vec::new();
-        let mut names = Vec::new();
-        for &node in &scc {
-            let connection = system.connections[graph.connection[node]];
-            if connection.ty != BaseType::Real {
-                continue;
-            }
-            if graph.is_output[node] {
-                owners.push(connection.src);
-            } else {
-                let slot = system.slots[graph.connection[node]] as usize;
-                inputs.push((
-                    connection.dst,
-                    Input {
-                        vr: connection.dst_vr,
-                        source: system.real.source_of(slot),
-                        conversion: system.real.conversion_of(slot).unwrap_or_else(identity),
-                    },
-                ));
-                let slave = &system.components[connection.dst].slave;
-                let name = slave
-                    .fmu()
-                    .description()
-                    .model_variables
-                    .get(connection.dst_var)
-                    .map_or("?", |v| v.name.as_str());
-                names.push(format!("{}.{name}", slave.name()));
-            }
-        }
-        owners.sort_unstable();
-        owners.dedup();
-        if !inputs.is_empty() {
-            loops.push(AlgebraicLoop {
-                inputs,
-                owners,
-                names,
-            });
-        }
-    }
-    loops
 }
 
 impl System {
@@ -974,138 +756,6 @@ impl System {
         }
         Ok(())
     }
-
-    /// Solves every algebraic loop at tick `n`: fixed-point iteration on the loop's inputs,
-    /// then Newton with a finite-difference Jacobian if that does not converge.
-    fn solve_loops(&mut self, coupling: &mut Coupling, n: u64) -> Result<(), StepError> {
-        let Some(solver) = coupling.options.loops else {
-            return Ok(());
-        };
-        for l in 0..coupling.loops.len() {
-            let size = coupling.loops[l].inputs.len();
-            let mut x = DVector::from_iterator(
-                size,
-                coupling.loops[l].inputs.iter().map(|(_, input)| {
-                    input
-                        .conversion
-                        .apply(self.real.out_value(input.source as usize))
-                }),
-            );
-            let mut converged = false;
-            let mut last_change = f64::INFINITY;
-            for _ in 0..solver.fixed_point_iterations {
-                let g = self.loop_image(coupling, l, &x, n)?;
-                let change = max_change(&g, &x);
-                x = g;
-                if change <= solver.tolerance {
-                    converged = true;
-                    break;
-                }
-                // Diverging: hand over to Newton at once.
-                if change > last_change && change > 1.0 {
-                    break;
-                }
-                last_change = change;
-            }
-            if !converged {
-                coupling.report.newton_solves += 1;
-                if !x.iter().all(|v| v.is_finite()) {
-                    x = DVector::from_iterator(
-                        size,
-                        coupling.loops[l].inputs.iter().map(|(_, input)| {
-                            input.conversion.apply(
-                                coupling
-                                    .history
-                                    .get(input.source as usize)
-                                    .copied()
-                                    .unwrap_or(0.0),
-                            )
-                        }),
-                    );
-                }
-                for _ in 0..solver.newton_iterations {
-                    let g = self.loop_image(coupling, l, &x, n)?;
-                    let residual = &g - &x;
-                    if max_change(&g, &x) <= solver.tolerance {
-                        converged = true;
-                        x = g;
-                        break;
-                    }
-                    // J = dG/dx - I, column by column.
-                    let mut jacobian = DMatrix::zeros(size, size);
-                    for j in 0..size {
-                        let delta = 1e-7 * x[j].abs().max(1.0);
-                        let mut xj = x.clone();
-                        xj[j] += delta;
-                        let gj = self.loop_image(coupling, l, &xj, n)?;
-                        let column = (&gj - &xj - &residual) / delta;
-                        jacobian.set_column(j, &column);
-                    }
-                    let Some(step) = jacobian.lu().solve(&(-&residual)) else {
-                        break;
-                    };
-                    x += step;
-                }
-            }
-            // Leave the FMUs with the inputs whose outputs are published.
-            let g = self.loop_image(coupling, l, &x, n)?;
-            if !converged || max_change(&g, &x) > solver.tolerance.sqrt() {
-                let residual = max_change(&g, &x);
-                return Err(StepError::AlgebraicLoop {
-                    inputs: coupling.loops[l].names.clone(),
-                    time: self.clock.time(n),
-                    residual,
-                });
-            }
-        }
-        Ok(())
-    }
-
-    /// Sets loop `l`'s inputs to `x`, reads its outputs (published) and returns the inputs
-    /// they give.
-    fn loop_image(
-        &mut self,
-        coupling: &mut Coupling,
-        l: usize,
-        x: &DVector<f64>,
-        n: u64,
-    ) -> Result<DVector<f64>, StepError> {
-        coupling.report.loop_evaluations += 1;
-        let algebraic = &coupling.loops[l];
-        for (j, (c, input)) in algebraic.inputs.iter().enumerate() {
-            coupling.report.calls += 1;
-            if let Err(source) = self.components[*c].slave.set_real(&[input.vr], &[x[j]]) {
-                return Err(self.fmi_error(*c, n, source));
-            }
-        }
-        for &c in &algebraic.owners {
-            let span = self.components[c].ports.real.output;
-            coupling.report.calls += 1;
-            let slave = &mut self.components[c].slave;
-            if let Err(source) = self.real.publish(slave, span) {
-                return Err(self.fmi_error(c, n, source));
-            }
-        }
-        Ok(DVector::from_iterator(
-            algebraic.inputs.len(),
-            algebraic.inputs.iter().map(|(_, input)| {
-                input
-                    .conversion
-                    .apply(self.real.out_value(input.source as usize))
-            }),
-        ))
-    }
-}
-
-/// The largest change between `new` and `old`, relative to `max(1, |old|)`.
-fn max_change(new: &DVector<f64>, old: &DVector<f64>) -> f64 {
-    new.iter()
-        .zip(old.iter())
-        .map(|(a, b)| {
-            let d = (a - b).abs() / b.abs().max(1.0);
-            if d.is_nan() { f64::INFINITY } else { d }
-        })
-        .fold(0.0, f64::max)
 }
 
 /// The step factor for an error estimate `error` (1 = at the tolerance) of an extrapolation of
