@@ -54,6 +54,29 @@ pub fn describe_system(spec: &SystemSpec) -> Result<String, FmuError> {
             .algorithm
             .map_or("- (jacobi unless --algorithm)", |a| a.name())
     );
+    if let Some(coupling) = &spec.coupling {
+        let mut text = format!("extrapolation {}", coupling.extrapolation.name());
+        if let Some(control) = coupling.step_control {
+            let _ = write!(
+                text,
+                ", step tolerance {:e}, max step {} s{}",
+                control.tolerance,
+                control.max_step,
+                if control.rollback {
+                    ""
+                } else {
+                    ", no rollback"
+                }
+            );
+        }
+        if coupling.loops.is_some() {
+            text.push_str(", algebraic loops solved");
+        }
+        for bond in &coupling.bonds {
+            let _ = write!(text, ", bond {} x {}", bond.effort, bond.flow);
+        }
+        let _ = writeln!(out, "  Coupling           {text}");
+    }
     let _ = writeln!(out, "\nComponents ({})\n", spec.components.len());
     let _ = writeln!(
         out,

@@ -162,6 +162,7 @@ pub fn single_fmu_system(path: &Path) -> Result<SystemSpec, FmuError> {
         }],
         connections: Vec::new(),
         experiment,
+        coupling: None,
     })
 }
 

@@ -185,7 +185,7 @@ fn run(args: &RunArgs) -> Result<(), Failure> {
     }
 
     // The SSP archive (if any) holds the unpacked FMUs; it lives until the end of the run.
-    let (mut builder, _archive, declared) = if is_fmu(&args.system) {
+    let (mut builder, _archive, declared, declared_coupling) = if is_fmu(&args.system) {
         // Loaded by the builder only if the component runs in this process.
         let fmu = Fmu::open_unloaded(&args.system).map_err(OrchestratorError::from)?;
         let experiment = fmu
@@ -203,12 +203,13 @@ fn run(args: &RunArgs) -> Result<(), Failure> {
             .name(&name)
             .component(&name, fmu)
             .experiment(experiment);
-        (builder, None, None)
+        (builder, None, None, None)
     } else {
         let (spec, archive) =
             ssp::read_system(&args.system).map_err(|e| bad_input(e.to_string()))?;
         let declared = spec.experiment.algorithm;
-        (SystemBuilder::from_spec(&spec), archive, declared)
+        let coupling = spec.coupling.clone();
+        (SystemBuilder::from_spec(&spec), archive, declared, coupling)
     };
     let config = args.timing.config(declared);
     let algorithm = config.algorithm;
@@ -280,7 +281,12 @@ fn run(args: &RunArgs) -> Result<(), Failure> {
 
     let mut simulation = Simulation::new(system, &config)?;
     let steps = simulation.clock().steps;
-    if let Some(options) = args.coupling.options(simulation.clock().step)? {
+    // The command line's coupling options replace the system's as a whole.
+    if let Some(options) = args
+        .coupling
+        .options(simulation.clock().step)?
+        .or(declared_coupling)
+    {
         simulation.set_coupling(options)?;
     }
 

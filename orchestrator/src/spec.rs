@@ -94,6 +94,9 @@ pub struct SystemSpec {
     pub connections: Vec<ConnectionSpec>,
     /// Default experiment.
     pub experiment: ExperimentSpec,
+    /// The coupling loop the system asks for (SSP: attributes and `Bond` children of the
+    /// `org.hydroarm.master` annotation's Master element); a run uses it unless told otherwise.
+    pub coupling: Option<crate::CouplingOptions>,
 }
 
 /// The instance name of an FMU run on its own: the file stem, with characters other than

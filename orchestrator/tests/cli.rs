@@ -194,6 +194,7 @@ fn write_chain_ssd(dir: &Path, k: f64, algorithm: Option<orchestrator::Algorithm
             step_size: Some(0.1),
             algorithm,
         },
+        coupling: None,
     };
     let ssd = orchestrator::ssp::write_ssd(&spec, dir, &|_, _| None);
     fs::write(dir.join("chain.ssd"), ssd).expect("write ssd");
@@ -322,6 +323,67 @@ fn boolean_parameters_take_true_false_one_zero() {
         dir.path(),
     );
     assert_eq!(output.status.code(), Some(2), "{}", stderr(&output));
+}
+
+#[test]
+fn coupling_options_run_the_coupling_loop_and_report_it() {
+    let dir = tempfile::tempdir().expect("dir");
+    write_chain_ssd(dir.path(), 2.0, None);
+    let run = |extra: &[&str]| {
+        let mut args = vec!["run", "chain.ssd", "--no-output"];
+        args.extend_from_slice(extra);
+        orchestrator(&args, dir.path())
+    };
+    let output = run(&[
+        "--extrapolate",
+        "linear",
+        "--step-tolerance",
+        "1e-3",
+        "--max-step",
+        "0.5",
+        "--bond",
+        "src.y,g1.y",
+    ]);
+    // src and g1 do not feed each other: not a bond.
+    assert_eq!(output.status.code(), Some(2), "{}", stderr(&output));
+    assert!(
+        stderr(&output).contains("bond src.y / g1.y"),
+        "{}",
+        stderr(&output)
+    );
+
+    let output = run(&["--extrapolate", "quadratic", "--step-tolerance", "1e-3"]);
+    assert_eq!(output.status.code(), Some(0), "{}", stderr(&output));
+    let text = stderr(&output);
+    assert!(text.contains("coupling: "), "{text}");
+    assert!(
+        text.contains("src.y: largest extrapolation mismatch"),
+        "{text}"
+    );
+
+    for (args, message) in [
+        (&["--extrapolate", "cubic"][..], "invalid value 'cubic'"),
+        (&["--max-step", "1"][..], "--step-tolerance"),
+        (&["--bond", "a.y"][..], "expected EFFORT,FLOW"),
+        (&["--step-tolerance", "0"][..], "positive number"),
+        (
+            &["--step-tolerance", "1e-3", "--max-step", "0.01"][..],
+            "at least the base step",
+        ),
+    ] {
+        let output = run(args);
+        assert_eq!(
+            output.status.code(),
+            Some(2),
+            "{args:?}: {}",
+            stderr(&output)
+        );
+        assert!(
+            stderr(&output).contains(message),
+            "{args:?}: {}",
+            stderr(&output)
+        );
+    }
 }
 
 #[test]

@@ -251,6 +251,7 @@ fn write_mixed_ssd(dir: &Path, algorithm: Option<Algorithm>) -> PathBuf {
             step_size: Some(H),
             algorithm,
         },
+        coupling: None,
     };
     let ssd = orchestrator::ssp::write_ssd(&spec, dir, &|_, _| None);
     let path = dir.join("mixed.ssd");

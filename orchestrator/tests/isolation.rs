@@ -546,6 +546,7 @@ fn a_system_file_places_a_component_in_its_own_process() {
             step_size: Some(0.001),
             algorithm: None,
         },
+        coupling: None,
     };
     let ssd = orchestrator::ssp::write_ssd(&spec, dir.path(), &|_, _| None);
     assert!(ssd.contains("mode=\"process\""), "{ssd}");
@@ -717,6 +718,7 @@ fn one_of_two_overlapped_hosts_crashing_ends_the_run_cleanly() {
             step_size: Some(0.001),
             algorithm: None,
         },
+        coupling: None,
     };
     let ssd = orchestrator::ssp::write_ssd(&spec, dir.path(), &|_, _| None);
     fs::write(dir.path().join("two.ssd"), ssd).expect("write");
@@ -762,6 +764,7 @@ fn a_sweep_over_a_hosted_fmu_records_a_crashing_run_as_failed_and_goes_on() {
             step_size: Some(0.001),
             algorithm: None,
         },
+        coupling: None,
     };
     let system = SweepSystem::open(spec, SimulationConfig::default()).expect("open");
     // Run 1 crashes its FMU at step 30; runs 0 and 2 are normal.

@@ -443,6 +443,57 @@ fn errors_in_an_ssv_file_name_that_file() {
 }
 
 #[test]
+fn coupling_options_in_the_master_annotation_and_their_errors() {
+    let master = |attributes: &str, children: &str| {
+        format!(
+            "    <ssd:Annotations><ssc:Annotation type=\"org.hydroarm.master\"><hydroarm:Master xmlns:hydroarm=\"x\" algorithm=\"jacobi\" {attributes}>{children}</hydroarm:Master></ssc:Annotation></ssd:Annotations>\n"
+        )
+    };
+    let spec = read_text(&document(
+        "",
+        "",
+        &master(
+            "extrapolation=\"linear\" stepTolerance=\"1e-5\" maxStep=\"0.02\"",
+            "<hydroarm:Bond effort=\"a.y\" flow=\"b.y\"/>",
+        ),
+    ))
+    .expect("coupling");
+    let coupling = spec.coupling.expect("coupling options");
+    assert_eq!(coupling.extrapolation, orchestrator::Extrapolation::Linear);
+    let control = coupling.step_control.expect("step control");
+    assert_eq!(
+        (control.tolerance, control.max_step, control.rollback),
+        (1e-5, 0.02, true)
+    );
+    assert!(coupling.input_derivatives && coupling.loops.is_none());
+    assert_eq!(coupling.bonds.len(), 1);
+    // A Master element with only the algorithm asks for no coupling loop.
+    let plain = read_text(&document("", "", &master("", ""))).expect("plain");
+    assert!(plain.coupling.is_none());
+    for (attributes, children, message) in [
+        (
+            "extrapolation=\"cubic\"",
+            "",
+            "unknown extrapolation `cubic`",
+        ),
+        (
+            "stepTolerance=\"-1\" maxStep=\"1\"",
+            "",
+            "stepTolerance=\"-1\"",
+        ),
+        ("stepTolerance=\"1e-4\"", "", "needs maxStep"),
+        ("maxStep=\"1\"", "", "add stepTolerance"),
+        ("loopTolerance=\"1e-6\"", "", "needs solveLoops"),
+        ("solveLoops=\"maybe\"", "", "true or false"),
+        ("", "<hydroarm:Bond effort=\"a.y\"/>", "`flow`"),
+    ] {
+        let error = error_of(&document("", "", &master(attributes, children)));
+        assert!(error.message.contains(message), "{attributes}: {error}");
+        assert!(error.origin.line > 1, "{error}");
+    }
+}
+
+#[test]
 fn step_size_annotations_and_hints() {
     let oms = "    <ssd:Annotations><ssc:Annotation type=\"org.openmodelica\"><oms:Annotations xmlns:oms=\"x\"><oms:SimulationInformation><oms:FixedStepMaster description=\"oms-ma\" stepSize=\"0.01\"/></oms:SimulationInformation></oms:Annotations></ssc:Annotation></ssd:Annotations>\n";
     let spec = read_text(&document("", "", oms)).expect("oms step");
@@ -663,6 +714,24 @@ fn write_then_read_round_trips() {
             // Round-trips through the org.hydroarm.master annotation.
             algorithm: Some(Algorithm::GaussSeidel),
         },
+        // So do the coupling loop's options, in the same Master element.
+        coupling: Some(orchestrator::CouplingOptions {
+            extrapolation: orchestrator::Extrapolation::Quadratic,
+            input_derivatives: false,
+            step_control: Some(orchestrator::StepControl {
+                tolerance: 1e-4,
+                max_step: 0.01,
+                rollback: false,
+            }),
+            loops: Some(orchestrator::LoopSolver {
+                tolerance: 1e-9,
+                ..orchestrator::LoopSolver::default()
+            }),
+            bonds: vec![orchestrator::Bond {
+                effort: "a.y".to_owned(),
+                flow: "b.flag<&>".to_owned(),
+            }],
+        }),
     };
     let types = |component: &str, variable: &str| match (component, variable) {
         ("b", "flag") | ("a", "u") => Some(ConnectorType::Boolean),

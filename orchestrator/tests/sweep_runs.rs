@@ -46,6 +46,7 @@ fn spec(dir: &Path) -> SystemSpec {
             step_size: Some(0.01),
             algorithm: None,
         },
+        coupling: None,
     }
 }
 

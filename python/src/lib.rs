@@ -289,6 +289,7 @@ fn compose(
             step_size,
             algorithm,
         },
+        coupling: None,
     };
     if let Some(decimations) = decimations {
         for (component, d) in spec.components.iter_mut().zip(decimations) {

@@ -8,9 +8,9 @@ use std::path::{Component as PathPart, Path, PathBuf};
 use super::SspError;
 use super::ssv::{self, Parameter, parse_real};
 use super::xml::{self, Element};
-use crate::Algorithm;
 use crate::remote::Placement;
 use crate::spec::{ComponentSpec, ConnectionSpec, ExperimentSpec, Origin, SystemSpec};
+use crate::{Algorithm, Bond, CouplingOptions, Extrapolation, LoopSolver, StepControl};
 
 /// Largest SSD or SSV file read (they are a few kilobytes in practice).
 const MAX_DESCRIPTION_BYTES: u64 = 64 * 1024 * 1024;
@@ -261,12 +261,14 @@ pub(crate) fn parse_ssd(text: &str, file: &str, place: &Place) -> Result<SystemS
     let connections = read_connections(system, file, &drafts, &index)?;
     let experiment = read_experiment(&root, system, file)?;
     apply_step_hints(&mut drafts, experiment.step_size, file)?;
+    let coupling = read_coupling(system, file)?;
 
     Ok(SystemSpec {
         name,
         components: drafts.into_iter().map(|d| d.spec).collect(),
         connections,
         experiment,
+        coupling,
     })
 }
 
@@ -656,6 +658,105 @@ fn read_master(system: &Element, file: &str) -> Result<Option<Algorithm>, SspErr
                 format!("unknown master algorithm `{name}` (expected `jacobi` or `gauss-seidel`)"),
             )
         })
+}
+
+/// The coupling loop a system declares, in attributes and children of its Master element:
+/// `<hydroarm:Master algorithm="jacobi" extrapolation="quadratic" stepTolerance="1e-4"
+/// maxStep="0.01" rollback="true" inputDerivatives="true" solveLoops="true"
+/// loopTolerance="1e-10"><hydroarm:Bond effort="a.tau" flow="b.dq"/></hydroarm:Master>`.
+/// `None` if it has none of them.
+fn read_coupling(system: &Element, file: &str) -> Result<Option<CouplingOptions>, SspError> {
+    let mut found = Vec::new();
+    for annotation in annotations(system, MASTER_ANNOTATION) {
+        annotation.descendants_named("Master", &mut found);
+    }
+    let Some(master) = found.first() else {
+        return Ok(None);
+    };
+    let err = |message: String| SspError::at(file, master.line, message);
+    let number = |key: &str| -> Result<Option<f64>, SspError> {
+        master
+            .attr(key)
+            .map(|text| match text.trim().parse::<f64>() {
+                Ok(x) if x.is_finite() && x > 0.0 => Ok(x),
+                _ => Err(err(format!(
+                    "Master attribute {key}=\"{text}\" must be a positive number"
+                ))),
+            })
+            .transpose()
+    };
+    let flag = |key: &str, default: bool| -> Result<bool, SspError> {
+        match master.attr(key).map(str::trim) {
+            None => Ok(default),
+            Some("true" | "1") => Ok(true),
+            Some("false" | "0") => Ok(false),
+            Some(text) => Err(err(format!(
+                "Master attribute {key}=\"{text}\" must be true or false"
+            ))),
+        }
+    };
+    let extrapolation = master
+        .attr("extrapolation")
+        .map(|name| {
+            Extrapolation::from_name(name.trim()).ok_or_else(|| {
+                err(format!(
+                    "unknown extrapolation `{name}` (expected constant, linear or quadratic)"
+                ))
+            })
+        })
+        .transpose()?;
+    let step_tolerance = number("stepTolerance")?;
+    let max_step = number("maxStep")?;
+    let loop_tolerance = number("loopTolerance")?;
+    let solve_loops = flag("solveLoops", false)?;
+    let mut bonds = Vec::new();
+    for bond in master.children_named("Bond") {
+        bonds.push(Bond {
+            effort: bond.required("effort", file)?.trim().to_owned(),
+            flow: bond.required("flow", file)?.trim().to_owned(),
+        });
+    }
+    let any = extrapolation.is_some()
+        || step_tolerance.is_some()
+        || solve_loops
+        || !bonds.is_empty()
+        || ["maxStep", "rollback", "inputDerivatives", "loopTolerance"]
+            .iter()
+            .any(|key| master.attr(key).is_some());
+    if !any {
+        return Ok(None);
+    }
+    if step_tolerance.is_none() && (max_step.is_some() || master.attr("rollback").is_some()) {
+        return Err(err(
+            "Master attributes maxStep and rollback belong to the step control: add stepTolerance"
+                .to_owned(),
+        ));
+    }
+    if !solve_loops && loop_tolerance.is_some() {
+        return Err(err(
+            "Master attribute loopTolerance needs solveLoops=\"true\"".to_owned(),
+        ));
+    }
+    let rollback = flag("rollback", true)?;
+    Ok(Some(CouplingOptions {
+        extrapolation: extrapolation.unwrap_or_default(),
+        input_derivatives: flag("inputDerivatives", true)?,
+        step_control: match step_tolerance {
+            Some(tolerance) => Some(StepControl {
+                tolerance,
+                max_step: max_step.ok_or_else(|| {
+                    err("Master attribute stepTolerance needs maxStep (s) beside it".to_owned())
+                })?,
+                rollback,
+            }),
+            None => None,
+        },
+        loops: solve_loops.then(|| LoopSolver {
+            tolerance: loop_tolerance.unwrap_or(LoopSolver::default().tolerance),
+            ..LoopSolver::default()
+        }),
+        bonds,
+    }))
 }
 
 /// The annotation type of a component's placement.

@@ -123,13 +123,51 @@ pub fn write_ssd(
             real(step)
         );
     }
-    if let Some(algorithm) = spec.experiment.algorithm {
+    if spec.experiment.algorithm.is_some() || spec.coupling.is_some() {
+        let algorithm = spec.experiment.algorithm.unwrap_or_default();
         let _ = write!(
             annotations,
-            "<ssc:Annotation type=\"{MASTER_ANNOTATION}\"><hydroarm:Master algorithm=\"{}\"/>\
-             </ssc:Annotation>",
+            "<ssc:Annotation type=\"{MASTER_ANNOTATION}\"><hydroarm:Master algorithm=\"{}\"",
             algorithm.name()
         );
+        match &spec.coupling {
+            None => annotations.push_str("/>"),
+            Some(coupling) => {
+                let _ = write!(
+                    annotations,
+                    " extrapolation=\"{}\" inputDerivatives=\"{}\"",
+                    coupling.extrapolation.name(),
+                    coupling.input_derivatives
+                );
+                if let Some(control) = coupling.step_control {
+                    let _ = write!(
+                        annotations,
+                        " stepTolerance=\"{}\" maxStep=\"{}\" rollback=\"{}\"",
+                        real(control.tolerance),
+                        real(control.max_step),
+                        control.rollback
+                    );
+                }
+                if let Some(loops) = coupling.loops {
+                    let _ = write!(
+                        annotations,
+                        " solveLoops=\"true\" loopTolerance=\"{}\"",
+                        real(loops.tolerance)
+                    );
+                }
+                annotations.push('>');
+                for bond in &coupling.bonds {
+                    let _ = write!(
+                        annotations,
+                        "<hydroarm:Bond effort=\"{}\" flow=\"{}\"/>",
+                        escape(&bond.effort),
+                        escape(&bond.flow)
+                    );
+                }
+                annotations.push_str("</hydroarm:Master>");
+            }
+        }
+        annotations.push_str("</ssc:Annotation>");
     }
     if !annotations.is_empty() {
         let _ = writeln!(out, "    <ssd:Annotations>{annotations}</ssd:Annotations>");
