@@ -147,7 +147,7 @@ impl Simulation {
     /// base step is then the grid of communication points and the shortest step. Call before
     /// the first step.
     pub fn set_coupling(&mut self, options: CouplingOptions) -> Result<(), OrchestratorError> {
-        let mut coupling = Box::new(Coupling::new(&self.system, options, self.algorithm)?);
+        let mut coupling = Box::new(Coupling::new(&self.system, options)?);
         if self.initialized {
             self.system.start_coupling(&mut coupling, self.tick)?;
         }

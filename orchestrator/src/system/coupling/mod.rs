@@ -13,18 +13,16 @@
 //!
 //! One macro step from tick `n` (time `t`):
 //! 1. Decimated components (sampled controllers) due at `n` get their inputs from the published
-//!    outputs and step over their own period. Under Jacobi their outputs are published when the
-//!    system reaches the end of that period; under Gauss-Seidel right after their step (the
-//!    continuous components then see the new sample over the whole period, as a controller
-//!    stepped first does in the tick executor). A macro step never crosses such an end, so a
+//!    outputs and step over their own period; their outputs are published when the system
+//!    reaches the end of that period, the tick executor's rule for decimated components. A macro step never crosses such an end, so a
 //!    controller's sample instants stay communication points whatever the step control does.
 //! 2. Every other ("continuous") component gets each connected Real input as the extrapolation
 //!    polynomial of its source through the last accepted communication points (constant,
 //!    linear or quadratic): value and derivatives through `fmi2SetRealInputDerivatives` if it
 //!    declares `canInterpolateInputs`, else the polynomial's mean over the step (held). Outputs
 //!    of decimated components are held, never extrapolated: they are piecewise constant.
-//! 3. All continuous components step from `t` over `H = k h`, from the same data (Jacobi among
-//!    themselves, whatever the algorithm: the extrapolation is what replaces the sequence).
+//! 3. All continuous components step from `t` over `H = k h`, from the same data: Jacobi among
+//!    themselves whatever the algorithm (the extrapolation is what replaces the sequence).
 //! 4. The error estimate is the mismatch between each extrapolated output's polynomial at
 //!    `t + H` and its actual value there, scaled by `tolerance * max(|y|, nominal)`. With step
 //!    control, a step whose estimate exceeds 1 is rolled back (`fmi2SetFMUstate` on every
@@ -44,7 +42,6 @@ use fmi2_import::{FmiError, StepOutcome};
 use model_description::VariableValue;
 
 use super::System;
-use crate::algorithm::Algorithm;
 use crate::error::{BuildError, StepError};
 use crate::slave::SlaveState;
 use crate::units::Conversion;
@@ -94,10 +91,6 @@ pub(crate) struct Coupling {
     consumers: Vec<Consumer>,
     /// Decimated components.
     sampled: Vec<usize>,
-    /// Gauss-Seidel: a decimated component's outputs are published right after its step, so
-    /// that the continuous components see the new sample over the whole period (a controller
-    /// that computes in no time); Jacobi: at the end of its period.
-    sampled_at_once: bool,
     /// Per published output: whether it is extrapolated (its owner is continuous).
     extrapolated: Vec<bool>,
     /// Per published output: its entry in the report's `outputs` (`usize::MAX` if none).
@@ -130,11 +123,7 @@ fn identity() -> Conversion {
 
 impl Coupling {
     /// Resolves `options` against `system`.
-    pub(crate) fn new(
-        system: &System,
-        options: CouplingOptions,
-        algorithm: Algorithm,
-    ) -> Result<Self, BuildError> {
+    pub(crate) fn new(system: &System, options: CouplingOptions) -> Result<Self, BuildError> {
         let n_out = system.real.outputs();
         let clock = system.clock;
         let mut owner = vec![usize::MAX; n_out];
@@ -284,7 +273,6 @@ impl Coupling {
             })
             .collect();
         Ok(Self {
-            sampled_at_once: algorithm == Algorithm::GaussSeidel,
             estimate,
             states: consumers.iter().map(|_| None).collect(),
             consumers,
@@ -478,10 +466,6 @@ impl System {
             coupling.report.calls += 1;
             self.step_component(c, n, t, h, ticks)?;
             self.components[c].local_tick = n + ticks;
-            if coupling.sampled_at_once {
-                coupling.report.calls += 1;
-                self.publish_outputs(c, n)?;
-            }
         }
         let boundary = coupling
             .sampled
@@ -590,7 +574,7 @@ impl System {
         }
         for i in 0..coupling.sampled.len() {
             let c = coupling.sampled[i];
-            if !coupling.sampled_at_once && self.components[c].local_tick == n + k {
+            if self.components[c].local_tick == n + k {
                 coupling.report.calls += 1;
                 self.publish_outputs(c, n + k)?;
             }
