@@ -194,7 +194,10 @@ fn decimated_components_keep_their_sample_instants_under_step_control() {
     let builder = oscillator(dir.path())
         .component("sampler", &gain)
         .decimation(25)
-        .connect("x1.y", "sampler.u");
+        .connect("x1.y", "sampler.u")
+        // A discrete output of a continuously stepped component: held, never extrapolated.
+        .component("watch", &gain)
+        .connect("x2.last_h", "watch.u");
     let (recorder, report) = run(
         builder,
         &config(2.0, 0.001),
@@ -232,6 +235,12 @@ fn decimated_components_keep_their_sample_instants_under_step_control() {
     assert!(
         sampled.into_iter().all(|(_, h)| (h - 0.025).abs() < 1e-12),
         "{last_h:?}"
+    );
+    let extrapolated: Vec<&str> = report.outputs.iter().map(|o| o.name.as_str()).collect();
+    assert_eq!(
+        extrapolated,
+        ["x1.y", "x2.y"],
+        "only continuous outputs of continuous components"
     );
     // And the steps between instants were not all one base step.
     assert!(report.steps < 2000 / 2, "{report:?}");

@@ -24,6 +24,7 @@
     reason = "the docs write units in brackets ([s], [kg], [Pa]) and cite the paper as [Z]"
 )]
 
+pub mod cosim;
 pub mod cost;
 pub mod cycles;
 pub mod error;

@@ -20,7 +20,8 @@
 //!    polynomial of its source through the last accepted communication points (constant,
 //!    linear or quadratic): value and derivatives through `fmi2SetRealInputDerivatives` if it
 //!    declares `canInterpolateInputs`, else the polynomial's mean over the step (held). Outputs
-//!    of decimated components are held, never extrapolated: they are piecewise constant.
+//!    of decimated components and discrete outputs (a sampled controller's command) are held,
+//!    never extrapolated: they are piecewise constant.
 //! 3. All continuous components step from `t` over `H = k h`, from the same data: Jacobi among
 //!    themselves whatever the algorithm (the extrapolation is what replaces the sequence).
 //! 4. The error estimate is the mismatch between each extrapolated output's polynomial at
@@ -39,7 +40,7 @@ pub use options::{
 };
 
 use fmi2_import::{FmiError, StepOutcome};
-use model_description::VariableValue;
+use model_description::{Variability, VariableValue};
 
 use super::System;
 use crate::error::{BuildError, StepError};
@@ -133,23 +134,37 @@ impl Coupling {
             }
         }
         let continuous = |c: usize| system.components[c].decimation == 1;
-        let extrapolated: Vec<bool> = owner.iter().map(|&c| continuous(c)).collect();
-        let scale: Vec<f64> = (0..n_out)
+        // Each published output's variable: its variability decides whether it is extrapolated
+        // (a discrete output, a sampled controller's command, is piecewise constant: held), its
+        // nominal value scales the error estimate.
+        let variables: Vec<Option<&model_description::ScalarVariable>> = (0..n_out)
             .map(|p| {
-                let c = owner[p];
                 let vr = system.real.out_vr(p);
-                let description = system.components[c].slave.fmu().description();
-                description
+                system.components[owner[p]]
+                    .slave
+                    .fmu()
+                    .description()
                     .model_variables
                     .iter()
                     .find(|v| {
                         v.value_reference == vr && matches!(v.value, VariableValue::Real { .. })
                     })
-                    .and_then(|v| match v.value {
-                        VariableValue::Real { nominal, .. } => nominal,
-                        _ => None,
-                    })
-                    .map_or(1.0, f64::abs)
+            })
+            .collect();
+        let extrapolated: Vec<bool> = (0..n_out)
+            .map(|p| {
+                continuous(owner[p])
+                    && variables[p].is_some_and(|v| v.variability == Variability::Continuous)
+            })
+            .collect();
+        let scale: Vec<f64> = variables
+            .iter()
+            .map(|v| {
+                v.and_then(|v| match v.value {
+                    VariableValue::Real { nominal, .. } => nominal,
+                    _ => None,
+                })
+                .map_or(1.0, f64::abs)
             })
             .collect();
 
