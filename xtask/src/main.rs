@@ -5,6 +5,8 @@
 //!   system with both FMUs inside). Fails if an FMU's modelDescription.xml differs from the committed
 //!   `modelDescription/generated/<Model>.xml`; `fmu --bless` rewrites the committed copies instead.
 //! - `paper`: `fmu`, then the paper's experiments through the orchestrator (results table, CSV, plots).
+//! - `cosim`: `fmu`, then the co-simulation study of the split plant (every master scheme against
+//!   the monolithic reference; writes docs/COSIM.md and its figures).
 //! - `tidy`: the repository's invariants (dependency directions, `unsafe`, MSRV, paths, links).
 //! - `miri`: only the export layer's tests under Miri (fails if Miri cannot be had).
 //! - `pytest [ARGS]`: only the Python suite (venv, the `hydroarm` wheel, foreign FMUs, then pytest
@@ -38,6 +40,7 @@ fn main() -> std::process::ExitCode {
             _ => Err(anyhow::anyhow!("usage: cargo xtask fmu [--bless]")),
         },
         Some("paper") => paper(&args[1..]),
+        Some("cosim") => cosim(&args[1..]),
         Some("tidy") => tidy::run(),
         Some("pytest") => python::run_pytest(&args[1..]),
         Some("wheel") => python::wheel(),
@@ -48,7 +51,7 @@ fn main() -> std::process::ExitCode {
         }),
         _ => {
             eprintln!(
-                "usage: cargo xtask <fmu|paper|tidy|pytest|wheel|miri|test>\n  fmu [--bless]      build and package the FMUs into target/fmu/ (--bless: rewrite modelDescription/generated/)\n  paper              run the paper's experiments end to end (writes out/)\n  tidy               check the repository's invariants\n  pytest [ARGS]      only the Python suite (pytest ARGS, default tests/; needs `fmu` and the release orchestrator)\n  wheel              build the Python package hydroarm into target/wheels/ and install it into .venv\n  miri               the export layer's tests under Miri (nightly)\n  test [--no-lint]   run every gate and test (Rust and Python; sets up .venv)"
+                "usage: cargo xtask <fmu|paper|cosim|tidy|pytest|wheel|miri|test>\n  fmu [--bless]      build and package the FMUs into target/fmu/ (--bless: rewrite modelDescription/generated/)\n  paper              run the paper's experiments end to end (writes out/)\n  cosim [--quick]    the co-simulation study of the split plant (writes docs/COSIM.md)\n  tidy               check the repository's invariants\n  pytest [ARGS]      only the Python suite (pytest ARGS, default tests/; needs `fmu` and the release orchestrator)\n  wheel              build the Python package hydroarm into target/wheels/ and install it into .venv\n  miri               the export layer's tests under Miri (nightly)\n  test [--no-lint]   run every gate and test (Rust and Python; sets up .venv)"
             );
             return std::process::ExitCode::from(2);
         }
@@ -98,6 +101,14 @@ fn paper(args: &[String]) -> Result<()> {
     fmu::package_all(fmu::Committed::Check)?;
     let mut cmd = cargo();
     cmd.args(["run", "--release", "--quiet", "-p", "paper", "--"])
+        .args(args);
+    run(&mut cmd)
+}
+
+fn cosim(args: &[String]) -> Result<()> {
+    fmu::package_all(fmu::Committed::Check)?;
+    let mut cmd = cargo();
+    cmd.args(["run", "--release", "--quiet", "-p", "paper", "--bin", "cosim", "--"])
         .args(args);
     run(&mut cmd)
 }
