@@ -1,13 +1,17 @@
-//! The co-simulation study of the split plant (`cargo xtask cosim`, docs/COSIM.md): the paper's
-//! closed loop with the plant split at its power bond into HydraulicDrive and Arm
-//! (`systems/split_paper.ssd`), run by every master scheme at several communication steps, each
-//! run's error measured against the monolithic HydraulicRobot (`systems/paper.ssd`) at a tight
-//! integrator tolerance, next to its cost.
+//! The co-simulation study of the split plant (`cargo xtask cosim`, docs/COSIM.md): the plant
+//! split at its power bond into HydraulicDrive and Arm, run by every master scheme at several
+//! communication steps, each run's error measured against the monolithic HydraulicRobot at a
+//! tight integrator tolerance, next to its cost. Two benchmarks ([`Benchmark`]):
 //!
-//! Both systems share the controller and its sampling: it steps every 2 ms and its output is
-//! published at the end of its period (the tick executor's rule for a decimated component; the
-//! reference runs Jacobi at 2 ms, where the plant integrates each held sample exactly). So the
-//! only difference between a split run and the reference is the coupling of drive and arm.
+//! - **open loop** (`systems/split.ssd` against `systems/openloop.ssd`): smooth valve voltages
+//!   from a `VoltageSource`, nothing sampled, so the step is free to grow;
+//! - **closed loop** (`systems/split_paper.ssd` against `systems/paper.ssd`): the paper's loop.
+//!   Both systems share the controller and its sampling: it steps every 2 ms and its output is
+//!   published at the end of its period (the tick executor's rule for a decimated component; the
+//!   reference runs Jacobi at 2 ms, where the plant integrates each held sample exactly), and the
+//!   sample instants are communication points of every scheme.
+//!
+//! So the only difference between a split run and its reference is the coupling of drive and arm.
 
 use std::path::{Path, PathBuf};
 use std::sync::Mutex;
@@ -35,10 +39,8 @@ const UNSTABLE: f64 = 0.1;
 /// What the study runs on and where it writes.
 #[derive(Debug, Clone)]
 pub struct CosimOptions {
-    /// `target/fmu/split_paper.ssp`.
-    pub split: PathBuf,
-    /// `target/fmu/paper.ssp`.
-    pub reference: PathBuf,
+    /// Where the packaged systems are (`target/fmu`).
+    pub fmu_dir: PathBuf,
     /// Where COSIM.md and its figures go (`docs/`).
     pub docs: PathBuf,
     /// Where the per-run table goes (`out/cosim/`).
@@ -111,38 +113,89 @@ pub struct Point {
     pub step_sizes: Vec<(f64, f64)>,
 }
 
-/// The reference trajectory at the sample instants: (time, q1, q2, dq1, dq2).
-type Trajectory = Vec<[f64; 5]>;
+/// A benchmark of the study.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Benchmark {
+    /// `split.ssp` (voltage source, drive, arm) against `openloop.ssp` (source, plant).
+    OpenLoop,
+    /// `split_paper.ssp` (controller, drive, arm) against `paper.ssp` (controller, plant).
+    ClosedLoop,
+}
 
-fn orchestrator_error(context: &str, source: orchestrator::OrchestratorError) -> PaperError {
-    PaperError::Orchestrator {
-        context: context.to_owned(),
-        source: Box::new(source),
+impl Benchmark {
+    /// Both, in the order of COSIM.md.
+    pub const ALL: [Self; 2] = [Self::OpenLoop, Self::ClosedLoop];
+
+    /// Its title.
+    pub fn title(self) -> &'static str {
+        match self {
+            Self::OpenLoop => "Open loop: smooth valve voltages (systems/split.ssd)",
+            Self::ClosedLoop => "Closed loop: the paper's loop (systems/split_paper.ssd)",
+        }
+    }
+
+    /// A short name for files.
+    pub fn slug(self) -> &'static str {
+        match self {
+            Self::OpenLoop => "open",
+            Self::ClosedLoop => "closed",
+        }
+    }
+
+    /// The split system and its reference, in `dir` (`target/fmu`).
+    pub fn systems(self, dir: &Path) -> (PathBuf, PathBuf) {
+        match self {
+            Self::OpenLoop => (dir.join("split.ssp"), dir.join("openloop.ssp")),
+            Self::ClosedLoop => (dir.join("split_paper.ssp"), dir.join("paper.ssp")),
+        }
+    }
+
+    /// The fixed steps tried.
+    fn steps(self, quick: bool) -> Vec<f64> {
+        match (self, quick) {
+            (Self::OpenLoop, true) => vec![1e-2, 1e-3, 1e-4],
+            (Self::OpenLoop, false) => vec![
+                5e-2, 2e-2, 1e-2, 5e-3, 2e-3, 1e-3, 5e-4, 2e-4, 1e-4, 5e-5, 2e-5, 1e-5,
+            ],
+            (Self::ClosedLoop, true) => vec![2e-3, 2e-4, 2e-5],
+            (Self::ClosedLoop, false) => vec![
+                2e-3, 1e-3, 5e-4, 2.5e-4, 2e-4, 1e-4, 5e-5, 4e-5, 2e-5, 1e-5,
+            ],
+        }
+    }
+
+    /// The longest step of the error-controlled master: the sample period with a controller,
+    /// else 50 ms.
+    fn max_step(self) -> f64 {
+        match self {
+            Self::OpenLoop => 0.05,
+            Self::ClosedLoop => SAMPLE,
+        }
     }
 }
 
-/// The monolithic reference: the paper's loop under Jacobi at the sample period.
-pub fn reference(path: &Path, stop: f64) -> Result<Trajectory, PaperError> {
-    let (spec, _archive) = orchestrator::ssp::read_system(path)?;
-    let builder = SystemBuilder::from_spec(&spec).parameter("plant.solver.rtol", Value::Real(RTOL));
-    let config = SimulationConfig {
-        start_time: Some(0.0),
-        stop_time: Some(stop),
-        step_size: Some(SAMPLE),
-        algorithm: Algorithm::Jacobi,
-        ..SimulationConfig::default()
-    };
-    let names = ["q", "dq"].map(|v| ["1", "2"].map(|j| format!("plant.joint[{j}].{v}")));
-    let system = builder
-        .build()
-        .map_err(|e| orchestrator_error("reference", e.into()))?;
-    let mut recorder = recorder(&names);
-    let mut simulation =
-        Simulation::new(system, &config).map_err(|e| orchestrator_error("reference", e))?;
-    simulation
-        .run(&mut recorder)
-        .map_err(|e| orchestrator_error("reference", e))?;
-    Ok(trajectory(&recorder, &names))
+/// The reference: (q1, q2, dq1, dq2) by tick of the [`GRID`].
+type Reference = std::collections::HashMap<u64, [f64; 4]>;
+
+/// The grid every run's communication points lie on (s): the error-controlled runs' base step,
+/// and a divisor of every fixed step.
+pub const GRID: f64 = 1e-5;
+
+fn tick_of(t: f64) -> u64 {
+    (t / GRID).round() as u64
+}
+
+/// One row per recorded time: (time, q1, q2, dq1, dq2).
+fn rows(recorder: &MemoryRecorder, names: &[[String; 2]; 2]) -> Vec<[f64; 5]> {
+    let column = |name: &String| recorder.series(name).unwrap_or_default();
+    let [q1, q2] = names[0].each_ref().map(column);
+    let [dq1, dq2] = names[1].each_ref().map(column);
+    recorder
+        .times
+        .iter()
+        .enumerate()
+        .map(|(i, &t)| [t, q1[i], q2[i], dq1[i], dq2[i]])
+        .collect()
 }
 
 fn recorder(names: &[[String; 2]; 2]) -> MemoryRecorder {
@@ -152,33 +205,69 @@ fn recorder(names: &[[String; 2]; 2]) -> MemoryRecorder {
     })
 }
 
-/// The recorded rows at the sample instants.
-fn trajectory(recorder: &MemoryRecorder, names: &[[String; 2]; 2]) -> Trajectory {
-    let column = |name: &String| recorder.series(name).unwrap_or_default();
-    let [q1, q2] = names[0].each_ref().map(column);
-    let [dq1, dq2] = names[1].each_ref().map(column);
-    recorder
-        .times
-        .iter()
-        .enumerate()
-        .filter(|(_, t)| ((*t / SAMPLE) - (*t / SAMPLE).round()).abs() < 1e-6)
-        .map(|(i, &t)| [t, q1[i], q2[i], dq1[i], dq2[i]])
-        .collect()
+fn orchestrator_error(context: &str, source: orchestrator::OrchestratorError) -> PaperError {
+    PaperError::Orchestrator {
+        context: context.to_owned(),
+        source: Box::new(source),
+    }
 }
 
-/// The runs of the study: every fixed scheme at every step, the controlled one at every
-/// tolerance.
-pub fn plan(quick: bool) -> Vec<(Scheme, f64)> {
-    let steps: &[f64] = if quick {
-        &[2e-3, 2e-4, 2e-5]
-    } else {
-        &[2e-3, 1e-3, 5e-4, 2.5e-4, 2e-4, 1e-4, 5e-5, 4e-5, 2e-5, 1e-5]
+/// The monolithic reference of `benchmark`, every FMU at [`RTOL`]: the closed loop under Jacobi
+/// at the sample period (exact for the held samples; compared at the sample instants); the open
+/// loop on the [`GRID`] with the voltages extrapolated linearly and handed to the plant as
+/// their mean over each 10 µs step (compared at every communication point of a run).
+pub fn reference(benchmark: Benchmark, path: &Path, stop: f64) -> Result<Reference, PaperError> {
+    let (spec, _archive) = orchestrator::ssp::read_system(path)?;
+    let builder =
+        SystemBuilder::from_spec(&spec).parameter("plant.solver.rtol", Value::Real(RTOL));
+    let (step, coupling) = match benchmark {
+        Benchmark::ClosedLoop => (SAMPLE, None),
+        Benchmark::OpenLoop => (
+            GRID,
+            Some(CouplingOptions {
+                extrapolation: Extrapolation::Linear,
+                ..CouplingOptions::default()
+            }),
+        ),
     };
+    let config = SimulationConfig {
+        start_time: Some(0.0),
+        stop_time: Some(stop),
+        step_size: Some(step),
+        algorithm: Algorithm::Jacobi,
+        ..SimulationConfig::default()
+    };
+    let names = ["q", "dq"].map(|v| ["1", "2"].map(|j| format!("plant.joint[{j}].{v}")));
+    let context = format!("reference of the {}", benchmark.slug());
+    let system = builder
+        .build()
+        .map_err(|e| orchestrator_error(&context, e.into()))?;
+    let mut simulation =
+        Simulation::new(system, &config).map_err(|e| orchestrator_error(&context, e))?;
+    if let Some(options) = coupling {
+        simulation
+            .set_coupling(options)
+            .map_err(|e| orchestrator_error(&context, e))?;
+    }
+    let mut recorder = recorder(&names);
+    simulation
+        .run(&mut recorder)
+        .map_err(|e| orchestrator_error(&context, e))?;
+    Ok(rows(&recorder, &names)
+        .into_iter()
+        .map(|[t, q1, q2, dq1, dq2]| (tick_of(t), [q1, q2, dq1, dq2]))
+        .collect())
+}
+
+/// The runs of `benchmark`: every fixed scheme at every step, the controlled one at every
+/// tolerance.
+pub fn plan(benchmark: Benchmark, quick: bool) -> Vec<(Scheme, f64)> {
     let tolerances: &[f64] = if quick {
         &[1e-3, 1e-5]
     } else {
         &[1e-2, 3e-3, 1e-3, 3e-4, 1e-4, 3e-5, 1e-5, 3e-6, 1e-6]
     };
+    let steps = benchmark.steps(quick);
     let mut plan = Vec::new();
     for scheme in [
         Scheme::Fixed(Algorithm::Jacobi),
@@ -188,11 +277,7 @@ pub fn plan(quick: bool) -> Vec<(Scheme, f64)> {
     ] {
         plan.extend(steps.iter().map(|&h| (scheme, h)));
     }
-    plan.extend(
-        tolerances
-            .iter()
-            .map(|&tol| (Scheme::Controlled(tol), 1e-5)),
-    );
+    plan.extend(tolerances.iter().map(|&tol| (Scheme::Controlled(tol), GRID)));
     plan
 }
 
@@ -205,13 +290,14 @@ fn bonds() -> Vec<Bond> {
         .to_vec()
 }
 
-/// One run of the split system.
+/// One run of the split system of `benchmark`.
 pub fn run_one(
+    benchmark: Benchmark,
     spec: &SystemSpec,
     scheme: Scheme,
     step: f64,
     stop: f64,
-    reference: &Trajectory,
+    reference: &Reference,
 ) -> Point {
     let mut point = Point {
         scheme,
@@ -230,7 +316,7 @@ pub fn run_one(
     };
     let names = ["q", "dq"].map(|v| ["1", "2"].map(|j| format!("arm.joint[{j}].{v}")));
     let started = Instant::now();
-    let outcome = simulate(spec, scheme, step, stop, &names);
+    let outcome = simulate(benchmark, spec, scheme, step, stop, &names);
     point.wall = started.elapsed().as_secs_f64();
     let (recorder, report) = match outcome {
         Ok(done) => done,
@@ -239,28 +325,25 @@ pub fn run_one(
             return point;
         }
     };
-    let run = trajectory(&recorder, &names);
-    let (mut error_q, mut error_dq) = (0.0_f64, 0.0_f64);
-    for (row, reference) in run.iter().zip(reference) {
+    let (mut error_q, mut error_dq, mut compared) = (0.0_f64, 0.0_f64, 0usize);
+    let worse = |e: f64, d: f64| if d.is_nan() { f64::INFINITY } else { e.max(d.abs()) };
+    for row in rows(&recorder, &names) {
+        let Some(expected) = reference.get(&tick_of(row[0])) else {
+            continue;
+        };
+        compared += 1;
         for j in 0..2 {
-            let (dq, ddq) = (row[1 + j] - reference[1 + j], row[3 + j] - reference[3 + j]);
-            error_q = if dq.is_nan() {
-                f64::INFINITY
-            } else {
-                error_q.max(dq.abs())
-            };
-            error_dq = if ddq.is_nan() {
-                f64::INFINITY
-            } else {
-                error_dq.max(ddq.abs())
-            };
+            error_q = worse(error_q, row[1 + j] - expected[j]);
+            error_dq = worse(error_dq, row[3 + j] - expected[2 + j]);
         }
     }
-    if run.len() != reference.len() {
+    let samples = match benchmark {
+        Benchmark::ClosedLoop => (stop / SAMPLE).round() as usize + 1,
+        Benchmark::OpenLoop => recorder.times.len(),
+    };
+    if compared < samples {
         point.failure = Some(format!(
-            "{} sample instants recorded, the reference has {}",
-            run.len(),
-            reference.len()
+            "{compared} points compared with the reference, {samples} expected"
         ));
         return point;
     }
@@ -271,8 +354,11 @@ pub fn run_one(
     match report {
         Some(report) => {
             point.steps = report.steps;
-            // The controller's own steps are counted apart: they are the same in every run.
-            point.calls = report.calls - controller_calls(stop);
+            // A controller's own calls are counted apart: they are the same in every run.
+            point.calls = match benchmark {
+                Benchmark::ClosedLoop => report.calls - controller_calls(stop),
+                Benchmark::OpenLoop => report.calls,
+            };
             let largest = |suffix: &str| {
                 report
                     .outputs
@@ -309,10 +395,11 @@ pub fn run_one(
 
 /// The controller's calls in a coupling loop's count: one set, one step and one get per sample.
 fn controller_calls(stop: f64) -> u64 {
-    2 * (stop / SAMPLE).round() as u64
+    3 * (stop / SAMPLE).round() as u64
 }
 
 fn simulate(
+    benchmark: Benchmark,
     spec: &SystemSpec,
     scheme: Scheme,
     step: f64,
@@ -320,10 +407,12 @@ fn simulate(
     names: &[[String; 2]; 2],
 ) -> Result<(MemoryRecorder, Option<CouplingReport>), String> {
     let mut spec = spec.clone();
-    let decimation = (SAMPLE / step).round() as u32;
-    for component in &mut spec.components {
-        if component.name == "controller" {
-            component.decimation = decimation;
+    if benchmark == Benchmark::ClosedLoop {
+        let decimation = (SAMPLE / step).round() as u32;
+        for component in &mut spec.components {
+            if component.name == "controller" {
+                component.decimation = decimation;
+            }
         }
     }
     spec.coupling = None;
@@ -353,7 +442,7 @@ fn simulate(
             extrapolation: Extrapolation::Quadratic,
             step_control: Some(StepControl {
                 tolerance,
-                max_step: SAMPLE,
+                max_step: benchmark.max_step(),
                 rollback: true,
             }),
             bonds: bonds(),
@@ -372,14 +461,16 @@ fn simulate(
     Ok((recorder, simulation.coupling_report()))
 }
 
-/// Runs the whole study on `jobs` threads, in plan order.
+/// Runs `plan` of `benchmark` on `jobs` threads; the points come back in plan order.
 pub fn run_all(
     options: &CosimOptions,
+    benchmark: Benchmark,
     plan: &[(Scheme, f64)],
     progress: &(dyn Fn(&Point) + Sync),
-) -> Result<(Trajectory, Vec<Point>), PaperError> {
-    let reference = reference(&options.reference, options.stop)?;
-    let (spec, _archive) = orchestrator::ssp::read_system(&options.split)?;
+) -> Result<Vec<Point>, PaperError> {
+    let (split, reference_path) = benchmark.systems(&options.fmu_dir);
+    let reference = reference(benchmark, &reference_path, options.stop)?;
+    let (spec, _archive) = orchestrator::ssp::read_system(&split)?;
     let next = Mutex::new(0usize);
     let points: Mutex<Vec<Option<Point>>> = Mutex::new(vec![None; plan.len()]);
     std::thread::scope(|scope| {
@@ -395,45 +486,50 @@ pub fn run_all(
                     let Some(&(scheme, step)) = plan.get(i) else {
                         return;
                     };
-                    let point = run_one(&spec, scheme, step, options.stop, &reference);
+                    let point =
+                        run_one(benchmark, &spec, scheme, step, options.stop, &reference);
                     progress(&point);
                     points.lock().unwrap_or_else(|e| e.into_inner())[i] = Some(point);
                 }
             });
         }
     });
-    let points = points
+    Ok(points
         .into_inner()
         .unwrap_or_else(|e| e.into_inner())
         .into_iter()
         .flatten()
-        .collect();
-    Ok((reference, points))
+        .collect())
 }
 
 /// The goal of issue 19, as found: the controlled run with the fewest steps reaching
-/// [`GOAL_ERROR`], the fixed-step run likewise, and their ratio.
+/// [`GOAL_ERROR`], the fixed-step run likewise (of all, and of those with held inputs), and the
+/// ratio to the first.
 #[derive(Debug, Clone)]
 pub struct Verdict {
     /// Index into the points of the best controlled run (fewest steps) meeting the error.
     pub controlled: Option<usize>,
     /// Likewise for every fixed-step scheme.
     pub fixed: Option<usize>,
+    /// Likewise for the fixed-step schemes with held inputs (Jacobi, Gauss-Seidel).
+    pub held: Option<usize>,
     /// fixed steps / controlled steps.
     pub ratio: Option<f64>,
 }
 
 /// See [`Verdict`].
 pub fn verdict(points: &[Point]) -> Verdict {
-    let best = |fixed: bool| {
+    let best = |keep: &dyn Fn(&Scheme) -> bool| {
         points
             .iter()
             .enumerate()
-            .filter(|(_, p)| p.stable && p.scheme.is_fixed() == fixed && p.error_q <= GOAL_ERROR)
+            .filter(|(_, p)| p.stable && keep(&p.scheme) && p.error_q <= GOAL_ERROR)
             .min_by_key(|(_, p)| p.steps)
             .map(|(i, _)| i)
     };
-    let (controlled, fixed) = (best(false), best(true));
+    let controlled = best(&|s| !s.is_fixed());
+    let fixed = best(&|s| s.is_fixed());
+    let held = best(&|s| matches!(s, Scheme::Fixed(_)));
     let ratio = match (controlled, fixed) {
         (Some(c), Some(f)) => Some(points[f].steps as f64 / points[c].steps.max(1) as f64),
         _ => None,
@@ -441,6 +537,7 @@ pub fn verdict(points: &[Point]) -> Verdict {
     Verdict {
         controlled,
         fixed,
+        held,
         ratio,
     }
 }
@@ -476,102 +573,132 @@ fn sci(x: f64) -> String {
     }
 }
 
-/// docs/COSIM.md: the benchmark, the physics of the bond, the results table, the figures and the
-/// verdict. Wall times are not in it (they depend on the machine): they go to `out/`.
-pub fn markdown(points: &[Point], stop: f64, figures: &[&str]) -> String {
+/// One benchmark's results for COSIM.md.
+#[derive(Debug, Clone)]
+pub struct Section {
+    /// Which.
+    pub benchmark: Benchmark,
+    /// Its runs, in plan order.
+    pub points: Vec<Point>,
+    /// Its figures' file names (in `figures/`).
+    pub figures: Vec<String>,
+}
+
+/// docs/COSIM.md: the benchmark, the physics of the bond, per benchmark the results table, the
+/// largest stable steps, the goal and the figures.
+pub fn markdown(sections: &[Section], stop: f64) -> String {
     let mut md = String::new();
     md.push_str(include_str!("cosim_intro.md"));
     md.push_str(&format!(
-        "\n## Results\n\nThe paper's closed loop (`systems/split_paper.ssd`, scheme modgeo_GMV) over 0 to {stop} s. \
-         Error: the largest deviation of the arm's joint angles (rad) and velocities (rad/s) \
-         from the monolithic HydraulicRobot at every 2 ms sample instant; every FMU integrates \
-         at rtol {RTOL:e}, so the error is the coupling's. Steps: communication steps of drive \
-         and arm. FMU calls: those on drive and arm (sets, steps, gets, input derivatives, state \
-         saves and restores). Believed: the largest extrapolation mismatch of the arm's \
-         angles the master measured, its own error estimate. Energy residual: both joints' \
-         bonds, against the energy transferred. Runs that failed or whose angle error exceeded \
-         {UNSTABLE} rad are marked unstable.\n\n"
+        "\n## How the runs are measured\n\nEvery run goes from 0 to {stop} s. Error: the largest \
+         deviation of the arm's joint angles (rad) and velocities (rad/s) from the monolithic \
+         HydraulicRobot, at every 2 ms sample instant (closed loop) or every communication point \
+         (open loop); every FMU integrates at rtol {RTOL:e}, so the error is the coupling's. \
+         Steps: communication steps of drive and arm. FMU calls: those on drive and arm (sets, \
+         steps, gets, input derivatives, state saves and restores). Wall: the run's wall time on \
+         the machine that generated this page (2 cores, two runs at a time), so only its ratios \
+         mean anything. Believed: the largest extrapolation mismatch of the arm's angles that the \
+         master measured, its own estimate of the coupling error. Energy residual: both joints' \
+         bonds, against the energy transferred. A run that failed, or whose angle error exceeded \
+         {UNSTABLE} rad, is unstable.\n"
     ));
-    md.push_str("| scheme | step / grid (s) | tolerance | steps | FMU calls | max abs q error (rad) | max abs dq error (rad/s) | believed q (rad) | energy residual (J) | |\n");
-    md.push_str("|---|---|---|---:|---:|---:|---:|---:|---:|---|\n");
-    for p in points {
-        let tolerance = match p.scheme {
-            Scheme::Controlled(tol) => format!("{tol:e}"),
-            _ => "-".to_owned(),
-        };
-        let residual = p
-            .residual
-            .map_or("-".to_owned(), |(r, e)| format!("{} of {}", sci(r), sci(e)));
-        let status = match (&p.failure, p.stable) {
-            (Some(f), _) => format!(
-                "failed: {}",
-                f.lines().next().unwrap_or("").replace('|', "/")
-            ),
-            (None, false) => "unstable".to_owned(),
-            (None, true) => String::new(),
-        };
-        md.push_str(&format!(
-            "| {} | {} | {} | {} | {} | {} | {} | {} | {} | {} |\n",
-            p.scheme.family(),
-            p.step,
-            tolerance,
-            p.steps,
-            p.calls,
-            sci(p.error_q),
-            sci(p.error_dq),
-            p.believed_q.map_or("-".to_owned(), sci),
-            residual,
-            status
-        ));
-    }
-    md.push_str(
-        "\n### Largest stable fixed step\n\n| scheme | largest stable step (s) |\n|---|---:|\n",
-    );
-    for (family, step) in largest_stable(points) {
-        md.push_str(&format!(
-            "| {family} | {} |\n",
-            step.map_or("none of those tried".to_owned(), |h| h.to_string())
-        ));
-    }
-    let v = verdict(points);
-    md.push_str(&format!(
-        "\n### The goal: {GOAL_ERROR:e} rad with 5x fewer steps\n\n"
-    ));
-    match (v.controlled, v.fixed, v.ratio) {
-        (Some(c), Some(f), Some(ratio)) => {
-            let (c, f) = (&points[c], &points[f]);
+    for section in sections {
+        let points = &section.points;
+        md.push_str(&format!("\n## {}\n\n", section.benchmark.title()));
+        md.push_str("| scheme | step / grid (s) | tolerance | steps | FMU calls | wall (s) | max abs q error (rad) | max abs dq error (rad/s) | believed q (rad) | energy residual (J) | |\n");
+        md.push_str("|---|---|---|---:|---:|---:|---:|---:|---:|---:|---|\n");
+        for p in points {
+            let tolerance = match p.scheme {
+                Scheme::Controlled(tol) => format!("{tol:e}"),
+                _ => "-".to_owned(),
+            };
+            let residual = p
+                .residual
+                .map_or("-".to_owned(), |(r, e)| format!("{} of {}", sci(r), sci(e)));
+            let status = match (&p.failure, p.stable) {
+                (Some(f), _) => format!(
+                    "failed: {}",
+                    f.lines().next().unwrap_or("").replace('|', "/")
+                ),
+                (None, false) => "unstable".to_owned(),
+                (None, true) => String::new(),
+            };
             md.push_str(&format!(
-                "The error-controlled master reaches {} rad (tolerance {}) in {} communication \
-                 steps; the cheapest fixed-step scheme reaching {GOAL_ERROR:e} rad is {} at {} s \
-                 with {} steps ({} rad): **{ratio:.1}x fewer steps** ({}).\n",
-                sci(c.error_q),
-                match c.scheme {
-                    Scheme::Controlled(t) => format!("{t:e}"),
-                    _ => String::new(),
-                },
-                c.steps,
+                "| {} | {} | {} | {} | {} | {:.3} | {} | {} | {} | {} | {} |\n",
+                p.scheme.family(),
+                p.step,
+                tolerance,
+                p.steps,
+                p.calls,
+                p.wall,
+                sci(p.error_q),
+                sci(p.error_dq),
+                p.believed_q.map_or("-".to_owned(), sci),
+                residual,
+                status
+            ));
+        }
+        md.push_str("\n**Largest stable fixed step**\n\n| scheme | largest stable step tried (s) |\n|---|---:|\n");
+        for (family, step) in largest_stable(points) {
+            md.push_str(&format!(
+                "| {family} | {} |\n",
+                step.map_or("none of those tried".to_owned(), |h| h.to_string())
+            ));
+        }
+        md.push_str(&format!("\n**The goal: {GOAL_ERROR:e} rad with 5x fewer steps**\n\n"));
+        md.push_str(&goal_text(points));
+        md.push('\n');
+        for figure in &section.figures {
+            md.push_str(&format!("![{figure}](figures/{figure})\n\n"));
+        }
+    }
+    md.push_str("Generated by `cargo xtask cosim`.\n");
+    md
+}
+
+/// The goal's sentence: against the best fixed-step scheme of all, and against the best with
+/// held inputs (the classic masters).
+fn goal_text(points: &[Point]) -> String {
+    let v = verdict(points);
+    let Some(c) = v.controlled.map(|i| &points[i]) else {
+        return format!("No error-controlled run reached {GOAL_ERROR:e} rad.\n");
+    };
+    let tolerance = match c.scheme {
+        Scheme::Controlled(t) => format!("{t:e}"),
+        _ => String::new(),
+    };
+    let mut text = format!(
+        "The error-controlled master reaches {} rad (tolerance {tolerance}) in {} communication \
+         steps.",
+        sci(c.error_q),
+        c.steps
+    );
+    let compare = |label: &str, f: Option<usize>| match f.map(|i| &points[i]) {
+        Some(f) => {
+            let ratio = f.steps as f64 / c.steps.max(1) as f64;
+            format!(
+                " The cheapest {label} reaching {GOAL_ERROR:e} rad is {} at {} s with {} steps \
+                 ({} rad): **{ratio:.1}x** as many ({}).",
                 f.scheme.family(),
                 f.step,
                 f.steps,
                 sci(f.error_q),
-                if ratio >= 5.0 { "goal met" } else { "goal not met" }
-            ));
+                if ratio >= 5.0 {
+                    "goal met"
+                } else {
+                    "goal not met"
+                }
+            )
         }
-        _ => md.push_str(
-            "No pair of runs reached the goal's error, so the ratio is not defined (see the table).\n",
-        ),
-    }
-    md.push_str("\n## Figures\n\n");
-    for figure in figures {
-        md.push_str(&format!("![{figure}](figures/{figure})\n\n"));
-    }
-    md.push_str(
-        "Generated by `cargo xtask cosim`; wall times per run are in `out/cosim/runs.md`.\n",
-    );
-    md
+        None => format!(" No {label} reached {GOAL_ERROR:e} rad."),
+    };
+    text += &compare("fixed-step scheme of all", v.fixed);
+    text += &compare("fixed-step scheme with held inputs", v.held);
+    text.push('\n');
+    text
 }
 
-/// The per-run table with wall times (machine-dependent, kept out of docs/).
+/// The per-run table of one benchmark, for the terminal.
 pub fn timings(points: &[Point]) -> String {
     let mut md = String::from(
         "| scheme | step (s) | tolerance | steps | FMU calls | wall (s) | max abs q error (rad) |\n|---|---|---|---:|---:|---:|---:|\n",
@@ -596,7 +723,11 @@ pub fn timings(points: &[Point]) -> String {
 
 /// The figures: error against steps, calls and wall time per family, the believed estimate
 /// against the true error, and the step sizes of one controlled run. Returns the file names.
-pub fn figures(points: &[Point], dir: &Path) -> Result<Vec<&'static str>, PaperError> {
+pub fn figures(
+    benchmark: Benchmark,
+    points: &[Point],
+    dir: &Path,
+) -> Result<Vec<String>, PaperError> {
     std::fs::create_dir_all(dir).map_err(|source| PaperError::Io {
         path: dir.to_path_buf(),
         source,
@@ -625,8 +756,8 @@ pub fn figures(points: &[Point], dir: &Path) -> Result<Vec<&'static str>, PaperE
     };
     let error_label = "log10 max abs q error (rad)";
     let cost_figure = Figure {
-        title: "Split plant, paper loop: coupling error against cost".to_owned(),
-        cols: 2,
+        title: format!("{}: coupling error against cost", benchmark.title()),
+        cols: 3,
         panels: vec![
             Panel::new(
                 "Error against communication steps",
@@ -639,6 +770,12 @@ pub fn figures(points: &[Point], dir: &Path) -> Result<Vec<&'static str>, PaperE
                 "log10 FMU calls (drive and arm)",
                 error_label,
                 by_family(&|p| p.calls as f64),
+            ),
+            Panel::new(
+                "Error against wall time",
+                "log10 wall time (s)",
+                error_label,
+                by_family(&|p| p.wall),
             ),
         ],
     };
@@ -686,7 +823,10 @@ pub fn figures(points: &[Point], dir: &Path) -> Result<Vec<&'static str>, PaperE
         step_series.push(Series::new(label, &t, &h));
     }
     let estimate_figure = Figure {
-        title: "Error-controlled master: what it believed, and its steps".to_owned(),
+        title: format!(
+            "{}: what the error-controlled master believed, and its steps",
+            benchmark.title()
+        ),
         cols: 2,
         panels: vec![
             Panel::new(
@@ -703,8 +843,11 @@ pub fn figures(points: &[Point], dir: &Path) -> Result<Vec<&'static str>, PaperE
             ),
         ],
     };
-    let files = ["cosim_cost.png", "cosim_estimate.png"];
-    cost_figure.save_png(&dir.join(files[0]))?;
-    estimate_figure.save_png(&dir.join(files[1]))?;
+    let files = [
+        format!("cosim_{}_cost.png", benchmark.slug()),
+        format!("cosim_{}_estimate.png", benchmark.slug()),
+    ];
+    cost_figure.save_png(&dir.join(&files[0]))?;
+    estimate_figure.save_png(&dir.join(&files[1]))?;
     Ok(files.to_vec())
 }

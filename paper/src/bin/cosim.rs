@@ -1,5 +1,4 @@
-//! `cosim [--split SSP] [--reference SSP] [--docs DIR] [--out DIR] [--stop S] [--jobs N]
-//! [--quick]`: the co-simulation study of the split plant (see `paper::cosim`). `cargo xtask
+//! `cosim [--fmu-dir DIR] [--docs DIR] [--out DIR] [--stop S] [--jobs N] [--quick]`: the co-simulation study of the split plant (see `paper::cosim`). `cargo xtask
 //! cosim` runs it from the repository root after packaging the FMUs.
 #![forbid(unsafe_code)]
 
@@ -7,18 +6,15 @@ use std::path::PathBuf;
 use std::process::ExitCode;
 
 use clap::Parser;
-use paper::cosim::{self, CosimOptions, Scheme};
+use paper::cosim::{self, Benchmark, CosimOptions, Scheme, Section};
 
 /// The split plant against the monolithic one: error against cost for every master scheme.
 #[derive(Debug, Parser)]
 #[command(version, about)]
 struct Cli {
-    /// The split system (`cargo xtask fmu` writes it).
-    #[arg(long, default_value = "target/fmu/split_paper.ssp")]
-    split: PathBuf,
-    /// The monolithic reference system.
-    #[arg(long, default_value = "target/fmu/paper.ssp")]
-    reference: PathBuf,
+    /// Where `cargo xtask fmu` put split.ssp, openloop.ssp, split_paper.ssp and paper.ssp.
+    #[arg(long, default_value = "target/fmu")]
+    fmu_dir: PathBuf,
     /// Where COSIM.md and figures/ go (the committed docs/); not written with --quick.
     #[arg(long, default_value = "docs")]
     docs: PathBuf,
@@ -39,8 +35,7 @@ struct Cli {
 fn main() -> ExitCode {
     let cli = Cli::parse();
     let options = CosimOptions {
-        split: cli.split,
-        reference: cli.reference,
+        fmu_dir: cli.fmu_dir,
         docs: cli.docs,
         out: cli.out,
         stop: cli.stop,
@@ -48,66 +43,66 @@ fn main() -> ExitCode {
             .jobs
             .unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get())),
     };
-    let plan = cosim::plan(cli.quick);
-    let total = plan.len();
-    let done = std::sync::atomic::AtomicUsize::new(0);
-    let outcome = cosim::run_all(&options, &plan, &|point| {
-        let n = done.fetch_add(1, std::sync::atomic::Ordering::Relaxed) + 1;
-        let what = match point.scheme {
-            Scheme::Controlled(tol) => format!("tolerance {tol:e}"),
-            _ => format!("step {}", point.step),
-        };
-        eprintln!(
-            "[{n}/{total}] {:<40} {:<18} {:>8} steps  q error {:.2e}{}",
-            point.scheme.family(),
-            what,
-            point.steps,
-            point.error_q,
-            if point.stable { "" } else { "  unstable" }
-        );
-    });
-    let (_, points) = match outcome {
-        Ok(done) => done,
-        Err(error) => {
-            eprintln!("error: {error}");
-            return ExitCode::FAILURE;
-        }
+    let target = if cli.quick {
+        options.out.clone()
+    } else {
+        options.docs.clone()
     };
-    let write = |path: PathBuf, text: String| -> Result<(), String> {
-        if let Some(dir) = path.parent() {
-            std::fs::create_dir_all(dir).map_err(|e| format!("{}: {e}", dir.display()))?;
-        }
-        std::fs::write(&path, text).map_err(|e| format!("{}: {e}", path.display()))
-    };
-    let result = (|| -> Result<(), String> {
-        write(options.out.join("runs.md"), cosim::timings(&points))?;
-        let target = if cli.quick {
-            options.out.clone()
-        } else {
-            options.docs.clone()
+    let mut sections = Vec::new();
+    for benchmark in Benchmark::ALL {
+        let plan = cosim::plan(benchmark, cli.quick);
+        let total = plan.len();
+        let done = std::sync::atomic::AtomicUsize::new(0);
+        let outcome = cosim::run_all(&options, benchmark, &plan, &|point| {
+            let n = done.fetch_add(1, std::sync::atomic::Ordering::Relaxed) + 1;
+            let what = match point.scheme {
+                Scheme::Controlled(tol) => format!("tolerance {tol:e}"),
+                _ => format!("step {}", point.step),
+            };
+            eprintln!(
+                "{} [{n}/{total}] {:<40} {:<18} {:>8} steps  q error {:.2e}{}",
+                benchmark.slug(),
+                point.scheme.family(),
+                what,
+                point.steps,
+                point.error_q,
+                if point.stable { "" } else { "  unstable" }
+            );
+        });
+        let points = match outcome {
+            Ok(points) => points,
+            Err(error) => {
+                eprintln!("error: {error}");
+                return ExitCode::FAILURE;
+            }
         };
-        let figures =
-            cosim::figures(&points, &target.join("figures")).map_err(|e| e.to_string())?;
-        write(
-            target.join("COSIM.md"),
-            cosim::markdown(&points, options.stop, &figures),
-        )?;
-        println!("{}", cosim::timings(&points));
+        let figures = match cosim::figures(benchmark, &points, &target.join("figures")) {
+            Ok(figures) => figures,
+            Err(error) => {
+                eprintln!("error: {error}");
+                return ExitCode::FAILURE;
+            }
+        };
+        println!("{}\n{}", benchmark.title(), cosim::timings(&points));
         let verdict = cosim::verdict(&points);
         match verdict.ratio {
             Some(ratio) => println!(
-                "error-controlled master: {ratio:.1}x fewer communication steps than the best fixed-step scheme at {:e} rad; {} written",
-                cosim::GOAL_ERROR,
-                target.join("COSIM.md").display()
+                "error-controlled master: {ratio:.1}x fewer communication steps than the best fixed-step scheme at {:e} rad\n",
+                cosim::GOAL_ERROR
             ),
-            None => println!(
-                "no pair of runs reached {:e} rad; {} written",
-                cosim::GOAL_ERROR,
-                target.join("COSIM.md").display()
-            ),
+            None => println!("no pair of runs reached {:e} rad\n", cosim::GOAL_ERROR),
         }
-        Ok(())
-    })();
+        sections.push(Section {
+            benchmark,
+            points,
+            figures,
+        });
+    }
+    let path = target.join("COSIM.md");
+    let result = std::fs::create_dir_all(&target)
+        .and_then(|()| std::fs::write(&path, cosim::markdown(&sections, options.stop)))
+        .map(|()| println!("{} written", path.display()))
+        .map_err(|e| format!("{}: {e}", path.display()));
     match result {
         Ok(()) => ExitCode::SUCCESS,
         Err(message) => {

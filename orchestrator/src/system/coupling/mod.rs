@@ -476,6 +476,9 @@ impl System {
                 continue;
             }
             let ticks = u64::from(self.components[c].decimation).min(clock.steps - n);
+            // One set (counted even when it has nothing to set, as the tick executor's is not)
+            // and the step.
+            coupling.report.calls += 1;
             self.apply_all_inputs(c, n)?;
             let h = ticks as f64 * clock.step;
             coupling.report.calls += 1;
