@@ -10,6 +10,7 @@
 //! - [`coupling`]: piston force between cylinders and arm, forward and inverse dynamics.
 //! - [`prepared`]: the forward dynamics and valve flow with the parameter-derived constants computed once, for
 //!   the plant's right-hand side.
+//! - [`split`]: the plant split along its power bond into the hydraulic drive and the arm (two FMUs).
 #![forbid(unsafe_code)]
 
 pub mod actuator;
@@ -17,6 +18,7 @@ pub mod arm;
 pub mod coupling;
 pub mod geometry;
 pub mod prepared;
+pub mod split;
 
 pub use actuator::{ActuatorParams, ssqrt, valve_flow, valve_opening};
 pub use arm::{ArmParams, ArmTerms};
@@ -25,6 +27,7 @@ pub use coupling::{
 };
 pub use geometry::{CylinderKinematics, CylinderMount, Geometry};
 pub use prepared::{JointTrig, MountKinematics, PreparedModel};
+pub use split::{N_ARM, N_DRIVE, PreparedArm, PreparedDrive};
 
 /// Every physical parameter of the robot: arm, cylinder mounting and the (identical) actuators.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]

@@ -252,6 +252,54 @@ impl PreparedModel {
         ]
     }
 
+    /// Hydraulic joint torques `τ_h,i = r_i A P_L,i` of the load pressures `p_load` (the power bond of the split
+    /// plant, MODEL.md §3.1): what the drive hands to the arm.
+    pub fn hydraulic_torque(&self, kin: &[MountKinematics; 2], p_load: &[f64; 2]) -> [f64; 2] {
+        let a = self.valve.area;
+        [kin[0].r * (a * p_load[0]), kin[1].r * (a * p_load[1])]
+    }
+
+    /// Joint accelerations of the arm with the piston masses, friction and weight under the hydraulic torques
+    /// `tau_h` (MODEL.md §3.1): [`PreparedModel::forward_dynamics`] with `r_i A P_L,i` replaced by `tau_h[i]`,
+    /// `b_i = τ_h,i − r_i (B_p r_i q̇_i + m_p r'_i q̇_i² + m_p g sin ψ_i) − H_i − G_i`. With
+    /// `tau_h = hydraulic_torque(kin, p_load)` it equals `forward_dynamics` up to rounding.
+    pub fn arm_dynamics(
+        &self,
+        trig: &JointTrig,
+        kin: &[MountKinematics; 2],
+        dq: &[f64; 2],
+        tau_h: &[f64; 2],
+    ) -> [f64; 2] {
+        let a = &self.arm;
+        let v = &self.valve;
+        let c2 = trig.c2;
+        let d11 = a.m1_lc1_lc1 + a.m2 * (a.l1_l1_lc2_lc2 + a.two_l1_lc2 * c2) + a.i1 + a.i2;
+        let d12 = a.m2_lc2_lc2 + a.m2_l1_lc2 * c2 + a.i2;
+        let h = -a.m2_l1_lc2 * trig.s2;
+        let h1 = h * (2.0 * dq[0] * dq[1] + dq[1] * dq[1]);
+        let h2 = -h * dq[0] * dq[0];
+        let g2 = a.g2_coeff * trig.c12();
+        let g1 = a.g1_coeff * trig.c1 + g2;
+        let sin_psi = [
+            kin[0].axis_sin,
+            trig.s1 * kin[1].axis_cos + trig.c1 * kin[1].axis_sin,
+        ];
+        // The piston's own load on the link: friction, the centripetal term of its mass and its weight.
+        let piston = |i: usize| {
+            let k = &kin[i];
+            v.b_p * k.r * dq[i] + v.m_p * k.dr * dq[i] * dq[i] + v.m_p_g * sin_psi[i]
+        };
+        let b0 = tau_h[0] - kin[0].r * piston(0) - h1 - g1;
+        let b1 = tau_h[1] - kin[1].r * piston(1) - h2 - g2;
+        let m00 = d11 + v.m_p * kin[0].r * kin[0].r;
+        let m11 = a.d22 + v.m_p * kin[1].r * kin[1].r;
+        let inv_det = 1.0 / (m00 * m11 - d12 * d12);
+        [
+            (m11 * b0 - d12 * b1) * inv_det,
+            (m00 * b1 - d12 * b0) * inv_det,
+        ]
+    }
+
     /// Valve load flow, the same operations as [`crate::valve_flow`] with the orifice coefficient precomputed.
     pub fn valve_flow(&self, xv: f64, p_l: f64) -> f64 {
         let v = &self.valve;
