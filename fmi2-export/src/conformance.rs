@@ -437,6 +437,7 @@ impl CoSimModel for Foreign {
         units: &[UnitDecl::si("s", [0, 0, 1, 0, 0, 0, 0, 0])],
         enum_types: &[],
         variables: FOREIGN_VARIABLES,
+        max_input_derivative_order: 0,
     };
 
     fn new() -> Self {

@@ -106,7 +106,7 @@ pub fn model_description(info: &ModelInfo) -> md::ModelDescription {
             model_identifier: info.model_identifier.into(),
             needs_execution_tool: false,
             can_handle_variable_communication_step_size: true,
-            can_interpolate_inputs: false,
+            can_interpolate_inputs: info.max_input_derivative_order > 0,
             max_output_derivative_order: 0,
             can_run_asynchronuously: false,
             can_be_instantiated_only_once_per_process: false,

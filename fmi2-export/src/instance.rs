@@ -604,8 +604,61 @@ impl<M: CoSimModel> Instance<M> {
             }
             for (vr, x) in vrs.iter().zip(vals) {
                 s.core.values.reals[*vr as usize] = *x;
+                // A new input value starts a new polynomial: its derivatives from before no longer
+                // describe it (FMI 2.0 leaves this open; fmi2SetRealInputDerivatives after
+                // fmi2SetReal, the usual order, is unaffected).
+                s.core.values.clear_input_derivatives(*vr);
             }
             s.core.dirty |= !vrs.is_empty();
+            Ok(fmi2Status::fmi2OK)
+        })
+    }
+
+    /// `fmi2SetRealInputDerivatives`: the `orders[k]`-th time derivative of the continuous Real
+    /// input `vrs[k]` at the current communication point, for the next `fmi2DoStep`. Every entry is
+    /// checked (a continuous Real input, order in `1..=max_input_derivative_order`, a finite value)
+    /// before any is applied. An FMU with `max_input_derivative_order = 0` refuses every call.
+    pub fn set_real_input_derivatives(
+        &mut self,
+        vrs: &[u32],
+        orders: &[i32],
+        vals: &[f64],
+    ) -> fmi2Status {
+        self.call(Func::SetRealInputDerivatives, |s| {
+            let max = M::INFO.max_input_derivative_order;
+            if max == 0 {
+                return Err(Fault::error(
+                    "fmi2SetRealInputDerivatives is not supported by this FMU (canInterpolateInputs = false)",
+                ));
+            }
+            for ((vr, order), x) in vrs.iter().zip(orders).zip(vals) {
+                let v = s.lookup(BaseType::Real, *vr)?;
+                if v.causality != Causality::Input || v.variability != Variability::Continuous {
+                    return Err(Fault::error(format!(
+                        "variable {} ({}, {}) is not a continuous Real input: it has no input derivatives",
+                        v.name,
+                        v.causality.as_str(),
+                        v.variability.as_str()
+                    )));
+                }
+                if *order < 1 || *order > i32::from(max) {
+                    return Err(Fault::error(format!(
+                        "derivative order {order} for {} is outside 1..={max}",
+                        v.name
+                    )));
+                }
+                if !x.is_finite() {
+                    return Err(Fault::error(format!(
+                        "derivative of order {order} for {} is {x}, not finite",
+                        v.name
+                    )));
+                }
+            }
+            for ((vr, order), x) in vrs.iter().zip(orders).zip(vals) {
+                s.core
+                    .values
+                    .set_input_derivative(*vr, *order as usize, *x);
+            }
             Ok(fmi2Status::fmi2OK)
         })
     }

@@ -110,8 +110,10 @@ pub trait CoSimModel: Clone + Sized + 'static {
     /// change; it must therefore be repeatable.
     fn initialize(&mut self, values: &mut Values, ctx: &Context<'_>) -> Result<(), ModelError>;
 
-    /// Advances from `t` to `t + h` with the inputs in `values` held constant, then writes the
-    /// outputs at `t + h`.
+    /// Advances from `t` to `t + h`, then writes the outputs at `t + h`. The inputs in `values` are
+    /// held constant over the step, unless the FMU declares `max_input_derivative_order > 0`: then
+    /// each continuous Real input is the polynomial [`Values::input_at`] of the derivatives the host
+    /// set for this step (all zero, i.e. held, if it set none).
     fn do_step(
         &mut self,
         values: &mut Values,
@@ -358,13 +360,13 @@ macro_rules! export_fmu {
             #[unsafe(no_mangle)]
             pub unsafe extern "C" fn fmi2SetRealInputDerivatives(
                 c: fmi2Component,
-                _vr: *const fmi2ValueReference,
-                _n: usize,
-                _o: *const fmi2Integer,
-                _v: *const fmi2Real,
+                vr: *const fmi2ValueReference,
+                n: usize,
+                o: *const fmi2Integer,
+                v: *const fmi2Real,
             ) -> c_int {
                 // SAFETY: the host's arguments are forwarded unchanged; `ffi` checks them.
-                unsafe { ffi::unsupported::<M>(c, ffi::Unsupported::InputDerivatives) }
+                unsafe { ffi::set_real_input_derivatives::<M>(c, vr, n, o, v) }
             }
             #[unsafe(no_mangle)]
             pub unsafe extern "C" fn fmi2GetRealOutputDerivatives(

@@ -561,6 +561,12 @@ pub struct ModelInfo {
     pub enum_types: &'static [EnumTypeDecl],
     /// Variables in ScalarVariable order.
     pub variables: &'static [Variable],
+    /// Highest order of input derivatives `fmi2SetRealInputDerivatives` accepts for the continuous
+    /// Real inputs; 0 means `canInterpolateInputs="false"` and the function is unsupported (the
+    /// inputs are held over a step). The layer stores the derivatives in the [`crate::Values`]
+    /// store, where `CoSimModel::do_step` reads them ([`crate::Values::input_derivative`],
+    /// [`crate::Values::input_at`]).
+    pub max_input_derivative_order: u8,
 }
 
 /// A problem in a model's declaration table (a bug in the model crate, found by its own tests and at
@@ -709,6 +715,10 @@ impl ModelInfo {
             e.step_size,
             e.tolerance
         );
+        // Only when declared, so that the GUIDs of FMUs that hold their inputs stay what they were.
+        if self.max_input_derivative_order > 0 {
+            let _ = writeln!(s, "inputDerivatives {}", self.max_input_derivative_order);
+        }
         for u in self.units {
             let _ = writeln!(
                 s,

@@ -15,6 +15,11 @@ pub struct Values {
     pub integers: Vec<i32>,
     /// Booleans by value reference.
     pub booleans: Vec<bool>,
+    /// Derivatives of the Real inputs set by `fmi2SetRealInputDerivatives`: `max` entries per Real
+    /// value reference (orders 1 to `max`, at `vr * max + order - 1`), where `max` is the table's
+    /// `max_input_derivative_order`. Empty for an FMU that holds its inputs. Only continuous Real
+    /// inputs are ever non-zero; `fmi2SetReal` of an input resets its derivatives to zero.
+    pub input_derivatives: Vec<f64>,
 }
 
 impl Values {
@@ -29,6 +34,10 @@ impl Values {
         w.u64(self.booleans.len() as u64);
         for &b in &self.booleans {
             w.bool(b);
+        }
+        // Nothing for an FMU without input derivatives, so that its states keep their layout.
+        if !self.input_derivatives.is_empty() {
+            w.f64s(&self.input_derivatives);
         }
     }
 
@@ -48,6 +57,9 @@ impl Values {
         for b in self.booleans.iter_mut() {
             *b = r.bool()?;
         }
+        if !self.input_derivatives.is_empty() {
+            r.f64s_into(&mut self.input_derivatives)?;
+        }
         Ok(())
     }
 
@@ -58,6 +70,7 @@ impl Values {
             reals: vec![0.0; nr],
             integers: vec![0; ni],
             booleans: vec![false; nb],
+            input_derivatives: vec![0.0; nr * usize::from(info.max_input_derivative_order)],
         };
         for var in info.variables {
             let s = var.start.unwrap_or(0.0);
@@ -76,6 +89,67 @@ impl Values {
     #[inline]
     pub fn real(&self, vr: u32) -> f64 {
         self.reals[vr as usize]
+    }
+
+    /// The highest input derivative order this store holds (the table's
+    /// `max_input_derivative_order`).
+    #[inline]
+    pub fn max_input_derivative_order(&self) -> usize {
+        self.input_derivatives
+            .len()
+            .checked_div(self.reals.len())
+            .unwrap_or(0)
+    }
+
+    /// The `order`-th time derivative of the Real input `vr` at the start of the step, as set by
+    /// `fmi2SetRealInputDerivatives` (0 if it was not set since the input's last `fmi2SetReal`, for
+    /// any other Real, and for an order beyond the FMU's maximum; order 0 is the value itself).
+    #[inline]
+    pub fn input_derivative(&self, vr: u32, order: usize) -> f64 {
+        let max = self.max_input_derivative_order();
+        if order == 0 {
+            return self.real(vr);
+        }
+        if order > max {
+            return 0.0;
+        }
+        self.input_derivatives[vr as usize * max + order - 1]
+    }
+
+    /// The Real input `vr` at `s` seconds into the step, as the polynomial its derivatives define:
+    /// `u + u' s + u'' s²/2 + …` (the held value when no derivative is set).
+    #[inline]
+    pub fn input_at(&self, vr: u32, s: f64) -> f64 {
+        let max = self.max_input_derivative_order();
+        let mut x = self.real(vr);
+        let mut term = 1.0;
+        for k in 1..=max {
+            term *= s / k as f64;
+            x += self.input_derivatives[vr as usize * max + k - 1] * term;
+        }
+        x
+    }
+
+    /// Sets the `order`-th derivative (1 ≤ order ≤ max) of the Real `vr` (panics outside the store:
+    /// the layer checks before it calls this).
+    #[inline]
+    pub fn set_input_derivative(&mut self, vr: u32, order: usize, x: f64) {
+        let max = self.max_input_derivative_order();
+        assert!(
+            (1..=max).contains(&order),
+            "input derivative order {order} outside 1..={max}"
+        );
+        self.input_derivatives[vr as usize * max + order - 1] = x;
+    }
+
+    /// Resets every derivative of the Real `vr` to zero (a no-op without input derivatives).
+    #[inline]
+    pub fn clear_input_derivatives(&mut self, vr: u32) {
+        let max = self.max_input_derivative_order();
+        let i = vr as usize * max;
+        if let Some(d) = self.input_derivatives.get_mut(i..i + max) {
+            d.fill(0.0);
+        }
     }
 
     /// Writes a Real.

@@ -224,6 +224,7 @@ pub const INFO: ModelInfo = ModelInfo {
         items: &item_names(&SOLVER_ITEMS),
     }],
     variables: &VARIABLES,
+    max_input_derivative_order: 0,
 };
 
 /// The plant FMU: nothing before initialization, then the running simulator and the integrator it was built with.

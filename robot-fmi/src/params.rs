@@ -686,6 +686,7 @@ mod tests {
             reals: vec![f64::NAN; first_vr as usize + N_PARAMS],
             integers: vec![],
             booleans: vec![],
+            input_derivatives: vec![],
         }
     }
 

@@ -88,6 +88,7 @@ pub const INFO: ModelInfo = ModelInfo {
         items: &[("exact", ""), ("euler", "")],
     }],
     variables: VARIABLES,
+    max_input_derivative_order: 0,
 };
 
 /// The model's own state: everything that is not in the value store.

@@ -618,6 +618,40 @@ pub unsafe fn deserialize_fmu_state<M: CoSimModel>(
     }
 }
 
+/// `fmi2SetRealInputDerivatives`: an FMU with `max_input_derivative_order = 0` answers as every
+/// unsupported capability ([`unsupported`]), any other stores the derivatives
+/// ([`Instance::set_real_input_derivatives`]).
+///
+/// # Safety
+/// `c` is NULL or a live instance of `M`; `vr`, `order` and `value` NULL or valid for `n` elements.
+pub unsafe fn set_real_input_derivatives<M: CoSimModel>(
+    c: fmi2Component,
+    vr: *const fmi2ValueReference,
+    n: usize,
+    order: *const fmi2Integer,
+    value: *const fmi2Real,
+) -> c_int {
+    if M::INFO.max_input_derivative_order == 0 {
+        // SAFETY: instance contract forwarded.
+        return unsafe { unsupported::<M>(c, Unsupported::InputDerivatives) };
+    }
+    // SAFETY: instance and array contracts forwarded.
+    unsafe {
+        with::<M>(c, |inst| {
+            let (Some(vrs), Some(orders), Some(vals)) =
+                (slice(vr, n), slice(order, n), slice(value, n))
+            else {
+                return null_argument(
+                    inst,
+                    "fmi2SetRealInputDerivatives",
+                    "vr, order or value (with nvr > 0)",
+                );
+            };
+            inst.set_real_input_derivatives(vrs, orders, vals)
+        })
+    }
+}
+
 /// Capabilities these FMUs do not declare.
 #[derive(Debug, Clone, Copy)]
 pub enum Unsupported {
@@ -1153,6 +1187,20 @@ pub mod host {
         pub fn set_real(&self, vr: Option<&[u32]>, n: usize, v: Option<&[f64]>) -> c_int {
             // SAFETY: both arrays are NULL or hold at least n elements.
             unsafe { set_real::<M>(self.c, arr(vr, n), n, arr(v, n)) }
+        }
+
+        /// `fmi2SetRealInputDerivatives`.
+        pub fn set_real_input_derivatives(
+            &self,
+            vr: Option<&[u32]>,
+            n: usize,
+            order: Option<&[i32]>,
+            v: Option<&[f64]>,
+        ) -> c_int {
+            // SAFETY: the three arrays are NULL or hold at least n elements.
+            unsafe {
+                set_real_input_derivatives::<M>(self.c, arr(vr, n), n, arr(order, n), arr(v, n))
+            }
         }
 
         /// `fmi2SetInteger`.

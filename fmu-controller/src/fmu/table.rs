@@ -557,4 +557,5 @@ pub const INFO: ModelInfo = ModelInfo {
     units: &UNITS,
     enum_types: ENUM_TYPES,
     variables: &VARIABLES,
+    max_input_derivative_order: 0,
 };
