@@ -122,6 +122,9 @@ pub struct Core<M> {
     pub(crate) dirty: bool,
     pub(crate) terminated: bool,
     pub(crate) last_successful_time: f64,
+    /// An input was set since the last step or output update ([`CoSimModel::update_outputs`]).
+    /// Not serialized: a deserialized state starts with it clear.
+    pub(crate) inputs_changed: bool,
 }
 
 impl<M: CoSimModel> Core<M> {
@@ -141,6 +144,7 @@ impl<M: CoSimModel> Core<M> {
             dirty: true,
             terminated: false,
             last_successful_time: start,
+            inputs_changed: false,
         }
     }
 }
@@ -510,8 +514,13 @@ impl<M: CoSimModel> Instance<M> {
     }
 
     fn before_get(&mut self) -> Result<(), Fault> {
-        if self.core.state == State::InitializationMode {
-            self.ensure_initialized()?;
+        match self.core.state {
+            State::InitializationMode => self.ensure_initialized()?,
+            State::StepComplete if self.core.inputs_changed => {
+                self.core.model.update_outputs(&mut self.core.values)?;
+                self.core.inputs_changed = false;
+            }
+            _ => {}
         }
         Ok(())
     }
@@ -610,6 +619,7 @@ impl<M: CoSimModel> Instance<M> {
                 s.core.values.clear_input_derivatives(*vr);
             }
             s.core.dirty |= !vrs.is_empty();
+            s.core.inputs_changed |= !vrs.is_empty();
             Ok(fmi2Status::fmi2OK)
         })
     }
@@ -688,6 +698,7 @@ impl<M: CoSimModel> Instance<M> {
                 s.core.values.integers[*vr as usize] = *x;
             }
             s.core.dirty |= !vrs.is_empty();
+            s.core.inputs_changed |= !vrs.is_empty();
             Ok(fmi2Status::fmi2OK)
         })
     }
@@ -717,6 +728,7 @@ impl<M: CoSimModel> Instance<M> {
                 s.core.values.booleans[*vr as usize] = value(i);
             }
             s.core.dirty |= !vrs.is_empty();
+            s.core.inputs_changed |= !vrs.is_empty();
             Ok(fmi2Status::fmi2OK)
         })
     }
@@ -759,6 +771,7 @@ impl<M: CoSimModel> Instance<M> {
             }
             let ctx = context(&s.core.setup, &s.resource_dir, &s.logger);
             let result = s.core.model.do_step(&mut s.core.values, now, h, &ctx);
+            s.core.inputs_changed = false;
             match result {
                 Ok(()) => {
                     s.core.clock.advance(h);

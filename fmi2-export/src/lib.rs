@@ -122,6 +122,15 @@ pub trait CoSimModel: Clone + Sized + 'static {
         ctx: &Context<'_>,
     ) -> Result<(), ModelError>;
 
+    /// Recomputes the outputs that depend directly on inputs (declared in their `dependencies`)
+    /// after the host set inputs at a communication point, before it reads any output. Called by
+    /// the layer only in *step complete*, once per batch of sets, and never for a model that keeps
+    /// the default (which does nothing: every output is computed by `do_step`).
+    fn update_outputs(&mut self, values: &mut Values) -> Result<(), ModelError> {
+        let _ = values;
+        Ok(())
+    }
+
     /// Writes the model's own state (everything not in the store) for FMU-state serialization.
     fn save_state(&self, w: &mut StateWriter);
 

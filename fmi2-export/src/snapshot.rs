@@ -128,5 +128,6 @@ pub fn deserialize<M: CoSimModel>(bytes: &[u8], guid: &str) -> Result<Core<M>, S
         dirty,
         terminated,
         last_successful_time,
+        inputs_changed: false,
     })
 }
