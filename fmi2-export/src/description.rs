@@ -303,20 +303,28 @@ pub fn documentation_html(info: &ModelInfo) -> String {
     h
 }
 
+/// Whether a model is also described (and packaged) as FMI 3.0: not when it interpolates its
+/// inputs (`max_input_derivative_order > 0`), which FMI 3.0 Co-Simulation cannot express.
+pub fn has_fmi3(info: &ModelInfo) -> bool {
+    info.max_input_derivative_order == 0
+}
+
 /// Writes `modelDescription.xml` and `documentation/index.html` of a model into `dir`, and the
-/// FMI 3.0 `modelDescription.xml` into `dir/fmi3/`: what a model crate's `describe` binary does
-/// for the packager.
+/// FMI 3.0 `modelDescription.xml` into `dir/fmi3/` (if [`has_fmi3`]): what a model crate's
+/// `describe` binary does for the packager.
 pub fn write_fmu_files(info: &ModelInfo, dir: &std::path::Path) -> std::io::Result<()> {
     std::fs::create_dir_all(dir.join("documentation"))?;
-    std::fs::create_dir_all(dir.join(FMI3_DIR))?;
     std::fs::write(
         dir.join("modelDescription.xml"),
         model_description_xml(info),
     )?;
-    std::fs::write(
-        dir.join(FMI3_DIR).join("modelDescription.xml"),
-        model_description_fmi3_xml(info),
-    )?;
+    if has_fmi3(info) {
+        std::fs::create_dir_all(dir.join(FMI3_DIR))?;
+        std::fs::write(
+            dir.join(FMI3_DIR).join("modelDescription.xml"),
+            model_description_fmi3_xml(info),
+        )?;
+    }
     std::fs::write(
         dir.join("documentation").join("index.html"),
         documentation_html(info),
@@ -346,9 +354,12 @@ pub fn describe_main(info: &ModelInfo) -> std::process::ExitCode {
 /// Compares a model's generated XML with the committed copy under `modelDescription/generated/`
 /// (FMI 2.0 at `committed`, FMI 3.0 at `fmi3/` beside it), or rewrites the copies when the
 /// environment variable `BLESS=1` is set. Returns a message on a difference, for use in each
-/// model crate's tests.
+/// model crate's tests. A model without FMI 3.0 ([`has_fmi3`]) has only the FMI 2.0 copy.
 pub fn check_committed_xml(info: &ModelInfo, committed: &std::path::Path) -> Result<(), String> {
     check_committed_text(&model_description_xml(info), committed)?;
+    if !has_fmi3(info) {
+        return Ok(());
+    }
     let fmi3 = match (committed.parent(), committed.file_name()) {
         (Some(dir), Some(name)) => dir.join(FMI3_DIR).join(name),
         _ => return Err(format!("{} names no file", committed.display())),

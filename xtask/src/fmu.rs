@@ -16,21 +16,60 @@ struct Model {
     describe: &'static str,
     /// modelIdentifier = file stem of the FMU and of the shared library inside it.
     identifier: &'static str,
+    /// Also packaged as FMI 3.0 (not the split plant's FMUs, which interpolate their inputs: FMI 3.0
+    /// Co-Simulation has no input derivatives).
+    fmi3: bool,
 }
 
-const MODELS: [Model; 2] = [
+const MODELS: [Model; 4] = [
     Model {
         package: "fmu-plant",
         lib: "fmu_plant",
         describe: "describe-plant",
         identifier: "HydraulicRobot",
+        fmi3: true,
     },
     Model {
         package: "fmu-controller",
         lib: "fmu_controller",
         describe: "describe-controller",
         identifier: "AdaptiveController",
+        fmi3: true,
     },
+    Model {
+        package: "fmu-drive",
+        lib: "fmu_drive",
+        describe: "describe-drive",
+        identifier: "HydraulicDrive",
+        fmi3: false,
+    },
+    Model {
+        package: "fmu-arm",
+        lib: "fmu_arm",
+        describe: "describe-arm",
+        identifier: "Arm",
+        fmi3: false,
+    },
+];
+
+/// The packaged systems: the `.ssd` under `systems/`, the `.ssp` under `target/fmu/`, and the FMUs
+/// (model identifiers) it carries under `resources/`.
+const SYSTEMS: [(&str, &str, &[&str]); 3] = [
+    (
+        "paper.ssd",
+        "paper.ssp",
+        &["HydraulicRobot", "AdaptiveController"],
+    ),
+    (
+        "split.ssd",
+        "split.ssp",
+        &["AdaptiveController", "HydraulicDrive", "Arm"],
+    ),
+    (
+        "split_paper.ssd",
+        "split_paper.ssp",
+        &["AdaptiveController", "HydraulicDrive", "Arm"],
+    ),
 ];
 
 /// Where the packaged FMUs go.
@@ -67,22 +106,44 @@ pub fn package_all(committed: Committed) -> Result<Vec<PathBuf>> {
     for m in &MODELS {
         let fmu = out.join(format!("{}.fmu", m.identifier));
         package(m, &release, &fmu, committed)?;
-        let fmu3 = fmi3_fmu(m.identifier);
-        eprintln!("xtask: wrote {} and {}", fmu.display(), fmu3.display());
+        if m.fmi3 {
+            let fmu3 = fmi3_fmu(m.identifier);
+            eprintln!("xtask: wrote {} and {}", fmu.display(), fmu3.display());
+            written3.push(fmu3);
+        } else {
+            eprintln!("xtask: wrote {}", fmu.display());
+        }
         written.push(fmu);
-        written3.push(fmu3);
     }
-    // The paper system twice: with the FMI 2.0 archives, and (same SystemStructure.ssd, same
-    // resource names) with the FMI 3.0 ones, so that one system runs on either version.
-    let ssd = root().join("systems").join("paper.ssd");
-    let ssp = out.join("paper.ssp");
-    package_ssp(&ssd, &written, &ssp)?;
-    let ssp3 = out.join(Version::Fmi3.subdir()).join("paper.ssp");
-    package_ssp(&ssd, &written3, &ssp3)?;
-    eprintln!("xtask: wrote {} and {}", ssp.display(), ssp3.display());
+    let mut systems = Vec::new();
+    for (ssd, ssp, carried) in SYSTEMS {
+        let ssd = root().join("systems").join(ssd);
+        let fmus = |list: &[PathBuf]| -> Vec<PathBuf> {
+            list.iter()
+                .filter(|p| {
+                    p.file_stem()
+                        .and_then(|s| s.to_str())
+                        .is_some_and(|s| carried.contains(&s))
+                })
+                .cloned()
+                .collect()
+        };
+        let ssp_path = out.join(ssp);
+        package_ssp(&ssd, &fmus(&written), &ssp_path)?;
+        eprintln!("xtask: wrote {}", ssp_path.display());
+        systems.push(ssp_path);
+        // The paper system also with the FMI 3.0 archives (same SystemStructure.ssd, same resource
+        // names), so that one system runs on either version. The split systems are FMI 2.0 only.
+        let all3 = fmus(&written3);
+        if all3.len() == carried.len() {
+            let ssp3 = out.join(Version::Fmi3.subdir()).join(ssp);
+            package_ssp(&ssd, &all3, &ssp3)?;
+            eprintln!("xtask: wrote {}", ssp3.display());
+            systems.push(ssp3);
+        }
+    }
     written.extend(written3);
-    written.push(ssp);
-    written.push(ssp3);
+    written.extend(systems);
     Ok(written)
 }
 
@@ -136,10 +197,14 @@ fn package(m: &Model, release: &Path, fmu: &Path, committed: Committed) -> Resul
     if !so.exists() {
         bail!("{} was not built", so.display());
     }
-    for (version, archive) in [
+    let versions = [
         (Version::Fmi2, fmu.to_path_buf()),
         (Version::Fmi3, fmi3_fmu(m.identifier)),
-    ] {
+    ];
+    for (version, archive) in versions
+        .into_iter()
+        .filter(|(v, _)| m.fmi3 || *v == Version::Fmi2)
+    {
         let generated = stage.join(version.subdir()).join("modelDescription.xml");
         let reviewed = root()
             .join("modelDescription")

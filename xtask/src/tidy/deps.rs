@@ -19,7 +19,7 @@ const RULE: &str = "deps";
 /// The pure physics crates: they know nothing of FMI.
 const PHYSICS: [&str; 2] = ["robot-model", "ode"];
 /// The model crates: each is one FMU's cdylib.
-const MODELS: [&str; 2] = ["fmu-plant", "fmu-controller"];
+const MODELS: [&str; 4] = ["fmu-plant", "fmu-controller", "fmu-drive", "fmu-arm"];
 /// The crates that may depend on the orchestrator (the paper runs through it; the Python package
 /// wraps it; xtask drives it).
 const ORCHESTRATOR_USERS: [&str; 3] = ["paper", "hydroarm-py", "xtask"];
@@ -39,6 +39,15 @@ pub const ALLOWED: &[(&str, &[&str])] = &[
     ),
     (
         "fmu-controller",
+        &["fmi2-export", "robot-fmi", "robot-model", "ode"],
+    ),
+    // The plant split at its power bond: the hydraulic drive and the arm, each its own FMU.
+    (
+        "fmu-drive",
+        &["fmi2-export", "robot-fmi", "robot-model", "ode"],
+    ),
+    (
+        "fmu-arm",
         &["fmi2-export", "robot-fmi", "robot-model", "ode"],
     ),
     // The shared-memory link knows nothing of FMI: bytes between two processes.
