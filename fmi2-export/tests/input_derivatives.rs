@@ -167,9 +167,17 @@ fn derivatives_make_the_step_integrate_the_polynomial() {
     assert_eq!(get(&c, U_END), 1.0);
 }
 
+/// Value references, orders, values, and the words the logged reason must contain.
+type Case = (
+    &'static [u32],
+    &'static [i32],
+    &'static [f64],
+    &'static [&'static str],
+);
+
 #[test]
 fn refusals_are_errors_with_a_reason() {
-    let cases: [(&[u32], &[i32], &[f64], &[&str]); 5] = [
+    let cases: [Case; 5] = [
         (&[U], &[0], &[1.0], &["order 0", "1..=2"]),
         (&[U], &[3], &[1.0], &["order 3", "1..=2"]),
         (&[Y], &[1], &[1.0], &["y", "not a continuous Real input"]),

@@ -199,8 +199,8 @@ fn pair(values: &Values, vrs: [u32; 2]) -> [Poly; 2] {
 
 fn write_outputs(values: &mut Values, sim: &DriveSimulator, q: &[f64; 2]) {
     let tau = sim.torque(q);
-    for i in 0..2 {
-        values.set_real(vr::TAU[i], tau[i]);
+    for (i, tau) in tau.into_iter().enumerate() {
+        values.set_real(vr::TAU[i], tau);
         values.set_real(vr::P_LOAD[i], sim.x[drive_state::P_LOAD + i]);
         values.set_real(vr::SPOOL_X[i], sim.x[drive_state::SPOOL_X + i]);
     }

@@ -125,9 +125,7 @@ impl PreparedArm {
         let trig = JointTrig::new(&q);
         let kin = self.model.kinematics(&trig);
         let ddq = self.model.arm_dynamics(&trig, &kin, &dq, tau_h);
-        for i in 0..2 {
-            dx[Q + i] = dq[i];
-            dx[DQ + i] = ddq[i];
-        }
+        dx[Q..Q + 2].copy_from_slice(&dq);
+        dx[DQ..DQ + 2].copy_from_slice(&ddq);
     }
 }
