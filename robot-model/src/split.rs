@@ -129,3 +129,42 @@ impl PreparedArm {
         dx[DQ..DQ + 2].copy_from_slice(&ddq);
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The arm under `τ_h = r A P_L` accelerates as the monolithic forward dynamics under `P_L`, to rounding.
+    #[test]
+    fn arm_dynamics_under_the_hydraulic_torque_is_the_forward_dynamics() {
+        let params = RobotParams::default();
+        let model = PreparedModel::new(&params);
+        let mut seed = 0x2545_f491_4f6c_dd1d_u64;
+        let mut next = |lo: f64, hi: f64| {
+            seed ^= seed << 13;
+            seed ^= seed >> 7;
+            seed ^= seed << 17;
+            lo + (hi - lo) * ((seed >> 11) as f64 / (1u64 << 53) as f64)
+        };
+        for _ in 0..10_000 {
+            let q = [next(-0.7, 0.95), next(-0.35, 1.65)];
+            let dq = [next(-4.0, 4.0), next(-4.0, 4.0)];
+            let p = [
+                next(-1.3, 1.3) * params.actuator.p_s,
+                next(-1.3, 1.3) * params.actuator.p_s,
+            ];
+            let trig = JointTrig::new(&q);
+            let kin = model.kinematics(&trig);
+            let want = model.forward_dynamics(&trig, &kin, &dq, &p);
+            let tau = model.hydraulic_torque(&kin, &p);
+            let got = model.arm_dynamics(&trig, &kin, &dq, &tau);
+            for i in 0..2 {
+                let scale = want[i].abs().max(1.0);
+                assert!(
+                    (got[i] - want[i]).abs() <= 1e-12 * scale,
+                    "{got:?} vs {want:?} at q = {q:?}"
+                );
+            }
+        }
+    }
+}
