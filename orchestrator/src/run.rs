@@ -450,9 +450,10 @@ impl Simulation {
         report_every: u64,
     ) -> Result<(), OrchestratorError> {
         let interrupt = self.interrupt.clone().unwrap_or_default();
-        if !recorder.records() {
+        if !recorder.records() && self.coupling.is_none() {
             // Nothing to record between ticks: whole chunks of ticks in one loop each, the
-            // interrupt polled between chunks.
+            // interrupt polled between chunks. (Not with the coupling loop: a chunk's end would
+            // cut its communication steps short.)
             let chunk = report_every.min(POLL_TICKS);
             loop {
                 if let Some(signal) = interrupt.requested() {

@@ -188,6 +188,33 @@ fn step_control_meets_its_tolerance_with_fewer_steps_and_rolls_back() {
 }
 
 #[test]
+fn steps_do_not_depend_on_whether_anything_is_recorded() {
+    let dir = tempfile::tempdir().expect("dir");
+    let options = || CouplingOptions {
+        extrapolation: Extrapolation::Quadratic,
+        step_control: Some(StepControl {
+            tolerance: 1e-5,
+            max_step: 0.5,
+            rollback: true,
+        }),
+        ..CouplingOptions::default()
+    };
+    let (_, recorded) =
+        run(oscillator(dir.path()), &config(4.0, 1e-4), Some(options())).expect("recorded");
+    let system = oscillator(dir.path()).build().expect("build");
+    let mut simulation = Simulation::new(system, &config(4.0, 1e-4)).expect("simulation");
+    simulation.set_coupling(options()).expect("coupling");
+    simulation
+        .run(&mut orchestrator::NoRecorder)
+        .expect("unrecorded");
+    let unrecorded = simulation.coupling_report().expect("report");
+    let recorded = recorded.expect("report");
+    // The unrecorded run once cut its steps at every 64 base steps (the poll of the interrupt).
+    assert!(recorded.max_step > 64.0 * 1e-4, "{recorded:?}");
+    assert_eq!(unrecorded, recorded);
+}
+
+#[test]
 fn decimated_components_keep_their_sample_instants_under_step_control() {
     let dir = tempfile::tempdir().expect("dir");
     let gain = write_fmu(dir.path(), Model::Gain);

@@ -158,9 +158,9 @@ impl Benchmark {
                 5e-2, 2e-2, 1e-2, 5e-3, 2e-3, 1e-3, 5e-4, 2e-4, 1e-4, 5e-5, 2e-5, 1e-5,
             ],
             (Self::ClosedLoop, true) => vec![2e-3, 2e-4, 2e-5],
-            (Self::ClosedLoop, false) => vec![
-                2e-3, 1e-3, 5e-4, 2.5e-4, 2e-4, 1e-4, 5e-5, 4e-5, 2e-5, 1e-5,
-            ],
+            (Self::ClosedLoop, false) => {
+                vec![2e-3, 1e-3, 5e-4, 2.5e-4, 2e-4, 1e-4, 5e-5, 4e-5, 2e-5, 1e-5]
+            }
         }
     }
 
@@ -218,8 +218,7 @@ fn orchestrator_error(context: &str, source: orchestrator::OrchestratorError) ->
 /// their mean over each 10 µs step (compared at every communication point of a run).
 pub fn reference(benchmark: Benchmark, path: &Path, stop: f64) -> Result<Reference, PaperError> {
     let (spec, _archive) = orchestrator::ssp::read_system(path)?;
-    let builder =
-        SystemBuilder::from_spec(&spec).parameter("plant.solver.rtol", Value::Real(RTOL));
+    let builder = SystemBuilder::from_spec(&spec).parameter("plant.solver.rtol", Value::Real(RTOL));
     let (step, coupling) = match benchmark {
         Benchmark::ClosedLoop => (SAMPLE, None),
         Benchmark::OpenLoop => (
@@ -277,7 +276,11 @@ pub fn plan(benchmark: Benchmark, quick: bool) -> Vec<(Scheme, f64)> {
     ] {
         plan.extend(steps.iter().map(|&h| (scheme, h)));
     }
-    plan.extend(tolerances.iter().map(|&tol| (Scheme::Controlled(tol), GRID)));
+    plan.extend(
+        tolerances
+            .iter()
+            .map(|&tol| (Scheme::Controlled(tol), GRID)),
+    );
     plan
 }
 
@@ -326,7 +329,13 @@ pub fn run_one(
         }
     };
     let (mut error_q, mut error_dq, mut compared) = (0.0_f64, 0.0_f64, 0usize);
-    let worse = |e: f64, d: f64| if d.is_nan() { f64::INFINITY } else { e.max(d.abs()) };
+    let worse = |e: f64, d: f64| {
+        if d.is_nan() {
+            f64::INFINITY
+        } else {
+            e.max(d.abs())
+        }
+    };
     for row in rows(&recorder, &names) {
         let Some(expected) = reference.get(&tick_of(row[0])) else {
             continue;
@@ -486,8 +495,7 @@ pub fn run_all(
                     let Some(&(scheme, step)) = plan.get(i) else {
                         return;
                     };
-                    let point =
-                        run_one(benchmark, &spec, scheme, step, options.stop, &reference);
+                    let point = run_one(benchmark, &spec, scheme, step, options.stop, &reference);
                     progress(&point);
                     points.lock().unwrap_or_else(|e| e.into_inner())[i] = Some(point);
                 }
@@ -645,7 +653,9 @@ pub fn markdown(sections: &[Section], stop: f64) -> String {
                 step.map_or("none of those tried".to_owned(), |h| h.to_string())
             ));
         }
-        md.push_str(&format!("\n**The goal: {GOAL_ERROR:e} rad with 5x fewer steps**\n\n"));
+        md.push_str(&format!(
+            "\n**The goal: {GOAL_ERROR:e} rad with 5x fewer steps**\n\n"
+        ));
         md.push_str(&goal_text(points));
         md.push('\n');
         for figure in &section.figures {

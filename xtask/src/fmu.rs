@@ -21,7 +21,7 @@ struct Model {
     fmi3: bool,
 }
 
-const MODELS: [Model; 4] = [
+const MODELS: [Model; 5] = [
     Model {
         package: "fmu-plant",
         lib: "fmu_plant",
@@ -50,11 +50,18 @@ const MODELS: [Model; 4] = [
         identifier: "Arm",
         fmi3: false,
     },
+    Model {
+        package: "fmu-source",
+        lib: "fmu_source",
+        describe: "describe-source",
+        identifier: "VoltageSource",
+        fmi3: false,
+    },
 ];
 
 /// The packaged systems: the `.ssd` under `systems/`, the `.ssp` under `target/fmu/`, and the FMUs
 /// (model identifiers) it carries under `resources/`.
-const SYSTEMS: [(&str, &str, &[&str]); 3] = [
+const SYSTEMS: [(&str, &str, &[&str]); 4] = [
     (
         "paper.ssd",
         "paper.ssp",
@@ -63,7 +70,12 @@ const SYSTEMS: [(&str, &str, &[&str]); 3] = [
     (
         "split.ssd",
         "split.ssp",
-        &["AdaptiveController", "HydraulicDrive", "Arm"],
+        &["VoltageSource", "HydraulicDrive", "Arm"],
+    ),
+    (
+        "openloop.ssd",
+        "openloop.ssp",
+        &["VoltageSource", "HydraulicRobot"],
     ),
     (
         "split_paper.ssd",

@@ -108,8 +108,17 @@ fn paper(args: &[String]) -> Result<()> {
 fn cosim(args: &[String]) -> Result<()> {
     fmu::package_all(fmu::Committed::Check)?;
     let mut cmd = cargo();
-    cmd.args(["run", "--release", "--quiet", "-p", "paper", "--bin", "cosim", "--"])
-        .args(args);
+    cmd.args([
+        "run",
+        "--release",
+        "--quiet",
+        "-p",
+        "paper",
+        "--bin",
+        "cosim",
+        "--",
+    ])
+    .args(args);
     run(&mut cmd)
 }
 

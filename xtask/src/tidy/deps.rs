@@ -19,7 +19,13 @@ const RULE: &str = "deps";
 /// The pure physics crates: they know nothing of FMI.
 const PHYSICS: [&str; 2] = ["robot-model", "ode"];
 /// The model crates: each is one FMU's cdylib.
-const MODELS: [&str; 4] = ["fmu-plant", "fmu-controller", "fmu-drive", "fmu-arm"];
+const MODELS: [&str; 5] = [
+    "fmu-plant",
+    "fmu-controller",
+    "fmu-drive",
+    "fmu-arm",
+    "fmu-source",
+];
 /// The crates that may depend on the orchestrator (the paper runs through it; the Python package
 /// wraps it; xtask drives it).
 const ORCHESTRATOR_USERS: [&str; 3] = ["paper", "hydroarm-py", "xtask"];
@@ -50,6 +56,8 @@ pub const ALLOWED: &[(&str, &[&str])] = &[
         "fmu-arm",
         &["fmi2-export", "robot-fmi", "robot-model", "ode"],
     ),
+    // The open-loop benchmark's voltages: a function of time, no physics.
+    ("fmu-source", &["fmi2-export"]),
     // The shared-memory link knows nothing of FMI: bytes between two processes.
     ("shm-channel", &[]),
     (

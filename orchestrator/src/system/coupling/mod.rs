@@ -495,6 +495,10 @@ impl System {
             .min(end);
         let wanted = coupling.k;
         let mut k = wanted.min(boundary - n).max(1);
+        // Whether a sample instant or the end shortened the step, and whether it was rolled
+        // back: both change what the next step may be.
+        let clipped = k < wanted;
+        let mut retried = false;
         let order = coupling.options.extrapolation.order();
         let n_out = coupling.d1.len();
         let error = loop {
@@ -542,6 +546,7 @@ impl System {
                         }
                     }
                     k = ((k as f64 * shrink(error, order)) as u64).clamp(1, k - 1);
+                    retried = true;
                     continue;
                 }
                 if error > 1.0 {
@@ -608,9 +613,13 @@ impl System {
         report.max_step = report.max_step.max(h);
         if coupling.options.step_control.is_some() {
             let next = (k as f64 * shrink(error, order)).floor() as u64;
-            // A step shortened only to meet a sample instant says nothing about the step the
-            // error allows: keep asking for the longer one.
-            coupling.k = if k < wanted && error <= 1.0 {
+            coupling.k = if retried {
+                // Right after a rollback the estimate has just failed at a longer step: do not
+                // grow again at once.
+                next.min(k)
+            } else if clipped && error <= 1.0 {
+                // A step shortened only to meet a sample instant says nothing about the step
+                // the error allows: keep asking for the longer one.
                 wanted.max(next)
             } else {
                 next
