@@ -155,7 +155,7 @@ impl Benchmark {
         match (self, quick) {
             (Self::OpenLoop, true) => vec![1e-2, 1e-3, 1e-4],
             (Self::OpenLoop, false) => vec![
-                5e-2, 2e-2, 1e-2, 5e-3, 2e-3, 1e-3, 5e-4, 2e-4, 1e-4, 5e-5, 2e-5, 1e-5,
+                2e-2, 1e-2, 5e-3, 4e-3, 2.5e-3, 2e-3, 1e-3, 5e-4, 2e-4, 1e-4, 5e-5, 2e-5, 1e-5,
             ],
             (Self::ClosedLoop, true) => vec![2e-3, 2e-4, 2e-5],
             (Self::ClosedLoop, false) => {
