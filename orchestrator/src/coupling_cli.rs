@@ -37,6 +37,12 @@ pub(crate) struct CouplingArgs {
     /// Without rollback: a step over the tolerance is kept, and only the next one is shorter.
     #[arg(long, requires = "step_tolerance")]
     no_rollback: bool,
+    /// Iterate each communication step up to N times: roll back and step again with the inputs
+    /// refitted through their sources' new values at the step's end, until those settle within
+    /// the step tolerance (implicit coupling, stable past the explicit step limit; needs
+    /// canGetAndSetFMUstate).
+    #[arg(long, value_name = "N", default_value_t = 0)]
+    iterate: u32,
     /// Solve algebraic loops at every communication point (fixed-point iteration, then Newton
     /// with a finite-difference Jacobian) instead of running them one step lagged.
     #[arg(long)]
@@ -61,6 +67,7 @@ impl CouplingArgs {
         if self.extrapolate.is_none()
             && self.step_tolerance.is_none()
             && !self.solve_loops
+            && self.iterate == 0
             && self.bond.is_empty()
         {
             return Ok(None);
@@ -108,6 +115,7 @@ impl CouplingArgs {
             }),
             loops,
             bonds,
+            iterations: self.iterate,
         }))
     }
 }
@@ -123,6 +131,9 @@ pub(crate) fn report_text(report: &CouplingReport) -> String {
         report.max_step,
         report.calls
     );
+    if report.iterations > 0 {
+        text += &format!("\n  iterated steps: {} repetitions", report.iterations);
+    }
     if report.loop_evaluations > 0 {
         text += &format!(
             "\n  algebraic loops: {} evaluations, Newton at {} points",

@@ -352,7 +352,14 @@ fn coupling_options_run_the_coupling_loop_and_report_it() {
         stderr(&output)
     );
 
-    let output = run(&["--extrapolate", "quadratic", "--step-tolerance", "1e-3"]);
+    let output = run(&[
+        "--extrapolate",
+        "quadratic",
+        "--step-tolerance",
+        "1e-3",
+        "--iterate",
+        "3",
+    ]);
     assert_eq!(output.status.code(), Some(0), "{}", stderr(&output));
     let text = stderr(&output);
     assert!(text.contains("coupling: "), "{text}");

@@ -188,6 +188,69 @@ fn step_control_meets_its_tolerance_with_fewer_steps_and_rolls_back() {
 }
 
 #[test]
+fn iterated_steps_stay_stable_where_explicit_coupling_diverges() {
+    let dir = tempfile::tempdir().expect("dir");
+    // x1' = 10 x2, x2' = -10 x1: a 10 rad/s oscillator. At a step of 0.15 s (omega h = 1.5) the
+    // explicit linear extrapolation diverges; the iterated step converges (its Jacobi iteration
+    // contracts by (omega h / 2)^2 = 0.56) and is implicit, so it does not.
+    let builder = || {
+        oscillator(dir.path())
+            .parameter("x1.k", Value::Real(10.0))
+            .parameter("x2.k", Value::Real(-10.0))
+    };
+    let options = |iterations: u32| CouplingOptions {
+        extrapolation: Extrapolation::Linear,
+        iterations,
+        ..CouplingOptions::default()
+    };
+    let amplitude = |recorder: &MemoryRecorder| {
+        recorder
+            .series("x1.y")
+            .expect("x1.y")
+            .iter()
+            .fold(0.0_f64, |m, x| m.max(x.abs()))
+    };
+    let (explicit, _) = run(builder(), &config(6.0, 0.15), Some(options(0))).expect("explicit run");
+    assert!(amplitude(&explicit) > 10.0, "{}", amplitude(&explicit));
+    let (iterated, report) =
+        run(builder(), &config(6.0, 0.15), Some(options(60))).expect("iterated run");
+    let report = report.unwrap();
+    // The implicit trapezoidal-like coupling keeps the amplitude (1) within a few percent.
+    assert!(amplitude(&iterated) < 1.2, "{}", amplitude(&iterated));
+    assert!(report.iterations > report.steps, "{report:?}");
+    // An FMU that cannot roll back cannot iterate.
+    let system = SystemBuilder::new()
+        .component("s", fmu_without_state(dir.path()))
+        .build()
+        .expect("build");
+    let mut simulation = Simulation::new(system, &config(1.0, 0.1)).expect("simulation");
+    let error = simulation
+        .set_coupling(options(3))
+        .expect_err("no FMU state");
+    assert!(
+        error.to_string().contains("canGetAndSetFMUstate"),
+        "{error}"
+    );
+}
+
+/// The source model in an FMU whose description does not declare canGetAndSetFMUstate.
+fn fmu_without_state(dir: &std::path::Path) -> std::path::PathBuf {
+    let description =
+        model_description(Model::Source).replace(r#" canGetAndSetFMUstate="true""#, "");
+    let binary = std::fs::read(library(Model::Source)).expect("library");
+    let path = dir.join("stateless.fmu");
+    let entry = format!("binaries/linux64/{}.so", Model::Source.identifier());
+    write_zip(
+        &path,
+        &[
+            ("modelDescription.xml", description.as_bytes()),
+            (&entry, &binary),
+        ],
+    );
+    path
+}
+
+#[test]
 fn steps_do_not_depend_on_whether_anything_is_recorded() {
     let dir = tempfile::tempdir().expect("dir");
     let options = || CouplingOptions {

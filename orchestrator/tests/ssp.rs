@@ -485,6 +485,7 @@ fn coupling_options_in_the_master_annotation_and_their_errors() {
         ("maxStep=\"1\"", "", "add stepTolerance"),
         ("loopTolerance=\"1e-6\"", "", "needs solveLoops"),
         ("solveLoops=\"maybe\"", "", "true or false"),
+        ("iterations=\"-2\"", "", "whole number"),
         ("", "<hydroarm:Bond effort=\"a.y\"/>", "`flow`"),
     ] {
         let error = error_of(&document("", "", &master(attributes, children)));
@@ -731,6 +732,7 @@ fn write_then_read_round_trips() {
                 effort: "a.y".to_owned(),
                 flow: "b.flag<&>".to_owned(),
             }],
+            iterations: 4,
         }),
     };
     let types = |component: &str, variable: &str| match (component, variable) {

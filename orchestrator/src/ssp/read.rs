@@ -662,7 +662,7 @@ fn read_master(system: &Element, file: &str) -> Result<Option<Algorithm>, SspErr
 
 /// The coupling loop a system declares, in attributes and children of its Master element:
 /// `<hydroarm:Master algorithm="jacobi" extrapolation="quadratic" stepTolerance="1e-4"
-/// maxStep="0.01" rollback="true" inputDerivatives="true" solveLoops="true"
+/// maxStep="0.01" rollback="true" iterations="5" inputDerivatives="true" solveLoops="true"
 /// loopTolerance="1e-10"><hydroarm:Bond effort="a.tau" flow="b.dq"/></hydroarm:Master>`.
 /// `None` if it has none of them.
 fn read_coupling(system: &Element, file: &str) -> Result<Option<CouplingOptions>, SspError> {
@@ -720,9 +720,15 @@ fn read_coupling(system: &Element, file: &str) -> Result<Option<CouplingOptions>
         || step_tolerance.is_some()
         || solve_loops
         || !bonds.is_empty()
-        || ["maxStep", "rollback", "inputDerivatives", "loopTolerance"]
-            .iter()
-            .any(|key| master.attr(key).is_some());
+        || [
+            "maxStep",
+            "rollback",
+            "inputDerivatives",
+            "loopTolerance",
+            "iterations",
+        ]
+        .iter()
+        .any(|key| master.attr(key).is_some());
     if !any {
         return Ok(None);
     }
@@ -750,6 +756,14 @@ fn read_coupling(system: &Element, file: &str) -> Result<Option<CouplingOptions>
                 rollback,
             }),
             None => None,
+        },
+        iterations: match master.attr("iterations").map(str::trim) {
+            None => 0,
+            Some(text) => text.parse::<u32>().map_err(|_| {
+                err(format!(
+                    "Master attribute iterations=\"{text}\" must be a whole number"
+                ))
+            })?,
         },
         loops: solve_loops.then(|| LoopSolver {
             tolerance: loop_tolerance.unwrap_or(LoopSolver::default().tolerance),

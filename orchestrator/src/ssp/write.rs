@@ -148,6 +148,9 @@ pub fn write_ssd(
                         control.rollback
                     );
                 }
+                if coupling.iterations > 0 {
+                    let _ = write!(annotations, " iterations=\"{}\"", coupling.iterations);
+                }
                 if let Some(loops) = coupling.loops {
                     let _ = write!(
                         annotations,

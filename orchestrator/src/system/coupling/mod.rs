@@ -104,6 +104,12 @@ pub(crate) struct Coupling {
     /// Derivatives of each output's polynomial at the newest point.
     d1: Vec<f64>,
     d2: Vec<f64>,
+    /// The extrapolated derivatives, kept while an iteration refits `d1` and `d2`.
+    extrapolated_d: Vec<[f64; 2]>,
+    /// Each output's extrapolation at the end of the step in progress.
+    predicted: Vec<f64>,
+    /// [`CouplingOptions::iterations`], 0 unless every continuous component can roll back.
+    iterations: u32,
     states: Vec<Option<SlaveState>>,
     rollback: bool,
     /// The step the controller asks for, in base steps.
@@ -114,6 +120,9 @@ pub(crate) struct Coupling {
     report: CouplingReport,
     started: bool,
 }
+
+/// How far an iterated fixed step's end values may still move, relative to `max(|y|, nominal)`.
+pub const ITERATION_TOLERANCE: f64 = 1e-6;
 
 fn identity() -> Conversion {
     Conversion {
@@ -217,16 +226,23 @@ impl Coupling {
             });
         }
 
-        let rollback = options.step_control.is_some_and(|s| s.rollback)
-            && consumers.iter().all(|c| {
-                system.components[c.component]
-                    .slave
-                    .fmu()
-                    .description()
-                    .co_simulation
-                    .as_ref()
-                    .is_some_and(|cs| cs.can_get_and_set_fmu_state)
-            });
+        let can_roll_back = consumers.iter().all(|c| {
+            system.components[c.component]
+                .slave
+                .fmu()
+                .description()
+                .co_simulation
+                .as_ref()
+                .is_some_and(|cs| cs.can_get_and_set_fmu_state)
+        });
+        if options.iterations > 0 && !can_roll_back {
+            return Err(BuildError::Coupling(
+                "iterated communication steps need every continuously stepped FMU to get and set \
+                 its state (canGetAndSetFMUstate)"
+                    .to_owned(),
+            ));
+        }
+        let rollback = options.step_control.is_some_and(|s| s.rollback) && can_roll_back;
         let k_max = match options.step_control {
             Some(control) => {
                 if !(control.tolerance.is_finite() && control.tolerance > 0.0) {
@@ -299,6 +315,9 @@ impl Coupling {
             depth: 0,
             d1: vec![0.0; n_out],
             d2: vec![0.0; n_out],
+            extrapolated_d: vec![[0.0; 2]; n_out],
+            predicted: vec![0.0; n_out],
+            iterations: if can_roll_back { options.iterations } else { 0 },
             rollback,
             k: 1,
             k_max,
@@ -347,6 +366,34 @@ impl Coupling {
             };
             self.d1[p] = d1;
             self.d2[p] = d2;
+            self.extrapolated_d[p] = [d1, d2];
+        }
+    }
+
+    /// Refits output `p`'s polynomial through its value `y` at the step's end `h`: the line
+    /// from the newest point, or (with a quadratic extrapolation and history) the parabola
+    /// through the point before it, the newest and `(h, y)`.
+    fn fit(&mut self, p: usize, h: f64, y: f64) {
+        let n = self.d1.len();
+        let y0 = self.history[p];
+        let f0h = (y - y0) / h;
+        if self.options.extrapolation == Extrapolation::Quadratic && self.depth >= 2 {
+            let h1 = self.times[0] - self.times[1];
+            let f10 = (y0 - self.history[n + p]) / h1;
+            let f = (f0h - f10) / (h + h1);
+            self.d1[p] = f0h - f * h;
+            self.d2[p] = 2.0 * f;
+        } else {
+            self.d1[p] = f0h;
+            self.d2[p] = 0.0;
+        }
+    }
+
+    /// Puts the extrapolated polynomials back after a refit (a rolled-back step).
+    fn unfit(&mut self) {
+        for (p, [d1, d2]) in self.extrapolated_d.iter().enumerate() {
+            self.d1[p] = *d1;
+            self.d2[p] = *d2;
         }
     }
 
@@ -502,44 +549,34 @@ impl System {
         let order = coupling.options.extrapolation.order();
         let n_out = coupling.d1.len();
         let error = loop {
-            if coupling.rollback {
+            if coupling.rollback || coupling.iterations > 0 {
                 self.save_states(coupling, n)?;
             }
             let h = k as f64 * clock.step;
-            for i in 0..coupling.consumers.len() {
-                self.feed(coupling, i, n, h)?;
-                let c = coupling.consumers[i].component;
-                coupling.report.calls += 1;
-                self.step_component(c, n, t, h, k)?;
+            // The extrapolation at the step's end, before any iteration refits it.
+            for p in 0..n_out {
+                coupling.predicted[p] = coupling.at(p, h);
             }
-            for consumer in &coupling.consumers {
-                if consumer.outputs.is_empty() {
-                    continue;
-                }
-                let c = consumer.component;
-                let span = self.components[c].ports.real.output;
-                coupling.report.calls += 1;
-                let slave = &mut self.components[c].slave;
-                if let Err(source) = self.real.publish(slave, span) {
-                    return Err(self.fmi_error(c, n + k, source));
-                }
-            }
+            self.step_consumers(coupling, n, t, k)?;
+            let converged = self.iterate(coupling, n, t, k)?;
             let mut error: f64 = 0.0;
             if let Some(control) = coupling.options.step_control {
                 for p in 0..n_out {
                     if coupling.extrapolated[p] {
                         let y = self.real.out_value(p);
                         let scale = control.tolerance * y.abs().max(coupling.scale[p]);
-                        error = error.max((y - coupling.at(p, h)).abs() / scale);
+                        error = error.max((y - coupling.predicted[p]).abs() / scale);
                     }
                 }
-                // NaN (a diverging step) counts as too large.
-                if error.is_nan() {
+                // NaN (a diverging step) and an iteration that did not settle count as too
+                // large.
+                if error.is_nan() || !converged {
                     error = f64::INFINITY;
                 }
                 if error > 1.0 && k > 1 && coupling.rollback {
                     coupling.report.rejected += 1;
                     self.restore_states(coupling, n)?;
+                    coupling.unfit();
                     for p in 0..n_out {
                         if coupling.extrapolated[p] {
                             self.real.set_out_value(p, coupling.history[p]);
@@ -558,7 +595,7 @@ impl System {
         let h = k as f64 * clock.step;
         for p in 0..n_out {
             if coupling.extrapolated[p] {
-                let mismatch = (self.real.out_value(p) - coupling.at(p, h)).abs();
+                let mismatch = (self.real.out_value(p) - coupling.predicted[p]).abs();
                 if let Some(estimate) = coupling.report.outputs.get_mut(coupling.estimate[p])
                     && (mismatch > estimate.max_mismatch || mismatch.is_nan())
                 {
@@ -627,6 +664,85 @@ impl System {
             .clamp(1, coupling.k_max);
         }
         Ok(k)
+    }
+
+    /// Feeds and steps every continuous component from tick `n` over `k` base steps, then
+    /// publishes their Real outputs.
+    fn step_consumers(
+        &mut self,
+        coupling: &mut Coupling,
+        n: u64,
+        t: f64,
+        k: u64,
+    ) -> Result<(), StepError> {
+        let h = k as f64 * self.clock.step;
+        for i in 0..coupling.consumers.len() {
+            self.feed(coupling, i, n, h)?;
+            let c = coupling.consumers[i].component;
+            coupling.report.calls += 1;
+            self.step_component(c, n, t, h, k)?;
+        }
+        for consumer in &coupling.consumers {
+            if consumer.outputs.is_empty() {
+                continue;
+            }
+            let c = consumer.component;
+            let span = self.components[c].ports.real.output;
+            coupling.report.calls += 1;
+            let slave = &mut self.components[c].slave;
+            if let Err(source) = self.real.publish(slave, span) {
+                return Err(self.fmi_error(c, n + k, source));
+            }
+        }
+        Ok(())
+    }
+
+    /// The iterated (implicit) coupling step: while the outputs at the step's end differ from
+    /// the inputs' polynomials there by more than the tolerance, roll back, refit each
+    /// polynomial through the new end values and step again, at most
+    /// [`CouplingOptions::iterations`] times. Returns whether it settled (always with no
+    /// iterations).
+    fn iterate(
+        &mut self,
+        coupling: &mut Coupling,
+        n: u64,
+        t: f64,
+        k: u64,
+    ) -> Result<bool, StepError> {
+        if coupling.iterations == 0 {
+            return Ok(true);
+        }
+        let h = k as f64 * self.clock.step;
+        // The step control's tolerance, else one tight enough for a fixed step to be settled.
+        let tolerance = coupling
+            .options
+            .step_control
+            .map_or(ITERATION_TOLERANCE, |c| c.tolerance);
+        for _ in 0..coupling.iterations {
+            let mut change: f64 = 0.0;
+            for p in 0..coupling.d1.len() {
+                if coupling.extrapolated[p] {
+                    let y = self.real.out_value(p);
+                    let scale = tolerance * y.abs().max(coupling.scale[p]);
+                    change = change.max((y - coupling.at(p, h)).abs() / scale);
+                }
+            }
+            if change <= 1.0 {
+                return Ok(true);
+            }
+            if !change.is_finite() {
+                return Ok(false);
+            }
+            coupling.report.iterations += 1;
+            self.restore_states(coupling, n)?;
+            for p in 0..coupling.d1.len() {
+                if coupling.extrapolated[p] {
+                    coupling.fit(p, h, self.real.out_value(p));
+                }
+            }
+            self.step_consumers(coupling, n, t, k)?;
+        }
+        Ok(false)
     }
 
     /// Sets continuous consumer `i`'s Real inputs for a step of `h` from tick `n`, and its

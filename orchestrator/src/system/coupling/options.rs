@@ -102,6 +102,13 @@ pub struct CouplingOptions {
     pub loops: Option<LoopSolver>,
     /// Power bonds whose energy residual is reported.
     pub bonds: Vec<Bond>,
+    /// Iterate each communication step up to this many times (0: never): roll every
+    /// continuous component back and step again with each input's polynomial refitted through
+    /// its source's new value at the step's end, until those values move by less than the
+    /// step tolerance (1e-6 without step control), relative to `max(|y|, nominal)`: the
+    /// implicit, waveform-relaxation coupling that stays stable past the explicit one's step
+    /// limit. Needs `canGetAndSetFMUstate` on every continuous component.
+    pub iterations: u32,
 }
 
 impl Default for CouplingOptions {
@@ -112,6 +119,7 @@ impl Default for CouplingOptions {
             step_control: None,
             loops: None,
             bonds: Vec::new(),
+            iterations: 0,
         }
     }
 }
@@ -135,6 +143,8 @@ pub struct CouplingReport {
     pub loop_evaluations: u64,
     /// Communication points at which Newton took over from the fixed-point iteration.
     pub newton_solves: u64,
+    /// Repetitions of communication steps by [`CouplingOptions::iterations`].
+    pub iterations: u64,
     /// Per extrapolated output: the largest mismatch it had at the end of an accepted step
     /// (in the output's unit), the master's own estimate of the coupling error.
     pub outputs: Vec<OutputEstimate>,
