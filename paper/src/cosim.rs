@@ -59,10 +59,16 @@ pub enum Scheme {
     /// The coupling loop at a fixed step with extrapolated inputs (derivatives handed to the
     /// FMUs, which interpolate).
     Extrapolated(Extrapolation),
+    /// The coupling loop at a fixed step with quadratic extrapolation, each step iterated (up
+    /// to [`ITERATIONS`] times, rolled back and refitted) until the end values settle.
+    Iterated,
     /// The coupling loop with the error-controlled step (quadratic extrapolation, rollback) at
     /// a tolerance, on a grid of `step`.
     Controlled(f64),
 }
+
+/// The iterations of [`Scheme::Iterated`].
+pub const ITERATIONS: u32 = 10;
 
 impl Scheme {
     /// The family's label (one line per family in the figures).
@@ -71,6 +77,7 @@ impl Scheme {
             Scheme::Fixed(Algorithm::Jacobi) => "Jacobi, held".to_owned(),
             Scheme::Fixed(Algorithm::GaussSeidel) => "Gauss-Seidel, held".to_owned(),
             Scheme::Extrapolated(e) => format!("Jacobi, {} extrapolation", e.name()),
+            Scheme::Iterated => format!("Jacobi, quadratic, iterated (up to {ITERATIONS})"),
             Scheme::Controlled(_) => "error-controlled (quadratic, rollback)".to_owned(),
         }
     }
@@ -273,8 +280,17 @@ pub fn plan(benchmark: Benchmark, quick: bool) -> Vec<(Scheme, f64)> {
         Scheme::Fixed(Algorithm::GaussSeidel),
         Scheme::Extrapolated(Extrapolation::Linear),
         Scheme::Extrapolated(Extrapolation::Quadratic),
+        Scheme::Iterated,
     ] {
-        plan.extend(steps.iter().map(|&h| (scheme, h)));
+        // Iterating pays off at long steps only; at short ones it is the quadratic scheme
+        // with an FMU state saved per step.
+        let shortest = if scheme == Scheme::Iterated { 2e-4 } else { 0.0 };
+        plan.extend(
+            steps
+                .iter()
+                .filter(|&&h| h >= shortest)
+                .map(|&h| (scheme, h)),
+        );
     }
     plan.extend(
         tolerances
@@ -447,6 +463,12 @@ fn simulate(
             bonds: bonds(),
             ..CouplingOptions::default()
         }),
+        Scheme::Iterated => Some(CouplingOptions {
+            extrapolation: Extrapolation::Quadratic,
+            iterations: ITERATIONS,
+            bonds: bonds(),
+            ..CouplingOptions::default()
+        }),
         Scheme::Controlled(tolerance) => Some(CouplingOptions {
             extrapolation: Extrapolation::Quadratic,
             step_control: Some(StepControl {
@@ -519,6 +541,8 @@ pub struct Verdict {
     pub controlled: Option<usize>,
     /// Likewise for every fixed-step scheme.
     pub fixed: Option<usize>,
+    /// Likewise for the explicit fixed-step schemes (held or extrapolated, not iterated).
+    pub explicit: Option<usize>,
     /// Likewise for the fixed-step schemes with held inputs (Jacobi, Gauss-Seidel).
     pub held: Option<usize>,
     /// fixed steps / controlled steps.
@@ -537,6 +561,7 @@ pub fn verdict(points: &[Point]) -> Verdict {
     };
     let controlled = best(&|s| !s.is_fixed());
     let fixed = best(&|s| s.is_fixed());
+    let explicit = best(&|s| matches!(s, Scheme::Fixed(_) | Scheme::Extrapolated(_)));
     let held = best(&|s| matches!(s, Scheme::Fixed(_)));
     let ratio = match (controlled, fixed) {
         (Some(c), Some(f)) => Some(points[f].steps as f64 / points[c].steps.max(1) as f64),
@@ -545,6 +570,7 @@ pub fn verdict(points: &[Point]) -> Verdict {
     Verdict {
         controlled,
         fixed,
+        explicit,
         held,
         ratio,
     }
@@ -703,6 +729,7 @@ fn goal_text(points: &[Point]) -> String {
         None => format!(" No {label} reached {GOAL_ERROR:e} rad."),
     };
     text += &compare("fixed-step scheme of all", v.fixed);
+    text += &compare("explicit fixed-step scheme (not iterated)", v.explicit);
     text += &compare("fixed-step scheme with held inputs", v.held);
     text.push('\n');
     text

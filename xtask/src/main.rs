@@ -1,6 +1,6 @@
 //! `cargo xtask <command>`: the project's automation, in Rust so it needs nothing but cargo.
 //!
-//! - `fmu`: build both FMU crates (profile `fmu-release`: stripped) and write
+//! - `fmu`: build the FMU crates (profile `fmu-release`: stripped) and write
 //!   `target/fmu/{HydraulicRobot,AdaptiveController}.fmu` plus `target/fmu/paper.ssp` (the paper's
 //!   system with both FMUs inside). Fails if an FMU's modelDescription.xml differs from the committed
 //!   `modelDescription/generated/<Model>.xml`; `fmu --bless` rewrites the committed copies instead.
