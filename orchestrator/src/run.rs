@@ -495,7 +495,8 @@ impl Simulation {
                 .calls
                 .enter(self.tick, watchdog::ALL, Call::Record);
             recorder.record(&mut self.system, self.tick)?;
-            if self.tick.is_multiple_of(report_every) {
+            // A communication step of the coupling loop may pass over a multiple.
+            if self.tick / report_every != before / report_every {
                 progress(self.tick, steps);
             }
         }

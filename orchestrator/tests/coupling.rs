@@ -456,3 +456,23 @@ fn algebraic_loop_without_solution_is_an_error_naming_its_inputs() {
     );
     assert!(error.to_string().contains("did not converge"), "{error}");
 }
+
+#[test]
+fn a_loop_through_a_sampled_component_runs_lagged() {
+    let dir = tempfile::tempdir().expect("dir");
+    // The same loop as above with `b` sampled every 2 base steps: its outputs are published at
+    // the end of its period only, so the loop is not solved at the points in between.
+    let fmu = write_fmu(dir.path(), Model::Gain);
+    let builder = SystemBuilder::new()
+        .component("a", &fmu)
+        .component("b", &fmu)
+        .decimation(2)
+        .parameter("a.k", Value::Real(0.01))
+        .parameter("a.offset", Value::Integer(1))
+        .connect("a.y", "b.u")
+        .connect("b.y", "a.u");
+    let (recorder, report) = run(builder, &config(1.0, 0.1), solving()).expect("run");
+    assert_eq!(report.unwrap().loop_evaluations, 0);
+    let a = recorder.series("a.y").unwrap();
+    assert!((a[0] - 100.0 / 99.0).abs() > 1e-5, "{a:?}");
+}

@@ -284,7 +284,11 @@ pub fn plan(benchmark: Benchmark, quick: bool) -> Vec<(Scheme, f64)> {
     ] {
         // Iterating pays off at long steps only; at short ones it is the quadratic scheme
         // with an FMU state saved per step.
-        let shortest = if scheme == Scheme::Iterated { 2e-4 } else { 0.0 };
+        let shortest = if scheme == Scheme::Iterated {
+            2e-4
+        } else {
+            0.0
+        };
         plan.extend(
             steps
                 .iter()

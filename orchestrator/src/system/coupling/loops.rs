@@ -25,8 +25,17 @@ pub(super) struct AlgebraicLoop {
 pub(super) fn find_loops(system: &System) -> Vec<AlgebraicLoop> {
     let graph = DependencyGraph::of(system);
     let mut loops = Vec::new();
-    for scc in strongly_connected(&graph.adjacency) {
+    // Tarjan's order is reverse topological: upstream loops first.
+    for scc in strongly_connected(&graph.adjacency).into_iter().rev() {
         if scc.len() < 2 {
+            continue;
+        }
+        // A decimated component's outputs are published at the end of its period only; a loop
+        // through one runs lagged, as under Jacobi.
+        if scc
+            .iter()
+            .any(|&node| system.components[graph.nodes[node].0].decimation > 1)
+        {
             continue;
         }
         let mut inputs = Vec::new();
@@ -80,6 +89,12 @@ impl System {
             return Ok(());
         };
         for l in 0..coupling.loops.len() {
+            // Every other input of the loop's components at this point, not as fed at the
+            // step's start.
+            for j in 0..coupling.loops[l].inputs.len() {
+                let c = coupling.loops[l].inputs[j].0;
+                self.apply_all_inputs(c, n)?;
+            }
             let size = coupling.loops[l].inputs.len();
             let mut x = DVector::from_iterator(
                 size,

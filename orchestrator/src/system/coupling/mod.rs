@@ -548,6 +548,8 @@ impl System {
         let mut retried = false;
         let order = coupling.options.extrapolation.order();
         let n_out = coupling.d1.len();
+        // A termination reported by an attempt that is rolled back did not happen.
+        let finishing = self.finishing;
         let error = loop {
             if coupling.rollback || coupling.iterations > 0 {
                 self.save_states(coupling, n)?;
@@ -558,24 +560,25 @@ impl System {
                 coupling.predicted[p] = coupling.at(p, h);
             }
             self.step_consumers(coupling, n, t, k)?;
-            let converged = self.iterate(coupling, n, t, k)?;
+            let converged = self.iterate(coupling, n, t, k, finishing)?;
             let mut error: f64 = 0.0;
             if let Some(control) = coupling.options.step_control {
                 for p in 0..n_out {
                     if coupling.extrapolated[p] {
                         let y = self.real.out_value(p);
                         let scale = control.tolerance * y.abs().max(coupling.scale[p]);
-                        error = error.max((y - coupling.predicted[p]).abs() / scale);
+                        error = worst(error, (y - coupling.predicted[p]).abs() / scale);
                     }
                 }
-                // NaN (a diverging step) and an iteration that did not settle count as too
-                // large.
-                if error.is_nan() || !converged {
+                // A diverging step (NaN or infinite outputs, see `worst`) and an iteration that
+                // did not settle count as too large.
+                if !converged {
                     error = f64::INFINITY;
                 }
                 if error > 1.0 && k > 1 && coupling.rollback {
                     coupling.report.rejected += 1;
                     self.restore_states(coupling, n)?;
+                    self.finishing = finishing;
                     coupling.unfit();
                     for p in 0..n_out {
                         if coupling.extrapolated[p] {
@@ -708,6 +711,7 @@ impl System {
         n: u64,
         t: f64,
         k: u64,
+        finishing: Option<(usize, Option<f64>)>,
     ) -> Result<bool, StepError> {
         if coupling.iterations == 0 {
             return Ok(true);
@@ -718,23 +722,25 @@ impl System {
             .options
             .step_control
             .map_or(ITERATION_TOLERANCE, |c| c.tolerance);
-        for _ in 0..coupling.iterations {
+        // Up to `iterations` repetitions, each judged after it runs: iterations + 1 checks.
+        for repetition in 0..=coupling.iterations {
             let mut change: f64 = 0.0;
             for p in 0..coupling.d1.len() {
                 if coupling.extrapolated[p] {
                     let y = self.real.out_value(p);
                     let scale = tolerance * y.abs().max(coupling.scale[p]);
-                    change = change.max((y - coupling.at(p, h)).abs() / scale);
+                    change = worst(change, (y - coupling.at(p, h)).abs() / scale);
                 }
             }
             if change <= 1.0 {
                 return Ok(true);
             }
-            if !change.is_finite() {
+            if !change.is_finite() || repetition == coupling.iterations {
                 return Ok(false);
             }
             coupling.report.iterations += 1;
             self.restore_states(coupling, n)?;
+            self.finishing = finishing;
             for p in 0..coupling.d1.len() {
                 if coupling.extrapolated[p] {
                     coupling.fit(p, h, self.real.out_value(p));
@@ -896,4 +902,39 @@ fn shrink(error: f64, order: usize) -> f64 {
         return 0.2;
     }
     (0.9 * error.powf(-1.0 / (order as f64 + 1.0))).clamp(0.2, 4.0)
+}
+
+/// The larger of `worst` and `value`, where NaN and infinity (a diverging output) are the
+/// largest of all: `f64::max` would drop a NaN.
+fn worst(worst: f64, value: f64) -> f64 {
+    if value.is_finite() {
+        worst.max(value)
+    } else {
+        f64::INFINITY
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::{shrink, worst};
+
+    #[test]
+    fn a_diverging_output_is_the_worst_error() {
+        assert_eq!(worst(0.3, 0.5), 0.5);
+        assert_eq!(worst(0.3, 0.1), 0.3);
+        assert_eq!(worst(0.3, f64::NAN), f64::INFINITY);
+        assert_eq!(worst(0.3, f64::INFINITY), f64::INFINITY);
+        // Once infinite, it stays so.
+        assert_eq!(worst(f64::INFINITY, 0.1), f64::INFINITY);
+    }
+
+    #[test]
+    fn the_step_factor_follows_the_order_within_its_bounds() {
+        // err = 1/8 with a quadratic (order 2): (1/err)^(1/3) = 2, times 0.9.
+        assert!((shrink(0.125, 2) - 1.8).abs() < 1e-12);
+        assert_eq!(shrink(0.0, 1), 4.0);
+        assert_eq!(shrink(f64::INFINITY, 1), 0.2);
+        assert_eq!(shrink(1e-12, 0), 4.0);
+        assert_eq!(shrink(1e6, 0), 0.2);
+    }
 }

@@ -131,7 +131,8 @@ pub struct CouplingReport {
     pub steps: u64,
     /// Steps rolled back and retried.
     pub rejected: u64,
-    /// Steps accepted over the tolerance because they were already one base step long.
+    /// Steps accepted over the tolerance: already one base step long, or not rolled back
+    /// (`rollback` off, or a continuous component without FMU states).
     pub forced: u64,
     /// Shortest and longest accepted step (s).
     pub min_step: f64,
