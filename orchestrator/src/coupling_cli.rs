@@ -55,6 +55,10 @@ pub(crate) struct CouplingArgs {
         default_value_t = 1e-10
     )]
     loop_tolerance: f64,
+    /// Run the fixed-step tick plan even if the system declares a coupling loop (its
+    /// `org.hydroarm.master` Master element).
+    #[arg(long, conflicts_with_all = ["extrapolate", "step_tolerance", "iterate", "solve_loops", "bond"])]
+    no_coupling: bool,
     /// Report the energy residual of a power bond: the effort output of one component and the
     /// flow output of the other, `--bond drive.joint[1].tau,arm.joint[1].dq` (repeatable).
     #[arg(long, value_name = "EFFORT,FLOW")]
@@ -62,6 +66,11 @@ pub(crate) struct CouplingArgs {
 }
 
 impl CouplingArgs {
+    /// Whether the command line turns the coupling loop off.
+    pub(crate) fn disabled(&self) -> bool {
+        self.no_coupling
+    }
+
     /// The coupling options, if any option asks for the coupling loop; `step` is the base step.
     pub(crate) fn options(&self, step: f64) -> Result<Option<CouplingOptions>, Failure> {
         if self.extrapolate.is_none()

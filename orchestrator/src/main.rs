@@ -282,6 +282,7 @@ fn run(args: &RunArgs) -> Result<(), Failure> {
     let mut simulation = Simulation::new(system, &config)?;
     let steps = simulation.clock().steps;
     // The command line's coupling options replace the system's as a whole.
+    let declared_coupling = declared_coupling.filter(|_| !args.coupling.disabled());
     if let Some(options) = args
         .coupling
         .options(simulation.clock().step)?
