@@ -1,6 +1,7 @@
 //! The arm with its integrator: advanced one communication step at a time under polynomial torques.
 
 use ode::{Dopri5, OdeError, OdeSystem, Solver, Stats, Tolerances};
+use robot_fmi::run_state::RunState;
 use robot_model::split::arm_state;
 use robot_model::{N_ARM, PreparedArm, RobotParams};
 
@@ -86,23 +87,8 @@ impl ArmSimulator {
             t0: self.t,
             tau,
         };
-        let t1 = self.t + h;
-        match self.solver.integrate(&sys, self.t, t1, &mut self.x) {
-            Ok(stats) => {
-                self.t = t1;
-                self.stats.accumulate(&stats);
-                Ok(())
-            }
-            Err(err) => {
-                if let OdeError::StepSizeUnderflow { t }
-                | OdeError::NonFinite { t }
-                | OdeError::TooManySteps { t } = err
-                {
-                    self.t = t;
-                }
-                Err(err)
-            }
-        }
+        self.solver
+            .advance(&sys, &mut self.t, &mut self.x, h, &mut self.stats)
     }
 
     /// Joint angles (rad).
@@ -115,13 +101,23 @@ impl ArmSimulator {
         [self.x[arm_state::DQ], self.x[arm_state::DQ + 1]]
     }
 
-    /// Integrator memory for FMU state save.
-    pub fn solver_state(&self) -> [f64; Solver::<N_ARM>::STATE_LEN] {
-        self.solver.state()
+    /// What an FMU state keeps of the simulator.
+    pub fn run_state(&self) -> RunState<N_ARM> {
+        RunState {
+            rtol: self.rtol,
+            params: self.params,
+            x: self.x,
+            t: self.t,
+            solver: self.solver.state(),
+            stats: self.stats,
+        }
     }
 
-    /// Restores integrator memory saved with [`ArmSimulator::solver_state`].
-    pub fn set_solver_state(&mut self, state: [f64; Solver::<N_ARM>::STATE_LEN]) {
-        self.solver.set_state(state);
+    /// The simulator [`ArmSimulator::run_state`] saved.
+    pub fn from_run_state(run: &RunState<N_ARM>) -> Self {
+        let mut sim = Self::new(run.params, run.rtol, run.t, run.x);
+        sim.solver.set_state(run.solver);
+        sim.stats = run.stats;
+        sim
     }
 }

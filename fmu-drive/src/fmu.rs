@@ -11,7 +11,6 @@ use fmi2_export::{
     CoSimModel, Context, Dependencies, Experiment, ModelError, ModelInfo, StateError, StateReader,
     StateWriter, UnitDecl, Values, Variable, concat,
 };
-use ode::{Solver, Stats};
 use robot_fmi::N_PARAMS;
 use robot_model::N_DRIVE;
 use robot_model::split::drive_state;
@@ -307,43 +306,14 @@ impl CoSimModel for HydraulicDriveFmu {
     }
 
     fn save_state(&self, w: &mut StateWriter) {
-        let Some(sim) = &self.sim else {
-            w.bool(false);
-            return;
-        };
-        w.bool(true);
-        w.f64(sim.rtol);
-        w.f64s(&robot_fmi::to_array(&sim.params));
-        w.f64s(&sim.x);
-        w.f64(sim.t);
-        w.f64s(&sim.solver_state());
-        w.u64(sim.stats.steps);
-        w.u64(sim.stats.rejected);
-        w.u64(sim.stats.rhs_evals);
+        let run = self.sim.as_ref().map(DriveSimulator::run_state);
+        robot_fmi::run_state::write(w, run.as_ref());
     }
 
     fn load_state(&mut self, r: &mut StateReader<'_>) -> Result<(), StateError> {
-        if !r.bool()? {
-            self.sim = None;
-            return Ok(());
-        }
-        let rtol = r.f64()?;
-        let mut params = [0.0; N_PARAMS];
-        r.f64s_into(&mut params)?;
-        let mut x = [0.0; N_DRIVE];
-        r.f64s_into(&mut x)?;
-        let t = r.f64()?;
-        let mut solver_state = [0.0; Solver::<N_DRIVE>::STATE_LEN];
-        r.f64s_into(&mut solver_state)?;
-        let stats = Stats {
-            steps: r.u64()?,
-            rejected: r.u64()?,
-            rhs_evals: r.u64()?,
-        };
-        let mut sim = DriveSimulator::new(robot_fmi::from_array(&params), rtol, t, x);
-        sim.set_solver_state(solver_state);
-        sim.stats = stats;
-        self.sim = Some(sim);
+        self.sim = robot_fmi::run_state::read::<N_DRIVE>(r)?
+            .as_ref()
+            .map(DriveSimulator::from_run_state);
         Ok(())
     }
 }

@@ -1,6 +1,7 @@
 //! The drive with its integrator: advanced one communication step at a time under polynomial inputs.
 
 use ode::{Dopri5, OdeError, OdeSystem, Solver, Stats, Tolerances};
+use robot_fmi::run_state::RunState;
 use robot_model::split::drive_state;
 use robot_model::{N_DRIVE, PreparedDrive, RobotParams, holding_pressure, valve_opening};
 
@@ -112,23 +113,8 @@ impl DriveSimulator {
             t0: self.t,
             inputs,
         };
-        let t1 = self.t + h;
-        match self.solver.integrate(&sys, self.t, t1, &mut self.x) {
-            Ok(stats) => {
-                self.t = t1;
-                self.stats.accumulate(&stats);
-                Ok(())
-            }
-            Err(err) => {
-                if let OdeError::StepSizeUnderflow { t }
-                | OdeError::NonFinite { t }
-                | OdeError::TooManySteps { t } = err
-                {
-                    self.t = t;
-                }
-                Err(err)
-            }
-        }
+        self.solver
+            .advance(&sys, &mut self.t, &mut self.x, h, &mut self.stats)
     }
 
     /// The hydraulic joint torques `r(q) A P_L` at joint angles `q` (N·m).
@@ -136,13 +122,23 @@ impl DriveSimulator {
         self.prepared.torque(&self.x, q)
     }
 
-    /// Integrator memory for FMU state save.
-    pub fn solver_state(&self) -> [f64; Solver::<N_DRIVE>::STATE_LEN] {
-        self.solver.state()
+    /// What an FMU state keeps of the simulator.
+    pub fn run_state(&self) -> RunState<N_DRIVE> {
+        RunState {
+            rtol: self.rtol,
+            params: self.params,
+            x: self.x,
+            t: self.t,
+            solver: self.solver.state(),
+            stats: self.stats,
+        }
     }
 
-    /// Restores integrator memory saved with [`DriveSimulator::solver_state`].
-    pub fn set_solver_state(&mut self, state: [f64; Solver::<N_DRIVE>::STATE_LEN]) {
-        self.solver.set_state(state);
+    /// The simulator [`DriveSimulator::run_state`] saved.
+    pub fn from_run_state(run: &RunState<N_DRIVE>) -> Self {
+        let mut sim = Self::new(run.params, run.rtol, run.t, run.x);
+        sim.solver.set_state(run.solver);
+        sim.stats = run.stats;
+        sim
     }
 }

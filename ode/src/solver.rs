@@ -30,6 +30,37 @@ impl<const N: usize> Solver<N> {
         }
     }
 
+    /// Advances a model's state `x` at time `*t` over one interval of `h` (a co-simulation step),
+    /// adding the work to `total`. On success `*t` is `*t + h`; on an error that says where the
+    /// integration stopped, `*t` is that time and `x` its last accepted state, so that a model can
+    /// report how far it got.
+    pub fn advance<S: OdeSystem<N> + ?Sized>(
+        &mut self,
+        sys: &S,
+        t: &mut f64,
+        x: &mut [f64; N],
+        h: f64,
+        total: &mut Stats,
+    ) -> Result<(), OdeError> {
+        let t1 = *t + h;
+        match self.integrate(sys, *t, t1, x) {
+            Ok(stats) => {
+                *t = t1;
+                total.accumulate(&stats);
+                Ok(())
+            }
+            Err(err) => {
+                if let OdeError::StepSizeUnderflow { t: reached }
+                | OdeError::NonFinite { t: reached }
+                | OdeError::TooManySteps { t: reached } = err
+                {
+                    *t = reached;
+                }
+                Err(err)
+            }
+        }
+    }
+
     /// The integrator's memory between calls (all zeros for RK4, which has none).
     pub fn state(&self) -> [f64; DOPRI5_STATE_LEN] {
         match self {

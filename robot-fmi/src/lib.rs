@@ -7,12 +7,14 @@
 //! - [`params`]: the parameter block ([`parameters`]), and the way back from the value store to
 //!   [`RobotParams`](robot_model::RobotParams) ([`robot_params`]).
 //! - [`units`]: the unit declarations both FMUs use ([`UNITS`]).
+//! - [`run_state`]: the FMU-state record of a running simulator (the split plant's FMUs).
 //!
 //! An FMU's table is assembled from these blocks and its own with [`fmi2_export::concat()`] and numbered with
 //! [`fmi2_export::table::numbered`]; [`first_vr`] finds the block in it.
 #![forbid(unsafe_code)]
 
 pub mod params;
+pub mod run_state;
 pub mod units;
 
 pub use params::{

@@ -38,7 +38,8 @@ pub const ALLOWED: &[(&str, &[&str])] = &[
     ("fmi2-import", &["fmi2-sys", "model-description"]),
     ("ode", &[]),
     ("robot-model", &[]),
-    ("robot-fmi", &["fmi2-export", "robot-model"]),
+    // The parameters as FMI variables, and the FMU-state record of a simulator (ode's counters).
+    ("robot-fmi", &["fmi2-export", "robot-model", "ode"]),
     (
         "fmu-plant",
         &["fmi2-export", "robot-fmi", "robot-model", "ode"],
