@@ -27,6 +27,15 @@ def test_fmpy_validates_the_split_fmus(split_fmu):
     assert problems == [], "\n".join(problems)
 
 
+def test_fmpy_validates_the_fmi3_voltage_source():
+    # The source has no inputs to interpolate, so it ships as FMI 3.0 too (same binary).
+    problems = validate_fmu(str(_existing(FMU_DIR / "fmi3" / "VoltageSource.fmu")))
+    assert problems == [], "\n".join(problems)
+    res = simulate_fmu(str(FMU_DIR / "fmi3" / "VoltageSource.fmu"), stop_time=0.5, step_size=0.01,
+                       output_interval=0.01, output=["valve[1].u"])
+    assert np.max(np.abs(res["valve[1].u"] - 2.0 * np.sin(2 * np.pi * res["time"]))) < 1e-12
+
+
 def test_declared_interfaces():
     drive = read_model_description(str(_existing(FMU_DIR / "HydraulicDrive.fmu")), validate=True)
     arm = read_model_description(str(_existing(FMU_DIR / "Arm.fmu")), validate=True)

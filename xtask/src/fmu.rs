@@ -55,7 +55,7 @@ const MODELS: [Model; 5] = [
         lib: "fmu_source",
         describe: "describe-source",
         identifier: "VoltageSource",
-        fmi3: false,
+        fmi3: true,
     },
 ];
 

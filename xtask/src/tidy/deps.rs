@@ -391,9 +391,9 @@ mod tests {
 
     #[test]
     fn an_edge_outside_the_table_and_an_unknown_crate_are_errors() {
-        // Not an invariant, but not in the table: robot-fmi may not use ode.
+        // Not an invariant, but not in the table: fmu-source may not use ode.
         let p = check(&[member(
-            "robot-fmi",
+            "fmu-source",
             "[dependencies]\node = \"*\"\n",
             &[("ode", Kind::Normal)],
         )]);
