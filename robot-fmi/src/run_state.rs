@@ -42,7 +42,7 @@ pub fn write<const N: usize>(w: &mut StateWriter, run: Option<&RunState<N>>) {
     w.u64(run.stats.rhs_evals);
 }
 
-/// Reads what [`write`] wrote.
+/// Reads what [`write()`] wrote.
 pub fn read<const N: usize>(r: &mut StateReader<'_>) -> Result<Option<RunState<N>>, StateError> {
     if !r.bool()? {
         return Ok(None);
