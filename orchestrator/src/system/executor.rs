@@ -629,7 +629,7 @@ impl InitPlan {
 /// it completed the step (its outputs there are valid) before asking to end.
 #[cold]
 #[inline(never)]
-fn completed_step(clock: &Clock, end: u64, last_successful_time: Option<f64>) -> bool {
+pub(super) fn completed_step(clock: &Clock, end: u64, last_successful_time: Option<f64>) -> bool {
     let t_end = clock.time(end);
     last_successful_time.is_some_and(|t| (t - t_end).abs() <= 1e-9 * t_end.abs().max(1.0))
 }

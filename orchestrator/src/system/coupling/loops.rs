@@ -17,6 +17,8 @@ pub(super) struct AlgebraicLoop {
     inputs: Vec<(usize, Input)>,
     /// Components with outputs in the loop, each with its published span.
     owners: Vec<usize>,
+    /// Components with inputs in the loop, each once.
+    consumers: Vec<usize>,
     names: Vec<String>,
 }
 
@@ -70,10 +72,14 @@ pub(super) fn find_loops(system: &System) -> Vec<AlgebraicLoop> {
         }
         owners.sort_unstable();
         owners.dedup();
+        let mut consumers: Vec<usize> = inputs.iter().map(|(c, _)| *c).collect();
+        consumers.sort_unstable();
+        consumers.dedup();
         if !inputs.is_empty() {
             loops.push(AlgebraicLoop {
                 inputs,
                 owners,
+                consumers,
                 names,
             });
         }
@@ -91,8 +97,8 @@ impl System {
         for l in 0..coupling.loops.len() {
             // Every other input of the loop's components at this point, not as fed at the
             // step's start.
-            for j in 0..coupling.loops[l].inputs.len() {
-                let c = coupling.loops[l].inputs[j].0;
+            for j in 0..coupling.loops[l].consumers.len() {
+                let c = coupling.loops[l].consumers[j];
                 self.apply_all_inputs(c, n)?;
             }
             let size = coupling.loops[l].inputs.len();

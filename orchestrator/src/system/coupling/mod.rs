@@ -43,6 +43,7 @@ use fmi2_import::{FmiError, StepOutcome};
 use model_description::{Variability, VariableValue};
 
 use super::System;
+use super::executor::completed_step;
 use crate::error::{BuildError, StepError};
 use crate::slave::SlaveState;
 use crate::units::Conversion;
@@ -841,10 +842,7 @@ impl System {
                 terminated: true,
                 last_successful_time,
             }) => {
-                let t_end = self.clock.time(n + ticks);
-                if last_successful_time
-                    .is_some_and(|lt| (lt - t_end).abs() <= 1e-9 * t_end.abs().max(1.0))
-                {
+                if completed_step(&self.clock, n + ticks, last_successful_time) {
                     self.finishing.get_or_insert((c, last_successful_time));
                     return Ok(());
                 }
