@@ -1,16 +1,19 @@
 /*
- * The reference for the orchestrator benchmark: a plain C Jacobi loop over a chain of three
- * FMUs a -> b -> c (output y = vr 1 of one to input u = vr 0 of the next) with exactly the calls
- * the orchestrator makes per base step (2 fmi2SetReal, 3 fmi2DoStep, 2 fmi2GetReal), no
- * recording.
+ * The reference for the orchestrator benchmark: a plain C loop over a chain of three FMUs
+ * a -> b -> c (output y = vr 1 of one to input u = vr 0 of the next) with exactly the calls the
+ * orchestrator makes per base step (2 fmi2SetReal, 3 fmi2DoStep, 2 fmi2GetReal), no recording,
+ * in the order of either master algorithm: Jacobi (set b and c from the outputs of the last
+ * communication point, step all three, read a and b) or Gauss-Seidel (step a, read it, set b,
+ * step b, read it, set c, step c: each step waits for the output before it).
  *
- * usage: c_master RESOURCES_URI STEPS REPEATS A.so A_GUID B.so B_GUID C.so C_GUID
+ * usage: c_master jacobi|gauss-seidel RESOURCES_URI STEPS REPEATS A.so A_GUID B.so B_GUID C.so C_GUID
  * prints one line per repeat: microseconds per step.
  */
 #include <dlfcn.h>
 #include <stdarg.h>
 #include <stdio.h>
 #include <stdlib.h>
+#include <string.h>
 #include <time.h>
 
 typedef void *fmi2Component;
@@ -79,17 +82,64 @@ static double now(void) {
     return ts.tv_sec + ts.tv_nsec * 1e-9;
 }
 
+static const unsigned vr_u = 0, vr_y = 1;
+
+/* Each order in a function of its own, so that neither loop's code depends on the other's. */
+__attribute__((noinline)) static int jacobi_loop(const Api *a_api, const Api *b_api, const Api *c_api,
+                                                 fmi2Component a, fmi2Component b, fmi2Component c,
+                                                 long steps, double h) {
+    double s = 0, y1 = 0;
+    long n;
+    int status = 0;
+    status |= a_api->get_real(a, &vr_y, 1, &s);
+    status |= b_api->get_real(b, &vr_y, 1, &y1);
+    for (n = 0; n < steps; ++n) {
+        double t = n * h;
+        status |= b_api->set_real(b, &vr_u, 1, &s);
+        status |= c_api->set_real(c, &vr_u, 1, &y1);
+        status |= a_api->do_step(a, t, h, 1);
+        status |= b_api->do_step(b, t, h, 1);
+        status |= c_api->do_step(c, t, h, 1);
+        status |= a_api->get_real(a, &vr_y, 1, &s);
+        status |= b_api->get_real(b, &vr_y, 1, &y1);
+        if (status) { fprintf(stderr, "FMU call failed at step %ld\n", n); return 3; }
+    }
+    return 0;
+}
+
+__attribute__((noinline)) static int gauss_seidel_loop(const Api *a_api, const Api *b_api, const Api *c_api,
+                                                       fmi2Component a, fmi2Component b, fmi2Component c,
+                                                       long steps, double h) {
+    double s = 0, y1 = 0;
+    long n;
+    int status = 0;
+    for (n = 0; n < steps; ++n) {
+        double t = n * h;
+        status |= a_api->do_step(a, t, h, 1);
+        status |= a_api->get_real(a, &vr_y, 1, &s);
+        status |= b_api->set_real(b, &vr_u, 1, &s);
+        status |= b_api->do_step(b, t, h, 1);
+        status |= b_api->get_real(b, &vr_y, 1, &y1);
+        status |= c_api->set_real(c, &vr_u, 1, &y1);
+        status |= c_api->do_step(c, t, h, 1);
+        if (status) { fprintf(stderr, "FMU call failed at step %ld\n", n); return 3; }
+    }
+    return 0;
+}
+
 int main(int argc, char **argv) {
     Callbacks cb = {logger, calloc, free, NULL, NULL};
-    const unsigned vr_u = 0, vr_y = 1;
-    long steps, repeats, r, n;
+    long steps, repeats, r;
     double h = 1e-3;
     Api a_api, b_api, c_api;
     const char *uri;
-    if (argc != 10) {
-        fprintf(stderr, "usage: c_master URI STEPS REPEATS A.so A_GUID B.so B_GUID C.so C_GUID\n");
+    int gauss_seidel;
+    if (argc != 11 || (strcmp(argv[1], "jacobi") && strcmp(argv[1], "gauss-seidel"))) {
+        fprintf(stderr, "usage: c_master jacobi|gauss-seidel URI STEPS REPEATS A.so A_GUID B.so B_GUID C.so C_GUID\n");
         return 2;
     }
+    gauss_seidel = strcmp(argv[1], "gauss-seidel") == 0;
+    ++argv;
     uri = argv[1];
     steps = atol(argv[2]);
     repeats = atol(argv[3]);
@@ -97,25 +147,15 @@ int main(int argc, char **argv) {
     b_api = load(argv[6]);
     c_api = load(argv[8]);
     for (r = 0; r < repeats; ++r) {
-        double stop = steps * h, t0, s = 0, y1 = 0, elapsed;
+        double stop = steps * h, t0, elapsed;
         fmi2Component a = start(&a_api, "a", argv[5], uri, &cb, stop);
         fmi2Component b = start(&b_api, "b", argv[7], uri, &cb, stop);
         fmi2Component c = start(&c_api, "c", argv[9], uri, &cb, stop);
-        int status = 0;
-        status |= a_api.get_real(a, &vr_y, 1, &s);
-        status |= b_api.get_real(b, &vr_y, 1, &y1);
+        int status;
         t0 = now();
-        for (n = 0; n < steps; ++n) {
-            double t = n * h;
-            status |= b_api.set_real(b, &vr_u, 1, &s);
-            status |= c_api.set_real(c, &vr_u, 1, &y1);
-            status |= a_api.do_step(a, t, h, 1);
-            status |= b_api.do_step(b, t, h, 1);
-            status |= c_api.do_step(c, t, h, 1);
-            status |= a_api.get_real(a, &vr_y, 1, &s);
-            status |= b_api.get_real(b, &vr_y, 1, &y1);
-            if (status) { fprintf(stderr, "FMU call failed at step %ld\n", n); return 3; }
-        }
+        status = gauss_seidel ? gauss_seidel_loop(&a_api, &b_api, &c_api, a, b, c, steps, h)
+                              : jacobi_loop(&a_api, &b_api, &c_api, a, b, c, steps, h);
+        if (status) return 3;
         elapsed = now() - t0;
         printf("%.6f\n", elapsed * 1e6 / steps);
         /* Instances are leaked on purpose: freeing is not part of the measurement. */

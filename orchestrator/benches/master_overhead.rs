@@ -2,11 +2,12 @@
 //! the cheap test models (source -> gain -> gain, ~2.5 ns per FMU step) and three
 //! Reference-FMU-sized ones (rf_vanderpol -> rf_lag -> rf_integrator, ~20 ns per FMU step, so
 //! that a plain C loop costs about the 0.07 us per step of three Reference FMUs). Our Jacobi and
-//! Gauss-Seidel run against a plain C loop that makes the same FMI calls (benches/c_master.c,
-//! compiled here) and against the same calls through `fmi2-import`; plus the added cost of
-//! recording every output every step to CSV. Rounds interleave all loops of both systems; each
-//! prints medians over several runs, and the summary the medians over the rounds, as ratios to
-//! the C loop measured in the same round, with the machine load (`/proc/loadavg`) before and
+//! Gauss-Seidel run against a plain C loop that makes the same FMI calls in the same order
+//! (benches/c_master.c, compiled here; Jacobi order and Gauss-Seidel order) and against the same
+//! calls through `fmi2-import`; plus the added cost of recording every output every step to CSV.
+//! Rounds interleave all loops of both systems; each prints medians over several runs, and the
+//! summary the medians over the rounds, as ratios to the C loop of the same order measured in the
+//! same round (and to the C Jacobi loop), with the machine load (`/proc/loadavg`) before and
 //! after. Last, the initialization of chains of 100 and 1,000 components (source -> gain -> ...):
 //! milliseconds and the ratio t(1000)/t(100), about 10 when initialization is linear.
 //!
@@ -89,6 +90,8 @@ enum Drive {
     Step,
     /// `simulation.advance(u64::MAX)`: the run loop of `Simulation::run` without recording.
     Run,
+    /// [`Drive::Run`] with call tracking on, as the command line runs.
+    Tracked,
 }
 
 /// µs per step of the tick loop alone (initialization excluded).
@@ -105,13 +108,17 @@ fn ours_of(
     repeats: usize,
 ) -> f64 {
     let runs = (0..repeats)
-        .map(|_| {
+        .map(|repeat| {
+            shift_heap(repeat);
             let mut simulation = chain_of(chain, dir, algorithm, steps);
+            simulation.set_call_tracking(drive == Drive::Tracked);
             simulation.initialize().expect("init");
             let started = Instant::now();
             match drive {
                 Drive::Step => while simulation.step().expect("step") {},
-                Drive::Run => assert_eq!(simulation.advance(u64::MAX).expect("run"), steps),
+                Drive::Run | Drive::Tracked => {
+                    assert_eq!(simulation.advance(u64::MAX).expect("run"), steps)
+                }
             }
             started.elapsed().as_secs_f64() * 1e6 / steps as f64
         })
@@ -144,38 +151,71 @@ fn recording(dir: &Path) -> (f64, f64, usize) {
     (median(plain), median(recorded), columns)
 }
 
-/// The same calls through `fmi2-import` directly (no orchestrator): the importer's share.
-fn importer_loop(chain: &Chain, dir: &Path) -> f64 {
-    importer_loop_of(chain, dir, STEPS, REPEATS)
+/// The same calls through `fmi2-import` directly (no orchestrator), in the order of `algorithm`:
+/// the importer's share.
+fn importer_loop(chain: &Chain, dir: &Path, algorithm: Algorithm) -> f64 {
+    importer_loop_of(chain, dir, algorithm, STEPS, REPEATS)
 }
 
-fn importer_loop_of(chain: &Chain, dir: &Path, steps: u64, repeats: usize) -> f64 {
+fn importer_loop_of(
+    chain: &Chain,
+    dir: &Path,
+    algorithm: Algorithm,
+    steps: u64,
+    repeats: usize,
+) -> f64 {
     use support::{VR_U, VR_Y, raw, raw_enter};
     let runs = (0..repeats)
-        .map(|_| {
+        .map(|repeat| {
+            shift_heap(repeat);
             let stop = steps as f64 * H;
             let instance = |i: usize| raw(&chain.fmu(dir, i), chain.models[i], chain.names[i]);
-            let (mut src, mut g1, mut g2) = (instance(0), instance(1), instance(2));
-            for r in [&mut src, &mut g1, &mut g2] {
+            let (mut a, mut b, mut c) = (instance(0), instance(1), instance(2));
+            for r in [&mut a, &mut b, &mut c] {
                 raw_enter(r, 0.0, stop, &[]);
                 r.instance.exit_initialization_mode().expect("exit");
             }
+            let (a, b, c) = (&mut a.instance, &mut b.instance, &mut c.instance);
             let (mut s, mut y1) = ([0.0], [0.0]);
             let started = Instant::now();
-            for n in 0..steps {
-                let t = n as f64 * H;
-                g1.instance.set_real(&[VR_U], &s).expect("set");
-                g2.instance.set_real(&[VR_U], &y1).expect("set");
-                src.instance.do_step(t, H, true).expect("step");
-                g1.instance.do_step(t, H, true).expect("step");
-                g2.instance.do_step(t, H, true).expect("step");
-                src.instance.get_real(&[VR_Y], &mut s).expect("get");
-                g1.instance.get_real(&[VR_Y], &mut y1).expect("get");
+            if algorithm == Algorithm::GaussSeidel {
+                for n in 0..steps {
+                    let t = n as f64 * H;
+                    a.do_step(t, H, true).expect("step");
+                    a.get_real(&[VR_Y], &mut s).expect("get");
+                    b.set_real(&[VR_U], &s).expect("set");
+                    b.do_step(t, H, true).expect("step");
+                    b.get_real(&[VR_Y], &mut y1).expect("get");
+                    c.set_real(&[VR_U], &y1).expect("set");
+                    c.do_step(t, H, true).expect("step");
+                }
+            } else {
+                for n in 0..steps {
+                    let t = n as f64 * H;
+                    b.set_real(&[VR_U], &s).expect("set");
+                    c.set_real(&[VR_U], &y1).expect("set");
+                    a.do_step(t, H, true).expect("step");
+                    b.do_step(t, H, true).expect("step");
+                    c.do_step(t, H, true).expect("step");
+                    a.get_real(&[VR_Y], &mut s).expect("get");
+                    b.get_real(&[VR_Y], &mut y1).expect("get");
+                }
             }
             started.elapsed().as_secs_f64() * 1e6 / steps as f64
         })
         .collect();
     median(runs)
+}
+
+/// Moves the heap on by a different amount before each repeat of a loop, by leaking a small
+/// allocation. The speed of the same calls depends on where the FMUs' instances (allocated by
+/// the FMUs through `calloc`) and the master's buffers land: on this machine the plain C loop
+/// runs 0.09 or 0.12-0.14 µs per step on the Reference-FMU-sized chain depending on the
+/// addresses alone. The C loop leaks its instances, so each of its repeats sees other
+/// addresses; without this, every repeat of a Rust loop would reuse the same freed memory and
+/// measure one layout only, lucky or not. So every loop's median is over many layouts.
+fn shift_heap(repeat: usize) {
+    std::mem::forget(Vec::<u8>::with_capacity(48 + 80 * (repeat % 16)));
 }
 
 /// Compiles benches/c_master.c into `dir` (once per run of the benchmark).
@@ -191,13 +231,14 @@ fn compile_c_master(dir: &Path) {
     assert!(status.success(), "cc failed on {}", source.display());
 }
 
-fn c_loop(chain: &Chain, dir: &Path) -> f64 {
-    c_loop_of(chain, dir, STEPS, REPEATS)
+fn c_loop(chain: &Chain, dir: &Path, algorithm: Algorithm) -> f64 {
+    c_loop_of(chain, dir, algorithm, STEPS, REPEATS)
 }
 
-fn c_loop_of(chain: &Chain, dir: &Path, steps: u64, repeats: usize) -> f64 {
+fn c_loop_of(chain: &Chain, dir: &Path, algorithm: Algorithm, steps: u64, repeats: usize) -> f64 {
     let mut command = Command::new(dir.join("c_master"));
     command
+        .arg(algorithm.name())
         .arg(format!("file://{}/", dir.display()))
         .arg(steps.to_string())
         .arg(repeats.to_string());
@@ -217,34 +258,45 @@ fn c_loop_of(chain: &Chain, dir: &Path, steps: u64, repeats: usize) -> f64 {
     median(runs)
 }
 
+/// The loops of one round, each with the position in [`LOOPS`] of the C loop of the same call
+/// order, which its ratio is taken to: Gauss-Seidel's steps wait for each other's outputs, so
+/// it is compared to a C loop that waits the same way (and also shown against the C Jacobi
+/// loop, the fastest order of the same calls).
+const LOOPS: [(&str, usize); 9] = [
+    ("plain C loop, Jacobi order", 0),
+    ("plain C loop, Gauss-Seidel order", 1),
+    ("fmi2-import loop, Jacobi order", 0),
+    ("fmi2-import loop, Gauss-Seidel order", 1),
+    ("Jacobi, run loop (advance)", 0),
+    ("Gauss-Seidel, run loop (advance)", 1),
+    ("Jacobi, step() per tick", 0),
+    ("Gauss-Seidel, step() per tick", 1),
+    ("Jacobi + call tracking (the CLI)", 0),
+];
+
 /// One round's µs per step of each loop of [`LOOPS`] on `chain`.
-fn round_of(chain: &Chain, dir: &Path) -> [f64; 6] {
+fn round_of(chain: &Chain, dir: &Path) -> [f64; LOOPS.len()] {
     [
-        c_loop(chain, dir),
-        importer_loop(chain, dir),
+        c_loop(chain, dir, Algorithm::Jacobi),
+        c_loop(chain, dir, Algorithm::GaussSeidel),
+        importer_loop(chain, dir, Algorithm::Jacobi),
+        importer_loop(chain, dir, Algorithm::GaussSeidel),
         ours(chain, dir, Algorithm::Jacobi, Drive::Run),
         ours(chain, dir, Algorithm::GaussSeidel, Drive::Run),
         ours(chain, dir, Algorithm::Jacobi, Drive::Step),
         ours(chain, dir, Algorithm::GaussSeidel, Drive::Step),
+        ours(chain, dir, Algorithm::Jacobi, Drive::Tracked),
     ]
 }
 
-const LOOPS: [&str; 6] = [
-    "plain C loop (same FMI calls)",
-    "fmi2-import loop (same calls)",
-    "Jacobi, run loop (advance)",
-    "Gauss-Seidel, run loop (advance)",
-    "Jacobi, step() per tick",
-    "Gauss-Seidel, step() per tick",
-];
-
-fn print_round(chain: &Chain, values: &[f64; 6]) {
+fn print_round(chain: &Chain, values: &[f64; LOOPS.len()]) {
     println!("  {}:", chain.label);
-    let c = values[0];
-    for (name, value) in LOOPS.iter().zip(values) {
+    for ((name, reference), value) in LOOPS.iter().zip(values) {
+        let c = values[*reference];
         println!(
-            "    {name:<32}{value:8.4} us/step   ({:.2}x C, {:+.1} ns)",
+            "    {name:<38}{value:8.4} us/step   ({:.2}x its C loop, {:.2}x C Jacobi, {:+.1} ns)",
             value / c,
+            value / values[0],
             (value - c) * 1e3
         );
     }
@@ -335,7 +387,7 @@ fn main() {
     // For profiling (`perf record`, `valgrind --tool=callgrind`): `ORCHESTRATOR_BENCH_PROFILE=N`
     // runs one loop once, for N steps: `ORCHESTRATOR_BENCH_LOOP=jacobi` (default),
     // `gauss-seidel` (both with `advance`), `jacobi-step`, `gauss-seidel-step` (`step()` per
-    // tick), `importer` or `c` (a child process: use `--trace-children=yes`), on
+    // tick), `importer`, `importer-gauss-seidel`, `c` or `c-gauss-seidel` (a child process: use `--trace-children=yes`), on
     // `ORCHESTRATOR_BENCH_SYSTEM=cheap` (default) or `rf`. `ORCHESTRATOR_BENCH_INIT=1` runs only
     // the initialization scaling.
     if let Some(steps) = std::env::var("ORCHESTRATOR_BENCH_PROFILE")
@@ -348,8 +400,12 @@ fn main() {
             _ => &CHEAP,
         };
         let us = match which.as_str() {
-            "importer" => importer_loop_of(chain, dir.path(), steps, 1),
-            "c" => c_loop_of(chain, dir.path(), steps, 1),
+            "importer" => importer_loop_of(chain, dir.path(), Algorithm::Jacobi, steps, 1),
+            "importer-gauss-seidel" => {
+                importer_loop_of(chain, dir.path(), Algorithm::GaussSeidel, steps, 1)
+            }
+            "c" => c_loop_of(chain, dir.path(), Algorithm::Jacobi, steps, 1),
+            "c-gauss-seidel" => c_loop_of(chain, dir.path(), Algorithm::GaussSeidel, steps, 1),
             "gauss-seidel" => ours_of(
                 chain,
                 dir.path(),
@@ -396,7 +452,7 @@ fn main() {
     );
     const ROUNDS: usize = 5;
     let chains = [CHEAP, RF_SIZED];
-    let mut rounds: Vec<[[f64; 6]; 2]> = Vec::new();
+    let mut rounds: Vec<[[f64; LOOPS.len()]; 2]> = Vec::new();
     for round in 1..=ROUNDS {
         let results = chains.map(|chain| round_of(&chain, dir.path()));
         let (plain, recorded, columns) = recording(dir.path());
@@ -410,13 +466,18 @@ fn main() {
         );
         rounds.push(results);
     }
-    println!("medians over {ROUNDS} rounds (µs/step; ratio to the C loop of the same round):");
+    println!(
+        "medians over {ROUNDS} rounds (µs/step; ratio to the C loop of the same order and of the same round):"
+    );
     for (k, chain) in chains.iter().enumerate() {
         println!("  {}:", chain.label);
-        for (l, name) in LOOPS.iter().enumerate() {
+        for (l, (name, reference)) in LOOPS.iter().enumerate() {
             let us = median(rounds.iter().map(|r| r[k][l]).collect());
-            let ratio = median(rounds.iter().map(|r| r[k][l] / r[k][0]).collect());
-            println!("    {name:<32}{us:8.4} us/step   {ratio:.2}x C");
+            let ratio = median(rounds.iter().map(|r| r[k][l] / r[k][*reference]).collect());
+            let jacobi = median(rounds.iter().map(|r| r[k][l] / r[k][0]).collect());
+            println!(
+                "    {name:<38}{us:8.4} us/step   {ratio:.2}x its C loop   {jacobi:.2}x C Jacobi"
+            );
         }
     }
     println!("load average at end: {}", load());
