@@ -65,6 +65,9 @@ pub enum Scheme {
     /// The coupling loop with the error-controlled step (quadratic extrapolation, rollback) at
     /// a tolerance, on a grid of `step`.
     Controlled(f64),
+    /// [`Scheme::Controlled`] with every step iterated as in [`Scheme::Iterated`], judged by
+    /// the implicit step's error estimate.
+    ControlledIterated(f64),
 }
 
 /// The iterations of [`Scheme::Iterated`].
@@ -79,12 +82,25 @@ impl Scheme {
             Scheme::Extrapolated(e) => format!("Jacobi, {} extrapolation", e.name()),
             Scheme::Iterated => format!("Jacobi, quadratic, iterated (up to {ITERATIONS})"),
             Scheme::Controlled(_) => "error-controlled (quadratic, rollback)".to_owned(),
+            Scheme::ControlledIterated(_) => {
+                format!("error-controlled (quadratic, iterated up to {ITERATIONS}, rollback)")
+            }
         }
     }
 
     /// Whether the step is fixed.
     pub fn is_fixed(&self) -> bool {
-        !matches!(self, Scheme::Controlled(_))
+        self.tolerance().is_none()
+    }
+
+    /// The tolerance of an error-controlled scheme.
+    pub fn tolerance(&self) -> Option<f64> {
+        match *self {
+            Scheme::Controlled(tolerance) | Scheme::ControlledIterated(tolerance) => {
+                Some(tolerance)
+            }
+            _ => None,
+        }
     }
 }
 
@@ -301,6 +317,11 @@ pub fn plan(benchmark: Benchmark, quick: bool) -> Vec<(Scheme, f64)> {
             .iter()
             .map(|&tol| (Scheme::Controlled(tol), GRID)),
     );
+    plan.extend(
+        tolerances
+            .iter()
+            .map(|&tol| (Scheme::ControlledIterated(tol), GRID)),
+    );
     plan
 }
 
@@ -404,7 +425,7 @@ pub fn run_one(
                     .iter()
                     .fold((0.0, 0.0), |(r, e), b| (r + b.residual, e + b.transferred)),
             );
-            if matches!(scheme, Scheme::Controlled(_)) {
+            if !scheme.is_fixed() {
                 point.step_sizes = recorder
                     .times
                     .windows(2)
@@ -473,16 +494,23 @@ fn simulate(
             bonds: bonds(),
             ..CouplingOptions::default()
         }),
-        Scheme::Controlled(tolerance) => Some(CouplingOptions {
-            extrapolation: Extrapolation::Quadratic,
-            step_control: Some(StepControl {
-                tolerance,
-                max_step: benchmark.max_step(),
-                rollback: true,
-            }),
-            bonds: bonds(),
-            ..CouplingOptions::default()
-        }),
+        Scheme::Controlled(tolerance) | Scheme::ControlledIterated(tolerance) => {
+            Some(CouplingOptions {
+                extrapolation: Extrapolation::Quadratic,
+                step_control: Some(StepControl {
+                    tolerance,
+                    max_step: benchmark.max_step(),
+                    rollback: true,
+                }),
+                iterations: if matches!(scheme, Scheme::ControlledIterated(_)) {
+                    ITERATIONS
+                } else {
+                    0
+                },
+                bonds: bonds(),
+                ..CouplingOptions::default()
+            })
+        }
     };
     let system = builder.build().map_err(|e| e.to_string())?;
     let mut simulation = Simulation::new(system, &config).map_err(|e| e.to_string())?;
@@ -646,10 +674,10 @@ pub fn markdown(sections: &[Section], stop: f64) -> String {
         md.push_str("| scheme | step / grid (s) | tolerance | steps | FMU calls | wall (s) | max abs q error (rad) | max abs dq error (rad/s) | believed q (rad) | energy residual (J) | |\n");
         md.push_str("|---|---|---|---:|---:|---:|---:|---:|---:|---:|---|\n");
         for p in points {
-            let tolerance = match p.scheme {
-                Scheme::Controlled(tol) => format!("{tol:e}"),
-                _ => "-".to_owned(),
-            };
+            let tolerance = p
+                .scheme
+                .tolerance()
+                .map_or("-".to_owned(), |tol| format!("{tol:e}"));
             let residual = p
                 .residual
                 .map_or("-".to_owned(), |(r, e)| format!("{} of {}", sci(r), sci(e)));
@@ -703,10 +731,10 @@ fn goal_text(points: &[Point]) -> String {
     let Some(c) = v.controlled.map(|i| &points[i]) else {
         return format!("No error-controlled run reached {GOAL_ERROR:e} rad.\n");
     };
-    let tolerance = match c.scheme {
-        Scheme::Controlled(t) => format!("{t:e}"),
-        _ => String::new(),
-    };
+    let tolerance = c
+        .scheme
+        .tolerance()
+        .map_or(String::new(), |t| format!("{t:e}"));
     let mut text = format!(
         "The error-controlled master reaches {} rad (tolerance {tolerance}) in {} communication \
          steps.",
@@ -749,10 +777,9 @@ pub fn timings(points: &[Point]) -> String {
             "| {} | {} | {} | {} | {} | {:.3} | {} |\n",
             p.scheme.family(),
             p.step,
-            match p.scheme {
-                Scheme::Controlled(t) => format!("{t:e}"),
-                _ => "-".to_owned(),
-            },
+            p.scheme
+                .tolerance()
+                .map_or("-".to_owned(), |t| format!("{t:e}")),
             p.steps,
             p.calls,
             p.wall,
@@ -822,7 +849,7 @@ pub fn figures(
     };
     let controlled: Vec<&Point> = points
         .iter()
-        .filter(|p| matches!(p.scheme, Scheme::Controlled(_)) && p.stable)
+        .filter(|p| !p.scheme.is_fixed() && p.stable)
         .collect();
     let believed_x: Vec<f64> = controlled
         .iter()
@@ -857,10 +884,9 @@ pub fn figures(
     if let Some(run) = shown {
         let t: Vec<f64> = run.step_sizes.iter().map(|(t, _)| *t).collect();
         let h: Vec<f64> = run.step_sizes.iter().map(|(_, h)| h * 1e3).collect();
-        let label = match run.scheme {
-            Scheme::Controlled(tol) => format!("tolerance {tol:e}"),
-            _ => String::new(),
-        };
+        let label = run.scheme.tolerance().map_or(String::new(), |tol| {
+            format!("{}, tolerance {tol:e}", run.scheme.family())
+        });
         step_series.push(Series::new(label, &t, &h));
     }
     let estimate_figure = Figure {

@@ -31,12 +31,24 @@ fn the_study_measures_convergence_extrapolation_and_step_control() {
         (Scheme::Fixed(Algorithm::Jacobi), 1e-4),
         (Scheme::Extrapolated(Extrapolation::Quadratic), 1e-3),
         (Scheme::Controlled(1e-4), GRID),
+        (Scheme::Controlled(1e-3), GRID),
+        (Scheme::ControlledIterated(1e-3), GRID),
     ];
     let open = cosim::run_all(&options, Benchmark::OpenLoop, &plan, &|_| {}).expect("open loop");
     for p in &open {
         assert!(p.stable && p.failure.is_none(), "{p:?}");
     }
     let [coarse, fine, extrapolated, controlled] = [&open[0], &open[1], &open[2], &open[3]];
+    // Iterated steps are judged by the implicit step's estimate: at the same tolerance they
+    // are much longer than the explicit ones (79 against 170 steps here), and the error stays
+    // within the goal.
+    let (explicit, iterated) = (&open[4], &open[5]);
+    // (Judged by the predictor's mismatch alone, as before, they took 169 steps against 170.)
+    assert!(
+        iterated.steps * 3 < explicit.steps * 2,
+        "{explicit:?} {iterated:?}"
+    );
+    assert!(iterated.error_q < cosim::GOAL_ERROR, "{iterated:?}");
     // Held inputs: first order in the step.
     assert!(
         fine.error_q < coarse.error_q / 5.0,

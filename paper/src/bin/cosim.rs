@@ -6,7 +6,7 @@ use std::path::PathBuf;
 use std::process::ExitCode;
 
 use clap::Parser;
-use paper::cosim::{self, Benchmark, CosimOptions, Scheme, Section};
+use paper::cosim::{self, Benchmark, CosimOptions, Section};
 
 /// The split plant against the monolithic one: error against cost for every master scheme.
 #[derive(Debug, Parser)]
@@ -55,9 +55,9 @@ fn main() -> ExitCode {
         let done = std::sync::atomic::AtomicUsize::new(0);
         let outcome = cosim::run_all(&options, benchmark, &plan, &|point| {
             let n = done.fetch_add(1, std::sync::atomic::Ordering::Relaxed) + 1;
-            let what = match point.scheme {
-                Scheme::Controlled(tol) => format!("tolerance {tol:e}"),
-                _ => format!("step {}", point.step),
+            let what = match point.scheme.tolerance() {
+                Some(tol) => format!("tolerance {tol:e}"),
+                None => format!("step {}", point.step),
             };
             eprintln!(
                 "{} [{n}/{total}] {:<40} {:<18} {:>8} steps  q error {:.2e}{}",

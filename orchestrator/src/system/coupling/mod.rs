@@ -562,13 +562,18 @@ impl System {
             }
             self.step_consumers(coupling, n, t, k)?;
             let converged = self.iterate(coupling, n, t, k, finishing)?;
+            let share = if coupling.iterations > 0 {
+                implicit_share(order)
+            } else {
+                1.0
+            };
             let mut error: f64 = 0.0;
             if let Some(control) = coupling.options.step_control {
                 for p in 0..n_out {
                     if coupling.extrapolated[p] {
                         let y = self.real.out_value(p);
                         let scale = control.tolerance * y.abs().max(coupling.scale[p]);
-                        error = worst(error, (y - coupling.predicted[p]).abs() / scale);
+                        error = worst(error, share * (y - coupling.predicted[p]).abs() / scale);
                     }
                 }
                 // A diverging step (NaN or infinite outputs, see `worst`) and an iteration that
@@ -597,9 +602,14 @@ impl System {
             break error;
         };
         let h = k as f64 * clock.step;
+        let share = if coupling.iterations > 0 {
+            implicit_share(order)
+        } else {
+            1.0
+        };
         for p in 0..n_out {
             if coupling.extrapolated[p] {
-                let mismatch = (self.real.out_value(p) - coupling.predicted[p]).abs();
+                let mismatch = share * (self.real.out_value(p) - coupling.predicted[p]).abs();
                 if let Some(estimate) = coupling.report.outputs.get_mut(coupling.estimate[p])
                     && (mismatch > estimate.max_mismatch || mismatch.is_nan())
                 {
@@ -902,6 +912,29 @@ fn shrink(error: f64, order: usize) -> f64 {
     (0.9 * error.powf(-1.0 / (order as f64 + 1.0))).clamp(0.2, 4.0)
 }
 
+/// The share of the explicit predictor's mismatch that estimates the coupling error of an
+/// iterated (implicit) step with polynomials of degree `order`.
+///
+/// An explicit step feeds each input the polynomial through the last `order + 1` communication
+/// points, extrapolated over the step: its error at the step's end, `s = H`, is
+/// `prod_{j=0..order} (s + jH) y^(order+1) / (order+1)!` (equal spacing), and the mismatch
+/// between that prediction and the actual end value measures it. An iterated step refits the
+/// polynomial through the settled end value, so the input is interpolated, not extrapolated: its
+/// error inside the step is `(s - H) prod_{j=0..order-1} (s + jH) y^(order+1) / (order+1)!`,
+/// whose largest magnitude over `0 <= s <= H` is this share of the former (0.125 for lines,
+/// 0.064 for parabolas; 1 for held inputs, which interpolation does not improve). Judging
+/// iterated steps by the predictor's mismatch alone would hold them to the explicit scheme's
+/// accuracy and throw away what the iteration bought.
+fn implicit_share(order: usize) -> f64 {
+    match order {
+        0 => 1.0,
+        1 => 0.125,
+        // max |s (s - 1) (s + 1)| on [0, 1] is 2 / (3 sqrt 3), at s = 1/sqrt 3; at the end of
+        // the explicit step the product is 1 * 2 * 3 = 6.
+        _ => 2.0 / (3.0 * 3f64.sqrt()) / 6.0,
+    }
+}
+
 /// The larger of `worst` and `value`, where NaN and infinity (a diverging output) are the
 /// largest of all: `f64::max` would drop a NaN.
 fn worst(worst: f64, value: f64) -> f64 {
@@ -914,7 +947,23 @@ fn worst(worst: f64, value: f64) -> f64 {
 
 #[cfg(test)]
 mod tests {
-    use super::{shrink, worst};
+    use super::{implicit_share, shrink, worst};
+
+    /// The shares are the ratio of the largest interpolation error inside a step to the
+    /// extrapolation error at its end, checked here by sampling the two error polynomials.
+    #[test]
+    fn the_implicit_share_is_the_ratio_of_the_error_polynomials() {
+        let largest = |f: &dyn Fn(f64) -> f64| {
+            (0..=10_000)
+                .map(|i| f(i as f64 / 10_000.0).abs())
+                .fold(0.0, f64::max)
+        };
+        let line = largest(&|s| (s - 1.0) * s) / (1.0 * 2.0);
+        let parabola = largest(&|s| (s - 1.0) * s * (s + 1.0)) / (1.0 * 2.0 * 3.0);
+        assert!((implicit_share(1) - line).abs() < 1e-6, "{line}");
+        assert!((implicit_share(2) - parabola).abs() < 1e-6, "{parabola}");
+        assert_eq!(implicit_share(0), 1.0);
+    }
 
     #[test]
     fn a_diverging_output_is_the_worst_error() {
