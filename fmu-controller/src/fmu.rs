@@ -90,6 +90,20 @@ pub struct Command {
 }
 
 impl Command {
+    /// The output name of the first non-finite value, if any.
+    fn first_non_finite(&self) -> Option<String> {
+        let named = [
+            ("valve", ".u", &self.u),
+            ("ff", ".u", &self.u_ff),
+            ("fb", ".du", &self.du),
+            ("factor", "", &self.factor),
+        ];
+        named.iter().find_map(|(name, field, values)| {
+            let i = values.iter().position(|v| !v.is_finite())?;
+            Some(format!("{name}[{}]{field}", i + 1))
+        })
+    }
+
     /// The command before the first sample: valves closed, no factor.
     pub const IDLE: Command = Command {
         u: [0.0; 2],
@@ -301,6 +315,14 @@ impl CoSimModel for AdaptiveControllerFmu {
                 self.controller.sample(j, &inputs)
             };
             let now = Command::of(&out);
+            if let Some(bad) = now.first_non_finite() {
+                return Err(ModelError::error(format!(
+                    "{bad} became non-finite at the sample t_k = {} s: the identification or the \
+                     feedforward diverged with the parameters set (check lambda and the valve, \
+                     cylinder and trajectory parameters)",
+                    self.sample_time(j)
+                )));
+            }
             let shown = if self.options.comp_delay {
                 self.previous_command
             } else {
@@ -726,6 +748,42 @@ mod tests {
         assert_eq!(config.feedback, FeedbackKind::None);
         assert_eq!(config.factor_rule, FactorRule::General);
         assert_eq!(config.feedforward, FeedforwardKind::Modified);
+    }
+
+    #[test]
+    fn a_diverging_command_is_an_error_naming_the_output_not_a_panic() {
+        use fmi2_export::fmi2_sys::fmi2Status::{fmi2Error, fmi2OK};
+        // Within the variables' declared ranges, yet the feedforward (A r / Q_N) overflows, or
+        // the noise model's bounds become NaN: both reached a `f64::clamp` with NaN bounds, a
+        // panic the export layer caught and reported as "internal error".
+        let area = vr::ROBOT + robot_fmi::params::index::AREA as u32;
+        for (vr, x, fails) in [(area, 1e308, true), (vr::LAMBDA, 5e-324, false)] {
+            let errors = std::sync::Arc::<std::sync::Mutex<Vec<String>>>::default();
+            let sink = errors.clone();
+            let logger = fmi2_export::Logger::with_sink(
+                "controller",
+                Box::new(move |status, _, m| {
+                    if status == fmi2Error {
+                        sink.lock().unwrap().push(m.to_owned());
+                    }
+                }),
+            );
+            let mut fmu: fmi2_export::Instance<AdaptiveControllerFmu> =
+                fmi2_export::Instance::new(logger, &INFO.guid(), None).expect("instantiate");
+            assert_eq!(fmu.set_real(&[vr], &[x]), fmi2OK);
+            assert_eq!(fmu.setup_experiment(None, 0.0, None), fmi2OK);
+            assert_eq!(fmu.enter_initialization_mode(), fmi2OK);
+            assert_eq!(fmu.exit_initialization_mode(), fmi2OK);
+            let failed = (0..200).any(|k| fmu.do_step(k as f64 * TS, TS) == fmi2Error);
+            assert_eq!(failed, fails, "{vr} = {x}");
+            let errors = errors.lock().unwrap();
+            assert!(
+                errors
+                    .iter()
+                    .all(|m| m.contains("valve[1].u became non-finite") && !m.contains("panic")),
+                "{errors:?}"
+            );
+        }
     }
 
     #[test]

@@ -92,6 +92,14 @@ impl<const N: usize> Rls<N> {
     }
 }
 
+/// `x` clipped to `[lo, hi]`; NaN when the bounds are not an interval (NaN, or `lo > hi`), where
+/// `f64::clamp` would panic. Extreme parameters can make a bound non-finite, and an estimate that
+/// has diverged is then reported by the controller's check of its outputs, not by an unwinding
+/// panic inside the FMU.
+fn clip(x: f64, lo: f64, hi: f64) -> f64 {
+    if lo <= hi { x.clamp(lo, hi) } else { f64::NAN }
+}
+
 /// Known sign and magnitude range of the leading input coefficient `b0` (step 4).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct B0Bounds {
@@ -106,7 +114,7 @@ pub struct B0Bounds {
 impl B0Bounds {
     /// Project `b0` onto the allowed set: `|b0| ← clip(sign·b0, min, max)`, `b0 = sign·|b0|`.
     pub fn project(&self, b0: f64) -> f64 {
-        self.sign * (self.sign * b0).clamp(self.min_abs, self.max_abs)
+        self.sign * clip(self.sign * b0, self.min_abs, self.max_abs)
     }
 
     /// Whether `b0` sits on a bound of the allowed set (or outside it): the projection of step 4 is active, a
@@ -241,9 +249,9 @@ impl Rgls {
 
         // Step 7: keep D̂ inside a shrunken stability triangle so that the data filter of step 2 stays stable.
         let m = config.d_max;
-        let d2 = self.noise.theta[1].clamp(-m, m);
+        let d2 = clip(self.noise.theta[1], -m, m);
         let d1_max = m * (1.0 + d2);
-        self.noise.theta = [self.noise.theta[0].clamp(-d1_max, d1_max), d2];
+        self.noise.theta = [clip(self.noise.theta[0], -d1_max, d1_max), d2];
     }
 }
 
