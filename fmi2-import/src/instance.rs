@@ -567,6 +567,32 @@ impl Instance {
         self.wrap_state(FUNCTION, state)
     }
 
+    /// `fmi2GetFMUstate` into `state`, a state of this instance: FMI 2.0 lets the FMU overwrite
+    /// an existing state in place, so a master that saves every step (rollback, iterated steps)
+    /// reuses one state instead of freeing and allocating one per step.
+    ///
+    /// The FMU may hand back a different state for the same slot (it freed or reused the old
+    /// one); `state` then holds that one. If it hands back NULL, `state` is emptied (any use of
+    /// it is an argument error, and dropping it frees nothing) and the call is an error.
+    pub fn get_fmu_state_into(&mut self, state: &mut FmuState) -> Result<(), FmiError> {
+        const FUNCTION: &str = "fmi2GetFMUstate";
+        self.check_owner(FUNCTION, state)?;
+        self.free_orphaned_states();
+        let mark = self.begin(FUNCTION)?;
+        let mut slot = state.state;
+        // SAFETY: `slot` holds a live state of this component (checked above), which asks the FMU
+        // to overwrite that state, and is writable.
+        let raw = unsafe { (self.functions.get_fmu_state)(self.component, &mut slot) };
+        // Whatever the status, the slot is what the FMU now considers this state: keeping the old
+        // pointer after the FMU replaced it would free or restore a stale one.
+        state.state = slot;
+        self.finish(FUNCTION, raw, mark)?;
+        if slot.is_null() {
+            return Err(self.bad_result(FUNCTION, "the FMU returned a NULL state".to_owned()));
+        }
+        Ok(())
+    }
+
     /// `fmi2SetFMUstate`: restores a state of this instance.
     pub fn set_fmu_state(&mut self, state: &FmuState) -> Result<(), FmiError> {
         const FUNCTION: &str = "fmi2SetFMUstate";
@@ -696,7 +722,15 @@ impl Instance {
     }
 
     fn check_owner(&self, function: &'static str, state: &FmuState) -> Result<(), FmiError> {
-        if Arc::ptr_eq(&self.core, &state.core) && !state.state.is_null() {
+        if state.state.is_null() {
+            // Only a failed `get_fmu_state_into` leaves a state empty (freeing consumes it).
+            return Err(self.argument_error(
+                function,
+                "the FMU state was emptied: the FMU returned NULL when it was saved into"
+                    .to_owned(),
+            ));
+        }
+        if Arc::ptr_eq(&self.core, &state.core) {
             return Ok(());
         }
         Err(self.argument_error(
