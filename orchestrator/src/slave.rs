@@ -492,6 +492,29 @@ impl Slave {
         }))
     }
 
+    /// `fmi2GetFMUstate` into `state`, a state this slave saved before, overwriting it: the
+    /// coupling loop saves every consumer's state every step, and an in-process FMU overwrites
+    /// its state in place (FMI 2.0 and 3.0 allow it) instead of one being freed and allocated.
+    ///
+    /// A hosted instance frees the old state in its host and saves a new one, whose number
+    /// `state` then holds: the host protocol has no in-place save, and each call is a round
+    /// trip to another process anyway. If the save fails, `state` may be unusable (restoring
+    /// it is an error), as after any failed `fmi2GetFMUstate`.
+    pub fn save_state_into(&mut self, state: &mut SlaveState) -> Result<(), FmiError> {
+        match (self.part(), &mut state.0) {
+            (Part::Local(instance), StateRepr::Local(state)) => instance.get_fmu_state_into(state),
+            (Part::Local3(instance), StateRepr::Local3(state)) => {
+                instance.get_fmu_state_into(state)
+            }
+            (Part::Hosted(hosted), StateRepr::Hosted(id)) => {
+                hosted.free_fmu_state(*id)?;
+                *id = hosted.get_fmu_state()?;
+                Ok(())
+            }
+            _ => Err(self.foreign_state("fmi2GetFMUstate")),
+        }
+    }
+
     /// `fmi2SetFMUstate`.
     pub fn set_state(&mut self, state: &SlaveState) -> Result<(), FmiError> {
         match (self.part(), &state.0) {

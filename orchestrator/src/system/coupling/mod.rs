@@ -861,14 +861,16 @@ impl System {
             let c = coupling.consumers[i].component;
             let slave = &mut self.components[c].slave;
             coupling.report.calls += 1;
-            let result = match coupling.states[i].take() {
-                // Freed and taken anew: the importer hands out owned states.
-                Some(old) => slave.free_state(old).and_then(|()| slave.get_state()),
-                None => slave.get_state(),
+            // The first save creates each consumer's state; every later one overwrites it in
+            // place, so that a step allocates no FMU state (hot_path.rs counts).
+            let result = match &mut coupling.states[i] {
+                Some(state) => slave.save_state_into(state),
+                None => slave
+                    .get_state()
+                    .map(|state| coupling.states[i] = Some(state)),
             };
-            match result {
-                Ok(state) => coupling.states[i] = Some(state),
-                Err(source) => return Err(self.fmi_error(c, n, source)),
+            if let Err(source) = result {
+                return Err(self.fmi_error(c, n, source));
             }
         }
         Ok(())
