@@ -3,13 +3,19 @@
 //! and with Real connections only, with a decimated component and without, through `step`,
 //! `advance` and with CSV recording of every output; and a system with the FMI 3.0 test model
 //! (scalar Float64, an array element, Int64 and Boolean routed through the scalar view).
+//! The coupling loop's communication steps allocate nothing either: with step control and
+//! rollback (saving every consumer's FMU state each step), iterated steps, a bond, a decimated
+//! component and an algebraic loop solved by Newton.
 
 mod support;
 
 use std::alloc::System;
 
+use std::sync::Mutex;
+
 use orchestrator::{
-    Algorithm, CsvRecorder, RecordOptions, Recorder, Simulation, SimulationConfig, SystemBuilder,
+    Algorithm, Bond, CouplingOptions, CouplingReport, CsvRecorder, Extrapolation, LoopSolver,
+    RecordOptions, Recorder, Simulation, SimulationConfig, StepControl, SystemBuilder, Value,
 };
 use stats_alloc::{INSTRUMENTED_SYSTEM, Region, StatsAlloc};
 use support::*;
@@ -17,9 +23,24 @@ use support::*;
 #[global_allocator]
 static GLOBAL: &StatsAlloc<System> = &INSTRUMENTED_SYSTEM;
 
-// One test function only: the counter is process-wide, and parallel tests would disturb it.
+// The counter is process-wide: the tests take turns, as parallel ones would disturb it.
+static COUNTING: Mutex<()> = Mutex::new(());
+
+/// Fails unless the counting allocator sees an allocation (else every test here would pass).
+fn assert_counting() {
+    let probe = Region::new(GLOBAL);
+    drop(std::hint::black_box(Box::new(1u64)));
+    assert!(
+        probe.change().allocations > 0,
+        "the counting allocator is not active"
+    );
+}
+
 #[test]
 fn ticks_do_not_allocate() {
+    let _turn = COUNTING
+        .lock()
+        .unwrap_or_else(|poisoned| poisoned.into_inner());
     let dir = tempfile::tempdir().expect("dir");
     let src = write_fmu(dir.path(), Model::Source);
     let gain = write_fmu(dir.path(), Model::Gain);
@@ -77,12 +98,7 @@ fn ticks_do_not_allocate() {
             .expect("csv");
         csv.start(simulation.system_mut()).expect("start");
 
-        let probe = Region::new(GLOBAL);
-        drop(std::hint::black_box(Box::new(1u64)));
-        assert!(
-            probe.change().allocations > 0,
-            "the counting allocator is not active"
-        );
+        assert_counting();
 
         let region = Region::new(GLOBAL);
         for _ in 0..1000 {
@@ -120,5 +136,157 @@ fn ticks_do_not_allocate() {
             "{algorithm:?} advance: {advancing:?}"
         );
         assert_eq!(simulation.tick(), 3000);
+    }
+}
+
+/// x1' = k x2, x2' = -k x1 (two integrators coupled into an oscillator).
+fn oscillator(dir: &std::path::Path, k: f64) -> SystemBuilder {
+    let fmu = write_fmu(dir, Model::Integrator);
+    SystemBuilder::new()
+        .component("x1", &fmu)
+        .component("x2", &fmu)
+        .parameter("x1.y0", Value::Real(1.0))
+        .parameter("x1.k", Value::Real(k))
+        .parameter("x2.k", Value::Real(-k))
+        .connect("x2.y", "x1.u")
+        .connect("x1.y", "x2.u")
+}
+
+/// An initialized simulation of `builder` under the coupling loop, with a stop time far beyond
+/// the steps the test takes.
+fn coupled(builder: SystemBuilder, step: f64, options: CouplingOptions) -> Simulation {
+    let system = builder.build().expect("build");
+    let config = SimulationConfig {
+        start_time: Some(0.0),
+        stop_time: Some(1e5 * step),
+        step_size: Some(step),
+        algorithm: Algorithm::Jacobi,
+        ..SimulationConfig::default()
+    };
+    let mut simulation = Simulation::new(system, &config).expect("simulation");
+    simulation.set_coupling(options).expect("coupling");
+    simulation.initialize().expect("init");
+    simulation
+}
+
+/// Allocations (and reallocations) of `steps` communication steps.
+fn allocations(simulation: &mut Simulation, steps: usize) -> (usize, usize) {
+    let region = Region::new(GLOBAL);
+    for _ in 0..steps {
+        assert!(simulation.step().expect("step"));
+    }
+    let change = region.change();
+    (change.allocations, change.reallocations)
+}
+
+/// Each case runs `WARM_UP` communication steps (the first save creates the FMU states the
+/// later ones overwrite), then is counted over `STEPS` and over `2 * STEPS` more: zero in both,
+/// so nothing allocates per step. What the counted steps did (rollbacks, iterations, Newton
+/// solves) is asserted from the report, so that each case exercises its path.
+#[test]
+fn coupling_steps_do_not_allocate() {
+    const WARM_UP: usize = 20;
+    const STEPS: usize = 300;
+    let _turn = COUNTING
+        .lock()
+        .unwrap_or_else(|poisoned| poisoned.into_inner());
+    let dir = tempfile::tempdir().expect("dir");
+    let gain = write_fmu(dir.path(), Model::Gain);
+    let source = write_fmu(dir.path(), Model::Source);
+    let cases: Vec<(
+        &str,
+        Simulation,
+        fn(&CouplingReport, &CouplingReport) -> bool,
+    )> = vec![
+        (
+            "step control with rollback, a bond and a sampled component",
+            coupled(
+                oscillator(dir.path(), 1.0)
+                    .component("sampler", &gain)
+                    .decimation(50)
+                    .connect("x1.y", "sampler.u"),
+                1e-3,
+                CouplingOptions {
+                    extrapolation: Extrapolation::Quadratic,
+                    step_control: Some(StepControl {
+                        tolerance: 1e-6,
+                        max_step: 0.2,
+                        rollback: true,
+                    }),
+                    bonds: vec![Bond {
+                        effort: "x1.y".to_owned(),
+                        flow: "x2.y".to_owned(),
+                    }],
+                    ..CouplingOptions::default()
+                },
+            ),
+            |before, after| after.rejected > before.rejected,
+        ),
+        (
+            "iterated steps",
+            coupled(
+                oscillator(dir.path(), 10.0),
+                0.15,
+                CouplingOptions {
+                    extrapolation: Extrapolation::Linear,
+                    iterations: 60,
+                    ..CouplingOptions::default()
+                },
+            ),
+            |before, after| after.iterations > before.iterations + (after.steps - before.steps),
+        ),
+        (
+            "an algebraic loop solved by Newton at every point",
+            // a.y = -3 a.u + steps, b.y = a.y, a.u = b.y: x = -3 x + steps, whose fixed-point
+            // iteration diverges, and whose solution moves with the source's step count.
+            coupled(
+                SystemBuilder::new()
+                    .component("src", &source)
+                    .component("a", &gain)
+                    .component("b", &gain)
+                    .parameter("a.k", Value::Real(-3.0))
+                    .connect("a.y", "b.u")
+                    .connect("b.y", "a.u")
+                    .connect("src.steps", "a.offset"),
+                0.01,
+                CouplingOptions {
+                    loops: Some(LoopSolver::default()),
+                    ..CouplingOptions::default()
+                },
+            ),
+            |before, after| {
+                after.newton_solves >= before.newton_solves + (after.steps - before.steps)
+            },
+        ),
+    ];
+    let mut measured = Vec::new();
+    for (name, mut simulation, exercised) in cases {
+        for _ in 0..WARM_UP {
+            assert!(simulation.step().expect("warm-up step"), "{name}");
+        }
+        let before = simulation.coupling_report().expect("report");
+        assert_counting();
+        let once = allocations(&mut simulation, STEPS);
+        let twice = allocations(&mut simulation, 2 * STEPS);
+        let after = simulation.coupling_report().expect("report");
+        let path = exercised(&before, &after);
+        measured.push((name, once, twice, path, before, after));
+    }
+    // All cases measured before any assertion, so that a failure shows every count.
+    let counts: Vec<_> = measured
+        .iter()
+        .map(|(name, once, twice, ..)| (name, once, twice))
+        .collect();
+    for (name, once, twice, path, before, after) in &measured {
+        assert!(
+            path,
+            "{name}: the counted steps did not take the path under test: {before:?} {after:?}"
+        );
+        assert_eq!(
+            (*once, *twice),
+            ((0, 0), (0, 0)),
+            "{name}: (allocations, reallocations) in {STEPS} and {} steps; all: {counts:?}",
+            2 * STEPS
+        );
     }
 }
