@@ -6,6 +6,7 @@ use std::path::Path;
 
 use allocation_counter::measure;
 use fmi2_export::description::check_committed_xml;
+use fmi2_export::fmi2_sys::fmi2FMUstate;
 use fmi2_export::fmi2_sys::fmi2Status::{self, fmi2Error, fmi2OK};
 use fmi2_export::{Instance, Logger};
 use fmu_drive::fmu::{HydraulicDriveFmu, INFO, vr};
@@ -198,4 +199,66 @@ fn communication_steps_do_not_allocate() {
     let mut v = 0;
     let probe = measure(|| v = *std::hint::black_box(Box::new(3u8)));
     assert!(probe.count_total > 0 && v == 3);
+}
+
+/// `n` steps of `h` from step `k0` with a moving valve command and joint; the bits of the
+/// torques and pressures after each.
+fn run(inst: &mut Fmu, k0: usize, n: usize, h: f64) -> Vec<[u64; 4]> {
+    (k0..k0 + n)
+        .map(|k| {
+            let t = k as f64 * h;
+            let u = [2.0 * (10.0 * t).sin(), -1.0];
+            assert_eq!(inst.set_real(&vr::U, &u), fmi2OK);
+            assert_eq!(
+                inst.set_real(&vr::Q, &[Q0[0] + 0.1 * t, Q0[1] - 0.1 * t]),
+                fmi2OK
+            );
+            assert_eq!(inst.do_step(t, h), fmi2OK);
+            let y = get(
+                inst,
+                &[vr::TAU[0], vr::TAU[1], vr::P_LOAD[0], vr::P_LOAD[1]],
+            );
+            [
+                y[0].to_bits(),
+                y[1].to_bits(),
+                y[2].to_bits(),
+                y[3].to_bits(),
+            ]
+        })
+        .collect()
+}
+
+/// The bytes of FMU state `handle`.
+fn serialized(inst: &mut Fmu, handle: fmi2FMUstate) -> Vec<u8> {
+    let size = inst.serialized_fmu_state_size(handle).expect("size");
+    let mut bytes = vec![0; size];
+    assert_eq!(inst.serialize_fmu_state(handle, &mut bytes), fmi2OK);
+    bytes
+}
+
+/// A state saved into an existing one (FMI 2.0's `fmi2GetFMUstate` with `*FMUstate` non-NULL,
+/// what the coupling loop does every step) keeps its handle, holds the newest point however
+/// often it is overwritten, restores bit for bit and serializes as a state taken afresh there.
+#[test]
+fn fmu_states_saved_in_place_restore_bit_for_bit() {
+    let mut inst = started();
+    let h = 1e-4;
+    let state = inst.get_fmu_state(std::ptr::null_mut()).expect("new state");
+    let start = run(&mut inst, 0, 100, h);
+    for from in [100, 200] {
+        assert_eq!(inst.get_fmu_state(state).expect("in place"), state);
+        run(&mut inst, from, 100, h);
+    }
+    assert_eq!(inst.get_fmu_state(state).expect("in place"), state);
+    let first = run(&mut inst, 300, 100, h);
+    assert_ne!(first, start);
+    assert_eq!(inst.set_fmu_state(state), fmi2OK);
+    let again = run(&mut inst, 300, 100, h);
+    assert_eq!(again, first);
+    assert_eq!(inst.set_fmu_state(state), fmi2OK);
+    let fresh = inst.get_fmu_state(std::ptr::null_mut()).expect("new state");
+    assert_ne!(fresh, state);
+    assert_eq!(serialized(&mut inst, state), serialized(&mut inst, fresh));
+    assert_eq!(inst.free_fmu_state(fresh), fmi2OK);
+    assert_eq!(inst.free_fmu_state(state), fmi2OK);
 }

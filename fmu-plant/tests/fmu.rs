@@ -142,6 +142,12 @@ impl Fmu {
         s
     }
 
+    /// `fmi2GetFMUstate` into the existing state `*s` (overwritten in place).
+    fn get_state_into(&self, s: &mut fmi2FMUstate) {
+        // SAFETY: live instance; `*s` is a live state of this model, the slot is writable.
+        assert_eq!(unsafe { ffi::get_fmu_state::<M>(self.0, s) }, OK);
+    }
+
     fn set_state(&self, s: fmi2FMUstate) {
         // SAFETY: `s` came from get_fmu_state or deserialize of this model.
         assert_eq!(unsafe { ffi::set_fmu_state::<M>(self.0, s) }, OK);
@@ -348,6 +354,37 @@ fn fmu_state_restores_bit_for_bit() {
         );
         fmu.free_state(state);
     }
+}
+
+/// A state saved into an existing one through the C ABI (what the coupling loop does every
+/// step) keeps its handle, holds the newest point, continues bit for bit after a restore and
+/// serializes as a state taken afresh there.
+#[test]
+fn fmu_state_saved_in_place_restores_bit_for_bit() {
+    let h = 2e-3;
+    let fmu = Fmu::new();
+    fmu.init();
+    let mut state = fmu.get_state();
+    let start = fmu.run_open_loop(0, 250, h);
+    let handle = state;
+    fmu.get_state_into(&mut state); // t = 0.5
+    assert_eq!(state, handle, "not overwritten in place");
+    fmu.run_open_loop(250, 250, h);
+    fmu.get_state_into(&mut state); // t = 1.0
+    assert_eq!(state, handle, "not overwritten in place");
+    let first = fmu.run_open_loop(500, 500, h);
+    assert!(bits(&first) != bits(&start));
+    fmu.set_state(state);
+    let again = fmu.run_open_loop(500, 500, h);
+    assert!(
+        bits(&first) == bits(&again),
+        "restore of an overwritten state did not continue bit for bit"
+    );
+    fmu.set_state(state);
+    let fresh = fmu.get_state();
+    assert_eq!(fmu.serialize(state), fmu.serialize(fresh));
+    fmu.free_state(fresh);
+    fmu.free_state(state);
 }
 
 #[test]

@@ -147,6 +147,63 @@ fn fmu_state_is_saved_restored_and_serialized() {
 }
 
 #[test]
+fn fmu_state_is_saved_into_an_existing_state_in_and_out_of_process() {
+    let dir = tempfile::tempdir().unwrap();
+    let path = write_fmu3(dir.path());
+    for hosted in [false, true] {
+        let mut slave = if hosted {
+            let fmu = Fmu::open_unloaded(&path).expect("open");
+            Slave::instantiate_at(
+                &fmu,
+                "m3",
+                log(),
+                false,
+                &Placement::Process,
+                &orchestrator::remote::HostOptions::default(),
+            )
+            .expect("instantiate in a host")
+        } else {
+            let fmu = Fmu::open(&path).expect("open");
+            Slave::instantiate(&fmu, "m3", log(), false).expect("instantiate")
+        };
+        assert_eq!(slave.is_hosted(), hosted);
+        slave.setup_experiment(None, 0.0, Some(1.0)).unwrap();
+        slave.set("u", &Value::Real(1.0)).unwrap();
+        slave.enter_initialization_mode().unwrap();
+        slave.exit_initialization_mode().unwrap();
+        let mut state = slave.get_state().expect("get state");
+        // Saved into twice (the coupling loop's save of every step): the state is the newest.
+        slave.do_step(0.0, 0.1).unwrap();
+        slave.save_state_into(&mut state).expect("save into");
+        slave.do_step(0.1, 0.1).unwrap();
+        slave.save_state_into(&mut state).expect("save into again");
+        let saved = slave.get("y").unwrap();
+        let bytes = slave.serialize_state(&state).expect("serialize");
+        slave.do_step(0.2, 0.1).unwrap();
+        let next = slave.get("y").unwrap();
+        assert_ne!(next, saved, "hosted: {hosted}");
+        slave.set_state(&state).expect("set state");
+        assert_eq!(slave.get("y").unwrap(), saved, "hosted: {hosted}");
+        assert_eq!(
+            slave.get("n").unwrap(),
+            Value::Integer(2),
+            "hosted: {hosted}"
+        );
+        let fresh = slave.get_state().expect("get state");
+        assert_eq!(
+            slave.serialize_state(&fresh).expect("serialize"),
+            bytes,
+            "hosted: {hosted}"
+        );
+        slave.free_state(fresh).unwrap();
+        slave.do_step(0.2, 0.1).unwrap();
+        assert_eq!(slave.get("y").unwrap(), next, "hosted: {hosted}");
+        slave.free_state(state).unwrap();
+        slave.terminate().unwrap();
+    }
+}
+
+#[test]
 fn integer_values_are_range_checked_by_the_variables_type() {
     let dir = tempfile::tempdir().unwrap();
     let fmu = Fmu::open(&write_fmu3(dir.path())).expect("open");

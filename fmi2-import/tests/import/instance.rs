@@ -432,6 +432,53 @@ fn fmu_state_round_trips_through_get_set_and_serialization() {
 }
 
 #[test]
+fn fmu_state_is_saved_into_an_existing_state_in_place() {
+    let fixture = fixture();
+    let mut fmu = fixture.initialised("plant");
+    let read_y = |fmu: &mut Instance| {
+        let mut y = [0.0];
+        fmu.get_real(&[VR_Y], &mut y).expect("get y");
+        y[0]
+    };
+    fmu.set_real(&[VR_U], &[1.0]).expect("set");
+    let mut state = fmu.get_fmu_state().expect("get state");
+    let y_first = read_y(&mut fmu);
+    // Saved into twice: the state is the newest point, not the first.
+    fmu.do_step(0.0, 0.5, true).expect("step");
+    fmu.get_fmu_state_into(&mut state).expect("save into");
+    fmu.do_step(0.5, 0.5, true).expect("step");
+    fmu.get_fmu_state_into(&mut state).expect("save into again");
+    let y_saved = read_y(&mut fmu);
+    assert_ne!(y_saved, y_first);
+    let bytes = fmu.serialize_fmu_state(&state).expect("serialize");
+    fmu.do_step(1.0, 0.5, true).expect("step");
+    let y_next = read_y(&mut fmu);
+    assert_ne!(y_next, y_saved);
+
+    fmu.set_fmu_state(&state).expect("set state");
+    assert_eq!(read_y(&mut fmu).to_bits(), y_saved.to_bits());
+    // The same bytes as a state taken afresh at that point, and the same next step.
+    let fresh = fmu.get_fmu_state().expect("get state");
+    assert_eq!(fmu.serialize_fmu_state(&fresh).expect("serialize"), bytes);
+    fmu.free_fmu_state(fresh).expect("free");
+    fmu.do_step(1.0, 0.5, true).expect("step");
+    assert_eq!(read_y(&mut fmu).to_bits(), y_next.to_bits());
+
+    // Only the owner may save into a state.
+    let mut other = fixture.initialised("other");
+    let error = other
+        .get_fmu_state_into(&mut state)
+        .expect_err("foreign state");
+    assert!(
+        error.to_string().contains("belongs to instance `plant`"),
+        "{error}"
+    );
+    fmu.set_fmu_state(&state).expect("still the plant's");
+    assert_eq!(read_y(&mut fmu).to_bits(), y_saved.to_bits());
+    fmu.free_fmu_state(state).expect("free");
+}
+
+#[test]
 fn error_messages_of_other_instances_are_not_attached_to_a_failure() {
     let fixture = fixture();
     let mut noisy = fixture.initialised("noisy");
