@@ -111,7 +111,7 @@ pub fn same_instant(a: f64, b: f64) -> bool {
 }
 
 /// The mutable part of an instance that an FMU state captures.
-#[derive(Debug, Clone)]
+#[derive(Debug)]
 pub struct Core<M> {
     pub(crate) state: State,
     pub(crate) model: M,
@@ -125,6 +125,37 @@ pub struct Core<M> {
     /// An input was set since the last step or output update ([`CoSimModel::update_outputs`]).
     /// Not serialized: a deserialized state starts with it clear.
     pub(crate) inputs_changed: bool,
+}
+
+impl<M: Clone> Clone for Core<M> {
+    fn clone(&self) -> Self {
+        Core {
+            state: self.state,
+            model: self.model.clone(),
+            values: self.values.clone(),
+            setup: self.setup,
+            clock: self.clock,
+            dirty: self.dirty,
+            terminated: self.terminated,
+            last_successful_time: self.last_successful_time,
+            inputs_changed: self.inputs_changed,
+        }
+    }
+
+    /// Field by field, so that `fmi2GetFMUstate` into an existing state and `fmi2SetFMUstate`
+    /// reuse the value store's buffers (and the model's, if its `clone_from` does) instead of
+    /// allocating a copy and dropping the old one.
+    fn clone_from(&mut self, source: &Self) {
+        self.state = source.state;
+        self.model.clone_from(&source.model);
+        self.values.clone_from(&source.values);
+        self.setup = source.setup;
+        self.clock = source.clock;
+        self.dirty = source.dirty;
+        self.terminated = source.terminated;
+        self.last_successful_time = source.last_successful_time;
+        self.inputs_changed = source.inputs_changed;
+    }
 }
 
 impl<M: CoSimModel> Core<M> {

@@ -7,7 +7,7 @@ use crate::codec::{StateError, StateReader, StateWriter};
 use crate::table::{BaseType, ModelInfo};
 
 /// Current values of every declared variable.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, PartialEq)]
 pub struct Values {
     /// Reals by value reference.
     pub reals: Vec<f64>,
@@ -20,6 +20,26 @@ pub struct Values {
     /// `max_input_derivative_order`. Empty for an FMU that holds its inputs. Only continuous Real
     /// inputs are ever non-zero; `fmi2SetReal` of an input resets its derivatives to zero.
     pub input_derivatives: Vec<f64>,
+}
+
+impl Clone for Values {
+    fn clone(&self) -> Self {
+        Self {
+            reals: self.reals.clone(),
+            integers: self.integers.clone(),
+            booleans: self.booleans.clone(),
+            input_derivatives: self.input_derivatives.clone(),
+        }
+    }
+
+    /// Vector by vector, reusing this store's buffers (all of one model have the same lengths): an
+    /// FMU state saved into an existing one, or restored, copies without allocating.
+    fn clone_from(&mut self, source: &Self) {
+        self.reals.clone_from(&source.reals);
+        self.integers.clone_from(&source.integers);
+        self.booleans.clone_from(&source.booleans);
+        self.input_derivatives.clone_from(&source.input_derivatives);
+    }
 }
 
 impl Values {

@@ -193,7 +193,8 @@ fn serialized(inst: &mut Fmu, handle: fmi2FMUstate) -> Vec<u8> {
 
 /// A state saved into an existing one (FMI 2.0's `fmi2GetFMUstate` with `*FMUstate` non-NULL,
 /// what the coupling loop does every step) keeps its handle, holds the newest point however
-/// often it is overwritten, restores bit for bit and serializes as a state taken afresh there.
+/// often it is overwritten, restores bit for bit and serializes as a state taken afresh there;
+/// saving in place and restoring allocate nothing.
 #[test]
 fn fmu_states_saved_in_place_restore_bit_for_bit() {
     let mut inst = started();
@@ -204,7 +205,17 @@ fn fmu_states_saved_in_place_restore_bit_for_bit() {
         assert_eq!(inst.get_fmu_state(state).expect("in place"), state);
         run(&mut inst, from, 100, h);
     }
-    assert_eq!(inst.get_fmu_state(state).expect("in place"), state);
+    // Saving in place and restoring copy into the state's buffers: no allocation either.
+    let copies = measure(|| {
+        assert_eq!(inst.get_fmu_state(state).expect("in place"), state);
+        assert_eq!(inst.set_fmu_state(state), fmi2OK);
+        assert_eq!(inst.get_fmu_state(state).expect("in place"), state);
+    })
+    .count_total;
+    assert_eq!(
+        copies, 0,
+        "{copies} allocations to save in place and restore"
+    );
     let first = run(&mut inst, 300, 100, h);
     assert_ne!(first, start);
     assert_eq!(inst.set_fmu_state(state), fmi2OK);
