@@ -179,6 +179,9 @@ fn allocations(simulation: &mut Simulation, steps: usize) -> (usize, usize) {
     (change.allocations, change.reallocations)
 }
 
+/// Whether the counted steps took a case's path, from the reports before and after them.
+type Exercised = fn(&CouplingReport, &CouplingReport) -> bool;
+
 /// Each case runs `WARM_UP` communication steps (the first save creates the FMU states the
 /// later ones overwrite), then is counted over `STEPS` and over `2 * STEPS` more: zero in both,
 /// so nothing allocates per step. What the counted steps did (rollbacks, iterations, Newton
@@ -193,11 +196,7 @@ fn coupling_steps_do_not_allocate() {
     let dir = tempfile::tempdir().expect("dir");
     let gain = write_fmu(dir.path(), Model::Gain);
     let source = write_fmu(dir.path(), Model::Source);
-    let cases: Vec<(
-        &str,
-        Simulation,
-        fn(&CouplingReport, &CouplingReport) -> bool,
-    )> = vec![
+    let cases: Vec<(&str, Simulation, Exercised)> = vec![
         (
             "step control with rollback, a bond and a sampled component",
             coupled(
