@@ -476,3 +476,20 @@ def test_fmi3_fmus_and_systems_through_the_package(paper_ssp):
         assert (v3.causality, v3.variability, v3.type, v3.start, v3.unit) == (
             v2.causality, v2.variability, v2.type, v2.start, v2.unit), v3.name
     assert "3.0" in hydroarm.info(fmi3 / "HydraulicRobot.fmu")
+
+
+def test_a_declared_coupling_loop_is_used_as_by_the_cli(orchestrator, paper_ssp, tmp_path):
+    """split.ssp declares the coupling loop (step control): simulate and sweep use it, as `run` does."""
+    split = paper_ssp.parent / "split.ssp"
+    stop = 0.2
+    result = hydroarm.simulate(split, stop_time=stop)
+    cli = cli_csv(orchestrator, split, tmp_path, "--stop-time", str(stop))
+    assert_same_as_csv(result, cli)
+    # The error-controlled step: far fewer rows than the 0.1 ms base step would write.
+    assert len(result) < stop / 1e-4 / 4
+    fixed = read_csv(cli_csv(orchestrator, split, tmp_path, "--stop-time", str(stop), "--no-coupling"))
+    assert len(fixed["time"]) == round(stop / 1e-4) + 1
+    final = "max_abs(arm.joint[1].q)"
+    table = hydroarm.sweep(split, [{"drive.valve.u_max": 10.0}], metrics=[final], stop_time=stop)
+    assert list(table["status"]) == ["ok"]
+    assert table[final][0] == np.max(np.abs(result["arm.joint[1].q"]))

@@ -382,6 +382,10 @@ fn simulate<'py>(
         }
         let built = builder.build()?;
         let mut simulation = Simulation::new(built, &config)?;
+        // The coupling loop the system declares, as `orchestrator run` uses it.
+        if let Some(coupling) = &spec.coupling {
+            simulation.set_coupling(coupling.clone())?;
+        }
         simulation.set_interrupt(token);
         let mut recorder = MemoryRecorder::new(options);
         simulation.run(&mut recorder)?;

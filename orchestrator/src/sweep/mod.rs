@@ -524,6 +524,13 @@ fn attempt(
                 Ok(simulation) => simulation,
                 Err(error) => return (Err(error), None),
             };
+            // The coupling loop the system declares, as `orchestrator run` uses it: a sweep
+            // computes what a run of each set computes.
+            if let Some(coupling) = &system.spec.coupling
+                && let Err(error) = simulation.set_coupling(coupling.clone())
+            {
+                return (Err(error), Some(simulation.system_mut().take()));
+            }
             if let Some(interrupt) = &options.interrupt {
                 simulation.set_interrupt(interrupt.clone());
             }
