@@ -66,20 +66,40 @@ pub(crate) struct CouplingArgs {
 }
 
 impl CouplingArgs {
-    /// Whether the command line turns the coupling loop off.
-    pub(crate) fn disabled(&self) -> bool {
-        self.no_coupling
-    }
-
-    /// The coupling options, if any option asks for the coupling loop; `step` is the base step.
-    pub(crate) fn options(&self, step: f64) -> Result<Option<CouplingOptions>, Failure> {
+    /// The coupling options of the run: the command line's, which replace the `declared` ones
+    /// (the system's) as a whole, if any of its options asks for the coupling loop; else the
+    /// declared ones, with `--no-input-derivatives` applied to them. `step` is the base step.
+    pub(crate) fn options(
+        &self,
+        step: f64,
+        declared: Option<CouplingOptions>,
+    ) -> Result<Option<CouplingOptions>, Failure> {
+        if self.no_coupling {
+            return Ok(None);
+        }
         if self.extrapolate.is_none()
             && self.step_tolerance.is_none()
             && !self.solve_loops
             && self.iterate == 0
             && self.bond.is_empty()
         {
-            return Ok(None);
+            if !self.no_input_derivatives {
+                return Ok(declared);
+            }
+            // A modifier of the declared loop; alone on a system without one it would mean
+            // nothing, so it is refused rather than ignored.
+            return match declared {
+                Some(declared) => Ok(Some(CouplingOptions {
+                    input_derivatives: false,
+                    ..declared
+                })),
+                None => Err(bad_input(
+                    "--no-input-derivatives changes how the coupling loop extrapolates, and \
+                     neither the system nor the command line (--extrapolate linear|quadratic, \
+                     --step-tolerance, --iterate) asks for the loop"
+                        .to_owned(),
+                )),
+            };
         }
         let bonds = self
             .bond
@@ -162,4 +182,64 @@ pub(crate) fn report_text(report: &CouplingReport) -> String {
         );
     }
     text
+}
+
+#[cfg(test)]
+mod tests {
+    use clap::Parser;
+    use orchestrator::{CouplingOptions, Extrapolation, StepControl};
+
+    use super::CouplingArgs;
+
+    #[derive(Parser)]
+    struct Cli {
+        #[command(flatten)]
+        coupling: CouplingArgs,
+    }
+
+    fn options(
+        args: &[&str],
+        declared: Option<CouplingOptions>,
+    ) -> Result<Option<CouplingOptions>, String> {
+        let cli = Cli::try_parse_from(std::iter::once("run").chain(args.iter().copied()))
+            .map_err(|e| e.to_string())?;
+        cli.coupling
+            .options(1e-3, declared)
+            .map_err(|f| f.message.clone())
+    }
+
+    fn declared() -> CouplingOptions {
+        CouplingOptions {
+            extrapolation: Extrapolation::Quadratic,
+            step_control: Some(StepControl {
+                tolerance: 1e-4,
+                max_step: 0.05,
+                rollback: true,
+            }),
+            ..CouplingOptions::default()
+        }
+    }
+
+    /// `--no-input-derivatives` alone modifies the declared loop (it was ignored), is refused
+    /// without one, and the loop's own options replace the declared ones as a whole.
+    #[test]
+    fn the_command_line_modifies_or_replaces_the_declared_loop() {
+        assert_eq!(options(&[], Some(declared())), Ok(Some(declared())));
+        assert_eq!(options(&[], None), Ok(None));
+        assert_eq!(
+            options(&["--no-input-derivatives"], Some(declared())),
+            Ok(Some(CouplingOptions {
+                input_derivatives: false,
+                ..declared()
+            }))
+        );
+        let refused = options(&["--no-input-derivatives"], None).expect_err("refused");
+        assert!(refused.contains("--no-input-derivatives"), "{refused}");
+        let replaced = options(&["--extrapolate", "linear"], Some(declared()))
+            .expect("options")
+            .expect("loop");
+        assert_eq!(replaced.extrapolation, Extrapolation::Linear);
+        assert_eq!(replaced.step_control, None);
+        assert_eq!(options(&["--no-coupling"], Some(declared())), Ok(None));
+    }
 }

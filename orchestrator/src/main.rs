@@ -205,8 +205,12 @@ fn run(args: &RunArgs) -> Result<(), Failure> {
             .experiment(experiment);
         (builder, None, None, None)
     } else {
-        let (spec, archive) =
+        let (mut spec, archive) =
             ssp::read_system(&args.system).map_err(|e| bad_input(e.to_string()))?;
+        if let Some(step) = args.timing.step {
+            spec.rebase_step(step)
+                .map_err(|e| bad_input(format!("{}: --step {step}: {e}", args.system.display())))?;
+        }
         let declared = spec.experiment.algorithm;
         let coupling = spec.coupling.clone();
         (SystemBuilder::from_spec(&spec), archive, declared, coupling)
@@ -281,12 +285,9 @@ fn run(args: &RunArgs) -> Result<(), Failure> {
 
     let mut simulation = Simulation::new(system, &config)?;
     let steps = simulation.clock().steps;
-    // The command line's coupling options replace the system's as a whole.
-    let declared_coupling = declared_coupling.filter(|_| !args.coupling.disabled());
     if let Some(options) = args
         .coupling
-        .options(simulation.clock().step)?
-        .or(declared_coupling)
+        .options(simulation.clock().step, declared_coupling)?
     {
         simulation.set_coupling(options)?;
     }

@@ -148,6 +148,7 @@ impl Simulation {
     /// the first step.
     pub fn set_coupling(&mut self, options: CouplingOptions) -> Result<(), OrchestratorError> {
         let mut coupling = Box::new(Coupling::new(&self.system, options)?);
+        coupling.interrupt = self.interrupt.clone();
         if self.initialized {
             self.system.start_coupling(&mut coupling, self.tick)?;
         }
@@ -164,6 +165,9 @@ impl Simulation {
     /// requested, the run stops after the step in progress, with every completed row recorded
     /// and the FMUs terminated, and returns [`OrchestratorError::Interrupted`].
     pub fn set_interrupt(&mut self, interrupt: Interrupt) {
+        if let Some(coupling) = self.coupling.as_mut() {
+            coupling.interrupt = Some(interrupt.clone());
+        }
         self.interrupt = Some(interrupt);
     }
 

@@ -99,6 +99,44 @@ pub struct SystemSpec {
     pub coupling: Option<crate::CouplingOptions>,
 }
 
+impl SystemSpec {
+    /// Runs the system on a base step of `step` seconds instead of its own: every decimated
+    /// component keeps its sampling period (its decimation times the system's base step, as an
+    /// `osp:StepSizeHint` gave it), so its decimation becomes that period over `step`, which
+    /// must be a whole number. Without this a decimation read for a 0.1 ms base step would make
+    /// a 2 ms controller sample every 20 ms on a 1 ms step. The experiment's step becomes `step`.
+    pub fn rebase_step(&mut self, step: f64) -> Result<(), String> {
+        let Some(base) = self.experiment.step_size else {
+            self.experiment.step_size = Some(step);
+            return Ok(());
+        };
+        if base == step || !(step.is_finite() && step > 0.0) {
+            // Equal: nothing to do; not a step: the run's own check reports it.
+            return Ok(());
+        }
+        for component in &mut self.components {
+            if component.decimation <= 1 {
+                continue;
+            }
+            let period = f64::from(component.decimation) * base;
+            let ratio = period / step;
+            let whole = ratio.round();
+            if !(whole >= 1.0 && whole <= f64::from(u32::MAX))
+                || (ratio - whole).abs() > 1e-9 * whole
+            {
+                return Err(format!(
+                    "component `{}` samples every {period} s (decimation {} of the system's base \
+                     step {base} s), which is not a whole multiple of the step {step} s",
+                    component.name, component.decimation
+                ));
+            }
+            component.decimation = whole as u32;
+        }
+        self.experiment.step_size = Some(step);
+        Ok(())
+    }
+}
+
 /// The instance name of an FMU run on its own: the file stem, with characters other than
 /// letters, digits, `_` and `-` as `_` (`model` if nothing is left).
 pub fn instance_name(path: &std::path::Path) -> String {
@@ -119,5 +157,48 @@ pub fn instance_name(path: &std::path::Path) -> String {
         "model".to_owned()
     } else {
         cleaned
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::{ComponentSpec, ExperimentSpec, SystemSpec};
+
+    fn system(base: f64, decimations: &[u32]) -> SystemSpec {
+        SystemSpec {
+            components: decimations
+                .iter()
+                .enumerate()
+                .map(|(i, &decimation)| ComponentSpec {
+                    name: format!("c{i}"),
+                    source: "c.fmu".into(),
+                    parameters: Vec::new(),
+                    decimation,
+                    origin: Default::default(),
+                    placement: Default::default(),
+                })
+                .collect(),
+            experiment: ExperimentSpec {
+                step_size: Some(base),
+                ..ExperimentSpec::default()
+            },
+            ..SystemSpec::default()
+        }
+    }
+
+    /// A controller sampled every 2 ms on a 0.1 ms base step keeps its 2 ms on another step.
+    #[test]
+    fn a_new_base_step_keeps_every_sampling_period() {
+        let mut spec = system(1e-4, &[1, 20]);
+        spec.rebase_step(1e-3).expect("rebase");
+        let decimations: Vec<u32> = spec.components.iter().map(|c| c.decimation).collect();
+        assert_eq!(decimations, [1, 2]);
+        assert_eq!(spec.experiment.step_size, Some(1e-3));
+        let error = system(1e-4, &[1, 20])
+            .rebase_step(8e-4)
+            .expect_err("2 ms is not a multiple of 0.8 ms");
+        assert!(error.contains("`c1` samples every 0.002 s"), "{error}");
+        // A step longer than the period: no whole decimation either.
+        assert!(system(1e-4, &[20]).rebase_step(4e-3).is_err());
     }
 }

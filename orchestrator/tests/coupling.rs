@@ -235,11 +235,22 @@ fn iterated_steps_stay_stable_where_explicit_coupling_diverges() {
 
 /// The source model in an FMU whose description does not declare canGetAndSetFMUstate.
 fn fmu_without_state(dir: &std::path::Path) -> std::path::PathBuf {
-    let description =
-        model_description(Model::Source).replace(r#" canGetAndSetFMUstate="true""#, "");
-    let binary = std::fs::read(library(Model::Source)).expect("library");
-    let path = dir.join("stateless.fmu");
-    let entry = format!("binaries/linux64/{}.so", Model::Source.identifier());
+    edited_fmu(dir, Model::Source, "stateless.fmu", |xml| {
+        xml.replace(r#" canGetAndSetFMUstate="true""#, "")
+    })
+}
+
+/// `model`'s FMU with its model description edited by `edit`, as `file` in `dir`.
+fn edited_fmu(
+    dir: &std::path::Path,
+    model: Model,
+    file: &str,
+    edit: impl Fn(String) -> String,
+) -> std::path::PathBuf {
+    let description = edit(model_description(model));
+    let binary = std::fs::read(library(model)).expect("library");
+    let path = dir.join(file);
+    let entry = format!("binaries/linux64/{}.so", model.identifier());
     write_zip(
         &path,
         &[
@@ -248,6 +259,87 @@ fn fmu_without_state(dir: &std::path::Path) -> std::path::PathBuf {
         ],
     );
     path
+}
+
+fn step_control(tolerance: f64, max_step: f64) -> CouplingOptions {
+    CouplingOptions {
+        extrapolation: Extrapolation::Linear,
+        step_control: Some(StepControl {
+            tolerance,
+            max_step,
+            rollback: true,
+        }),
+        ..CouplingOptions::default()
+    }
+}
+
+/// A component whose outputs are all discrete (a sampled controller at the base step, like the
+/// paper's at 2 ms) is stepped one period of its decimation at a time, so that its sample
+/// instants stay communication points: the error-controlled step once took 10 ms steps over
+/// such a controller at a 2 ms base step, holding its inputs over five samples.
+#[test]
+fn a_component_with_only_discrete_outputs_keeps_its_samples_under_step_control() {
+    let dir = tempfile::tempdir().expect("dir");
+    let sampler = edited_fmu(dir.path(), Model::Gain, "sampler.fmu", |xml| {
+        xml.replace(
+            r#"name="y" valueReference="1" causality="output" variability="continuous""#,
+            r#"name="y" valueReference="1" causality="output" variability="discrete""#,
+        )
+    });
+    let builder = oscillator(dir.path())
+        .component("sampler", &sampler)
+        .connect("x1.y", "sampler.u");
+    let (recorder, report) =
+        run(builder, &config(1.0, 0.001), Some(step_control(1e-3, 0.1))).expect("run");
+    let last_h = recorder.series("sampler.last_h").expect("last_h");
+    assert!(
+        last_h[1..].iter().all(|h| (h - 0.001).abs() < 1e-15),
+        "{last_h:?}"
+    );
+    let report = report.expect("report");
+    assert_eq!(report.steps, 1000, "{report:?}");
+    // The same FMU with its y continuous steps with the loop: far fewer points.
+    let gain = write_fmu(dir.path(), Model::Gain);
+    let builder = oscillator(dir.path())
+        .component("sampler", &gain)
+        .connect("x1.y", "sampler.u");
+    let (_, report) =
+        run(builder, &config(1.0, 0.001), Some(step_control(1e-3, 0.1))).expect("run");
+    assert!(report.expect("report").steps < 500);
+}
+
+#[test]
+fn step_control_refuses_an_fmu_that_cannot_vary_its_step() {
+    let dir = tempfile::tempdir().expect("dir");
+    let fixed = edited_fmu(dir.path(), Model::Gain, "fixed.fmu", |xml| {
+        xml.replace(
+            r#"canHandleVariableCommunicationStepSize="true""#,
+            r#"canHandleVariableCommunicationStepSize="false""#,
+        )
+    });
+    let builder = || {
+        oscillator(dir.path())
+            .component("fixed", &fixed)
+            .connect("x1.y", "fixed.u")
+    };
+    let error = run(
+        builder(),
+        &config(0.1, 0.001),
+        Some(step_control(1e-3, 0.1)),
+    )
+    .expect_err("refused");
+    let text = error.to_string();
+    assert!(
+        text.contains("`fixed`") && text.contains("canHandleVariableCommunicationStepSize"),
+        "{text}"
+    );
+    // A fixed step with extrapolation is fine.
+    run(
+        builder(),
+        &config(0.1, 0.001),
+        Some(options(Extrapolation::Quadratic)),
+    )
+    .expect("fixed-step extrapolation");
 }
 
 #[test]

@@ -162,3 +162,56 @@ fn input_derivatives_reach_the_split_fmus() {
         .fold(0.0, f64::max);
     assert!(largest > 1e-9, "{largest:e}");
 }
+
+/// An iterated step that never settles (a tolerance of 1e-300 and 10^8 repetitions allowed)
+/// still answers an interrupt: the repetitions stop, and the run ends after that step. The run
+/// loop polls the interrupt only between communication steps, so such a run once went on for
+/// good after the first Ctrl-C.
+#[test]
+fn an_interrupt_ends_a_step_that_is_iterated_without_end() {
+    let dir = tempfile::tempdir().expect("dir");
+    let options = options(dir.path());
+    let (mut spec, _archive) =
+        orchestrator::ssp::read_system(&options.fmu_dir.join("split.ssp")).expect("split.ssp");
+    spec.coupling = None;
+    let system = SystemBuilder::from_spec(&spec).build().expect("build");
+    let config = SimulationConfig {
+        stop_time: Some(2.0),
+        step_size: Some(1e-4),
+        ..SimulationConfig::default()
+    };
+    let mut simulation = Simulation::new(system, &config).expect("simulation");
+    simulation
+        .set_coupling(CouplingOptions {
+            extrapolation: Extrapolation::Quadratic,
+            iterations: 100_000_000,
+            step_control: Some(orchestrator::StepControl {
+                tolerance: 1e-300,
+                max_step: 0.05,
+                rollback: true,
+            }),
+            ..CouplingOptions::default()
+        })
+        .expect("coupling");
+    let interrupt = orchestrator::interrupt::Interrupt::new();
+    simulation.set_interrupt(interrupt.clone());
+    let started = std::time::Instant::now();
+    let requester = std::thread::spawn(move || {
+        std::thread::sleep(std::time::Duration::from_millis(300));
+        interrupt.request();
+    });
+    let result = simulation.run(&mut MemoryRecorder::new(RecordOptions::default()));
+    requester.join().expect("requester");
+    assert!(
+        matches!(
+            result,
+            Err(orchestrator::OrchestratorError::Interrupted { .. })
+        ),
+        "{result:?}"
+    );
+    assert!(
+        started.elapsed() < std::time::Duration::from_secs(30),
+        "{:?}",
+        started.elapsed()
+    );
+}

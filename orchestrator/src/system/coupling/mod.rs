@@ -90,6 +90,10 @@ struct ResolvedBond {
 #[derive(Debug)]
 pub(crate) struct Coupling {
     options: CouplingOptions,
+    /// The run's interrupt: an iterated step stops repeating once it is requested, so that a
+    /// step iterated many times still answers the first Ctrl-C (the run loop polls it only
+    /// between communication steps).
+    pub(crate) interrupt: Option<crate::interrupt::Interrupt>,
     consumers: Vec<Consumer>,
     /// Decimated components.
     sampled: Vec<usize>,
@@ -143,7 +147,27 @@ impl Coupling {
                 owner[position] = c;
             }
         }
-        let continuous = |c: usize| system.components[c].decimation == 1;
+        // A component steps with the coupling loop's variable step only if it is not decimated
+        // and is not a sampled component in disguise: one whose outputs are all discrete (a
+        // sampled controller's commands) changes them only at its own sample instants, which
+        // the loop cannot see, and stepping it over several of them would hold its inputs
+        // across them and change what it computes. It is stepped like a decimated component
+        // instead, one period of its decimation at a time, so that its sample instants stay
+        // communication points. (A discrete output beside continuous ones, a counter say, does
+        // not make a component sampled.)
+        let only_discrete_outputs = |c: usize| {
+            let description = system.components[c].slave.fmu().description();
+            let mut outputs = description
+                .model_variables
+                .iter()
+                .filter(|v| v.causality == model_description::Causality::Output)
+                .peekable();
+            outputs.peek().is_some() && outputs.all(|v| v.variability == Variability::Discrete)
+        };
+        let continuous_by_component: Vec<bool> = (0..system.components.len())
+            .map(|c| system.components[c].decimation == 1 && !only_discrete_outputs(c))
+            .collect();
+        let continuous = |c: usize| continuous_by_component[c];
         // Each published output's variable: its variability decides whether it is extrapolated
         // (a discrete output, a sampled controller's command, is piecewise constant: held), its
         // nominal value scales the error estimate.
@@ -237,11 +261,41 @@ impl Coupling {
                 .is_some_and(|cs| cs.can_get_and_set_fmu_state)
         });
         if options.iterations > 0 && !can_roll_back {
-            return Err(BuildError::Coupling(
+            let names: Vec<String> = consumers
+                .iter()
+                .filter(|c| {
+                    !system.components[c.component]
+                        .slave
+                        .fmu()
+                        .description()
+                        .co_simulation
+                        .as_ref()
+                        .is_some_and(|cs| cs.can_get_and_set_fmu_state)
+                })
+                .map(|c| format!("`{}`", system.components[c.component].slave.name()))
+                .collect();
+            return Err(BuildError::Coupling(format!(
                 "iterated communication steps need every continuously stepped FMU to get and set \
-                 its state (canGetAndSetFMUstate)"
-                    .to_owned(),
-            ));
+                 its state (canGetAndSetFMUstate), which {} does not declare",
+                names.join(", ")
+            )));
+        }
+        if options.step_control.is_some()
+            && let Some(fixed) = consumers.iter().find(|c| {
+                !system.components[c.component]
+                    .slave
+                    .fmu()
+                    .description()
+                    .co_simulation
+                    .as_ref()
+                    .is_some_and(|cs| cs.can_handle_variable_communication_step_size)
+            })
+        {
+            return Err(BuildError::Coupling(format!(
+                "the error-controlled step changes the communication step, and component `{}` \
+                 declares canHandleVariableCommunicationStepSize=\"false\"",
+                system.components[fixed.component].slave.name()
+            )));
         }
         let rollback = options.step_control.is_some_and(|s| s.rollback) && can_roll_back;
         let k_max = match options.step_control {
@@ -305,6 +359,7 @@ impl Coupling {
             })
             .collect();
         Ok(Self {
+            interrupt: None,
             estimate,
             states: consumers.iter().map(|_| None).collect(),
             consumers,
@@ -746,7 +801,13 @@ impl System {
             if change <= 1.0 {
                 return Ok(true);
             }
-            if !change.is_finite() || repetition == coupling.iterations {
+            // Interrupted: the step counts as unsettled, is rolled back and retried shorter
+            // without repetitions, and the run loop stops after it.
+            let interrupted = coupling
+                .interrupt
+                .as_ref()
+                .is_some_and(|i| i.requested().is_some());
+            if !change.is_finite() || repetition == coupling.iterations || interrupted {
                 return Ok(false);
             }
             coupling.report.iterations += 1;
