@@ -216,6 +216,27 @@ fn garbled_or_hostile_xml_is_an_error_with_a_line_never_a_panic() {
     }
 }
 
+/// Three arrays each at the per-array limit are refused together, before they are expanded (ten
+/// of them once took 20 s and more than 6 GB to read from a 354 KB file).
+#[test]
+fn arrays_are_limited_in_total_too() {
+    let arrays: String = (0..3)
+        .map(|i| {
+            format!(
+                "<Float64 name=\"a{i}\" valueReference=\"{i}\"><Dimension start=\"1048576\"/></Float64>"
+            )
+        })
+        .collect();
+    let xml = format!(
+        "<fmiModelDescription fmiVersion=\"3.0\" modelName=\"m\" instantiationToken=\"t\"><CoSimulation modelIdentifier=\"m\"/><ModelVariables>{arrays}</ModelVariables></fmiModelDescription>"
+    );
+    let started = std::time::Instant::now();
+    let error = ScalarView::from_xml_checked(&xml).unwrap_err();
+    assert!(error.to_string().contains("together"), "{error}");
+    assert!(error.to_string().contains("a2"), "{error}");
+    assert!(started.elapsed() < std::time::Duration::from_secs(30));
+}
+
 #[test]
 fn the_version_is_sniffed_from_the_root_start_tag_only() {
     assert_eq!(fmi_version_of(""), None);

@@ -16,6 +16,11 @@ use crate::validate::{Severity, Subject};
 /// The most scalars an array may flatten into (a bigger one is refused rather than expanded).
 pub const MAX_ARRAY_ELEMENTS: u64 = 1 << 20;
 
+/// The most scalars all arrays together may flatten into. Each scalar of the view costs a few
+/// hundred bytes (its name and variable record), so the per-array limit alone let ten arrays at
+/// the limit take gigabytes from a model description of a few hundred kilobytes.
+pub const MAX_VIEW_ELEMENTS: u64 = 1 << 21;
+
 /// Where one scalar of the view lives in the FMU: `fmi3Get<fmi3_type>` of `value_reference`,
 /// and for an array element the 0-based row-major `element` of `len` values.
 #[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
@@ -184,6 +189,26 @@ fn build(
     let mut elements = Vec::new();
     // FMI 3.0 value reference -> the view indices (0-based) of its scalars.
     let mut scalars_of: HashMap<u32, Vec<usize>> = HashMap::new();
+    // The total, before anything is expanded.
+    let mut total: u64 = 0;
+    for (i, v) in model.model_variables.iter().enumerate() {
+        let shape = v.shape().unwrap_or_default();
+        let count = shape
+            .iter()
+            .try_fold(1u64, |n, d| n.checked_mul(*d))
+            .unwrap_or(u64::MAX);
+        total = total.saturating_add(count.min(MAX_ARRAY_ELEMENTS + 1));
+        if total > MAX_VIEW_ELEMENTS && count <= MAX_ARRAY_ELEMENTS {
+            return Err(unsupported(
+                xml,
+                at_variable(i),
+                format!(
+                    "the arrays up to `{}` have more than {MAX_VIEW_ELEMENTS} elements together",
+                    v.name
+                ),
+            ));
+        }
+    }
     for (i, v) in model.model_variables.iter().enumerate() {
         let pos = at_variable(i);
         let shape = v.shape().unwrap_or_default();
