@@ -23,6 +23,26 @@ impl From<OrchestratorError> for Failure {
     }
 }
 
+/// `Err` if a termination signal arrived while the run was starting (unpacking, loading,
+/// instantiating): the run stops there, and what was unpacked is removed as the caller's values
+/// are dropped. `phase` says what was being done.
+pub(crate) fn started_uninterrupted(
+    interrupt: &orchestrator::interrupt::Interrupt,
+    phase: &str,
+) -> Result<(), Failure> {
+    use orchestrator::interrupt::Interrupt;
+    match interrupt.requested() {
+        None => Ok(()),
+        Some(signal) => Err(Failure {
+            code: u8::try_from(Interrupt::exit_status(signal)).unwrap_or(130),
+            message: format!(
+                "interrupted by {} while {phase}; nothing was run",
+                Interrupt::signal_name(signal)
+            ),
+        }),
+    }
+}
+
 /// Bad input or usage: exit code 2.
 pub(crate) fn bad_input(message: impl Into<String>) -> Failure {
     Failure {

@@ -183,6 +183,10 @@ fn run(args: &RunArgs) -> Result<(), Failure> {
     if let Some(libpython) = &args.libpython {
         fmi2_import::set_default_libpython(libpython);
     }
+    // First, so that a signal during unpacking and loading (seconds for a large FMU) is not
+    // the default action, which would leave the unpacked directories behind.
+    let interrupt = Interrupt::on_termination_signals()
+        .map_err(|e| bad_input(format!("cannot install the signal handlers: {e}")))?;
 
     // The SSP archive (if any) holds the unpacked FMUs; it lives until the end of the run.
     let (mut builder, _archive, declared, declared_coupling) = if is_fmu(&args.system) {
@@ -292,6 +296,8 @@ fn run(args: &RunArgs) -> Result<(), Failure> {
         simulation.set_coupling(options)?;
     }
 
+    // Before the output exists, so that nothing is left of a run that never started.
+    cli_common::started_uninterrupted(&interrupt, "loading and instantiating the FMUs")?;
     let output = if args.no_output {
         None
     } else {
@@ -316,8 +322,6 @@ fn run(args: &RunArgs) -> Result<(), Failure> {
     };
     let partial = csv.as_ref().map(|csv| csv.partial().to_path_buf());
 
-    let interrupt = Interrupt::on_termination_signals()
-        .map_err(|e| bad_input(format!("cannot install the signal handlers: {e}")))?;
     simulation.set_interrupt(interrupt);
     // An FMU's exit() is then reported with its component and call.
     simulation.set_call_tracking(true);
