@@ -493,3 +493,9 @@ def test_a_declared_coupling_loop_is_used_as_by_the_cli(orchestrator, paper_ssp,
     table = hydroarm.sweep(split, [{"drive.valve.u_max": 10.0}], metrics=[final], stop_time=stop)
     assert list(table["status"]) == ["ok"]
     assert table[final][0] == np.max(np.abs(result["arm.joint[1].q"]))
+
+
+def test_one_output_pattern_may_be_given_as_a_string(paper_ssp):
+    """`output="plant.joint[*].q"` is one pattern (it was taken character by character)."""
+    result = hydroarm.simulate(paper_ssp, stop_time=0.01, output="plant.joint[*].q")
+    assert list(result.dtype.names) == ["time", "plant.joint[1].q", "plant.joint[2].q"]

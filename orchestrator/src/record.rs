@@ -127,6 +127,8 @@ pub(crate) struct Sampler {
     every: u64,
     /// Per column: whether a non-finite value was already reported (`NonFinite::Warn`).
     warned: Vec<bool>,
+    /// Whether any column is a String one.
+    has_text: bool,
 }
 
 impl Sampler {
@@ -192,6 +194,10 @@ impl Sampler {
         if let Some(unused) = used.iter().position(|used| !used) {
             return Err(RecordError::NoMatch(options.variables[unused].clone()));
         }
+        sampler.has_text = sampler
+            .columns
+            .iter()
+            .any(|c| matches!(c, Column::String(..)));
         Ok(sampler)
     }
 
@@ -288,6 +294,14 @@ impl Sampler {
             }
         }
         Ok(())
+    }
+
+    /// The latest text of a String `column`; `None` for the other types.
+    pub(crate) fn text(&self, column: Column) -> Option<&str> {
+        match column {
+            Column::String(s, i) => Some(&self.sampled[s].string[i]),
+            _ => None,
+        }
     }
 
     /// The latest value of `column` as a number (Strings: NaN).
@@ -644,8 +658,10 @@ pub struct MemoryRecorder {
     sampler: Sampler,
     /// Time of each row.
     pub times: Vec<f64>,
-    /// Values of each row, one per column.
+    /// Values of each row, one per column (String columns NaN: their text is in `texts`).
     pub rows: Vec<Vec<f64>>,
+    /// The String columns' text of each row, in column order (empty without String columns).
+    pub texts: Vec<Vec<String>>,
 }
 
 impl MemoryRecorder {
@@ -666,6 +682,21 @@ impl MemoryRecorder {
     pub fn series(&self, name: &str) -> Option<Vec<f64>> {
         let column = self.sampler.names.iter().position(|n| n == name)?;
         Some(self.rows.iter().map(|row| row[column]).collect())
+    }
+
+    /// The positions in [`MemoryRecorder::columns`] of the String columns, in order: the
+    /// `k`-th of them is the `k`-th text of each row of [`MemoryRecorder::texts`].
+    pub fn text_columns(&self) -> Vec<usize> {
+        (0..self.sampler.columns.len())
+            .filter(|&c| matches!(self.sampler.columns[c], Column::String(..)))
+            .collect()
+    }
+
+    /// The recorded text of String column `name`.
+    pub fn text_series(&self, name: &str) -> Option<Vec<String>> {
+        let column = self.sampler.names.iter().position(|n| n == name)?;
+        let k = self.text_columns().iter().position(|&c| c == column)?;
+        Some(self.texts.iter().map(|row| row[k].clone()).collect())
     }
 }
 
@@ -688,6 +719,15 @@ impl Recorder for MemoryRecorder {
             .map(|&column| self.sampler.value(column))
             .collect();
         self.rows.push(row);
+        if self.sampler.has_text {
+            let texts = self
+                .sampler
+                .columns
+                .iter()
+                .filter_map(|&column| self.sampler.text(column).map(str::to_owned))
+                .collect();
+            self.texts.push(texts);
+        }
         Ok(())
     }
 }

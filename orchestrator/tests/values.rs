@@ -398,6 +398,29 @@ fn string_outputs_are_recorded_quoted() {
     assert_eq!(lines[11], r#"1.0,10,"step 10, ""quoted""""#);
 }
 
+/// The memory recorder keeps the text of String columns (the Python package's `simulate` returns
+/// it, where it once had NaN only).
+#[test]
+fn string_outputs_are_kept_as_text_in_memory() {
+    let dir = tempfile::tempdir().expect("dir");
+    let system = SystemBuilder::new()
+        .component("v", write_fmu(dir.path(), "v", None, None))
+        .build()
+        .expect("build");
+    let mut recorder = record(&["v.label", "v.steps"]);
+    Simulation::new(system, &config())
+        .expect("simulation")
+        .run(&mut recorder)
+        .expect("run");
+    assert_eq!(recorder.text_columns(), [1]);
+    let labels = recorder.text_series("v.label").expect("label");
+    assert_eq!(labels.len(), 11);
+    assert_eq!(labels[0], "step 0, \"quoted\"");
+    assert_eq!(labels[10], "step 10, \"quoted\"");
+    assert!(recorder.series("v.label").expect("numbers")[0].is_nan());
+    assert_eq!(recorder.text_series("v.steps"), None);
+}
+
 #[test]
 fn string_connections_and_parameters_reach_the_fmu() {
     let dir = tempfile::tempdir().expect("dir");

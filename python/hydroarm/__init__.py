@@ -204,16 +204,17 @@ def _system(system_or_fmu: Union[System, PathLike]) -> System:
     return System.load(system_or_fmu)
 
 
-def _structured(columns: Sequence[str], times: bytes, values: bytes) -> np.ndarray:
+def _structured(columns: Sequence[str], times: bytes, values: bytes, texts: Sequence[Any] = ()) -> np.ndarray:
     t = np.frombuffer(times, dtype="<f8")
     data = np.frombuffer(values, dtype="<f8").reshape(len(t), len(columns))
     names = ["time", *columns]
     if len(set(names)) != len(names):
         raise BuildError("a recorded variable is named `time`; record it under another name")
-    result = np.empty(len(t), dtype=[(name, "<f8") for name in names])
+    text = {k: series for k, series in texts}
+    result = np.empty(len(t), dtype=[("time", "<f8")] + [(name, object if k in text else "<f8") for k, name in enumerate(columns)])
     result["time"] = t
     for k, name in enumerate(columns):
-        result[name] = data[:, k]
+        result[name] = text[k] if k in text else data[:, k]
     return result
 
 
@@ -238,16 +239,20 @@ def simulate(
     ``output``: ``instance.variable`` names or ``*`` patterns to record (default every output of
     every component); ``record_every`` keeps every n-th communication point (and the last).
 
-    Returns a NumPy structured array with a field ``time`` and one ``float64`` field per recorded
-    variable (integers and booleans converted, strings NaN), one row per recorded point: the
-    same numbers as ``orchestrator run`` writes to CSV.
+    Returns a NumPy structured array with a field ``time`` and one field per recorded variable,
+    ``float64`` (integers and booleans converted) or, for a String variable, ``object`` holding
+    Python ``str``, one row per recorded point: the same values as ``orchestrator run`` writes to
+    CSV.
 
     Raises :class:`BuildError`, :class:`FmuError` or :class:`StepError`; ``KeyboardInterrupt``
     on Ctrl-C, after the FMUs were terminated.
     """
     system = _system(system_or_fmu)
     values = system._base() + [(name, _text(v)) for name, v in start_values.items()]
-    columns, times, data = _hydroarm.simulate(
+    if isinstance(output, (str, os.PathLike)):
+        # One pattern, not a sequence of one-character patterns.
+        output = [output]
+    columns, times, data, texts = _hydroarm.simulate(
         system._compiled(),
         values,
         start_time=start_time,
@@ -258,7 +263,7 @@ def simulate(
         record_every=int(record_every),
         tolerance=tolerance,
     )
-    return _structured(columns, times, data)
+    return _structured(columns, times, data, texts)
 
 
 def info(path: PathLike) -> str:

@@ -342,8 +342,17 @@ fn bytes_of(values: &[f64]) -> Vec<u8> {
     values.iter().flat_map(|x| x.to_le_bytes()).collect()
 }
 
-/// One run: `(columns, times, values)`, the values row-major (`len(times) x len(columns)`),
-/// both as little-endian `f64` bytes.
+/// What [`simulate`] returns: columns, times, values and the String columns' text.
+type SimulateResult<'py> = (
+    Vec<String>,
+    Bound<'py, PyBytes>,
+    Bound<'py, PyBytes>,
+    Vec<(usize, Vec<String>)>,
+);
+
+/// One run: `(columns, times, values, texts)`, the values row-major (`len(times) x
+/// len(columns)`), both as little-endian `f64` bytes (String columns NaN there), and for each
+/// String column its position and its text per row.
 #[pyfunction]
 #[pyo3(signature = (system, start_values, start_time=None, stop_time=None, step_size=None, algorithm=None, output=None, record_every=1, tolerance=None))]
 #[allow(clippy::too_many_arguments, reason = "Python keyword arguments")]
@@ -358,7 +367,7 @@ fn simulate<'py>(
     output: Option<Vec<String>>,
     record_every: u64,
     tolerance: Option<f64>,
-) -> PyResult<(Vec<String>, Bound<'py, PyBytes>, Bound<'py, PyBytes>)> {
+) -> PyResult<SimulateResult<'py>> {
     let config = config(
         system,
         start_time,
@@ -390,14 +399,29 @@ fn simulate<'py>(
         let mut recorder = MemoryRecorder::new(options);
         simulation.run(&mut recorder)?;
         let values: Vec<f64> = recorder.rows.iter().flatten().copied().collect();
+        let texts: Vec<(usize, Vec<String>)> = recorder
+            .text_columns()
+            .into_iter()
+            .enumerate()
+            .map(|(k, column)| {
+                let series = recorder.texts.iter().map(|row| row[k].clone()).collect();
+                (column, series)
+            })
+            .collect();
         Ok::<_, Failure>((
             recorder.columns().to_vec(),
             bytes_of(&recorder.times),
             bytes_of(&values),
+            texts,
         ))
     })?;
-    let (columns, times, values) = result.map_err(|f| exception(py, f))?;
-    Ok((columns, PyBytes::new(py, &times), PyBytes::new(py, &values)))
+    let (columns, times, values, texts) = result.map_err(|f| exception(py, f))?;
+    Ok((
+        columns,
+        PyBytes::new(py, &times),
+        PyBytes::new(py, &values),
+        texts,
+    ))
 }
 
 /// Runs parameter sets on the sweep's worker pool (the machinery of `orchestrator sweep`):
