@@ -499,3 +499,20 @@ def test_one_output_pattern_may_be_given_as_a_string(paper_ssp):
     """`output="plant.joint[*].q"` is one pattern (it was taken character by character)."""
     result = hydroarm.simulate(paper_ssp, stop_time=0.01, output="plant.joint[*].q")
     assert list(result.dtype.names) == ["time", "plant.joint[1].q", "plant.joint[2].q"]
+
+
+@pytest.mark.parametrize(
+    "call",
+    [
+        lambda p: hydroarm.sweep(p, [{"plant.payload.m": 1}, {"controller.mu[1]": 2}], stop_time=0.02),
+        lambda p: hydroarm.sweep(p, [{"plant.payload.m": 1}], stop_time=0.02, output="bogus"),
+        lambda p: hydroarm.System("x").add_component("a", p, decimation=-1),
+        lambda p: hydroarm.System("x").add_component("", p),
+        lambda p: hydroarm.simulate(p, stop_time=0.02, record_every=0),
+    ],
+    ids=["sets-differ", "output-kind", "decimation", "empty-name", "record-every"],
+)
+def test_bad_arguments_are_build_errors_with_exit_code_2(paper_ssp, call):
+    with pytest.raises(hydroarm.BuildError) as raised:
+        call(paper_ssp)
+    assert raised.value.exit_code == 2

@@ -31,6 +31,13 @@ import numpy as np
 from . import _hydroarm
 from ._hydroarm import BuildError, FmuError, HydroarmError, StepError
 
+
+def _build_error(message: str) -> BuildError:
+    """A :class:`BuildError` raised here, with the exit code the CLI gives bad input (2)."""
+    error = BuildError(message)
+    error.exit_code = 2
+    return error
+
 __version__ = _hydroarm.__version__
 
 __all__ = [
@@ -151,14 +158,18 @@ class System:
         """Adds an instance ``name`` of ``fmu``; with ``decimation`` d it steps every d base
         steps with a step of d*h. Returns the system, so calls chain."""
         if self._native is not None:
-            raise BuildError(f"system `{self.name}` was loaded from {self._path}: add components in a System built in code")
+            raise _build_error(f"system `{self.name}` was loaded from {self._path}: add components in a System built in code")
+        if not isinstance(name, str) or not name:
+            raise _build_error(f"component name {name!r}: must be a non-empty string")
+        if isinstance(decimation, bool) or not isinstance(decimation, int) or not 1 <= decimation < 2**32:
+            raise _build_error(f"component `{name}`: decimation {decimation!r} must be a whole number from 1 to 2^32 - 1")
         self._components.append((name, os.fspath(fmu), int(decimation)))
         return self
 
     def connect(self, from_: str, to: str) -> "System":
         """Connects output ``from_`` to input ``to`` (both ``instance.variable``)."""
         if self._native is not None:
-            raise BuildError(f"system `{self.name}` was loaded from {self._path}: connect in a System built in code")
+            raise _build_error(f"system `{self.name}` was loaded from {self._path}: connect in a System built in code")
         self._connections.append((from_, to))
         return self
 
@@ -209,7 +220,7 @@ def _structured(columns: Sequence[str], times: bytes, values: bytes, texts: Sequ
     data = np.frombuffer(values, dtype="<f8").reshape(len(t), len(columns))
     names = ["time", *columns]
     if len(set(names)) != len(names):
-        raise BuildError("a recorded variable is named `time`; record it under another name")
+        raise _build_error("a recorded variable is named `time`; record it under another name")
     text = {k: series for k, series in texts}
     result = np.empty(len(t), dtype=[("time", "<f8")] + [(name, object if k in text else "<f8") for k, name in enumerate(columns)])
     result["time"] = t
@@ -249,6 +260,8 @@ def simulate(
     """
     system = _system(system_or_fmu)
     values = system._base() + [(name, _text(v)) for name, v in start_values.items()]
+    if isinstance(record_every, bool) or not isinstance(record_every, int) or record_every < 1:
+        raise _build_error(f"record_every {record_every!r}: must be a whole number of at least 1")
     if isinstance(output, (str, os.PathLike)):
         # One pattern, not a sequence of one-character patterns.
         output = [output]
@@ -339,14 +352,14 @@ def _sets(parameter_sets: Any) -> Tuple[List[str], List[Dict[str, Any]]]:
         names = list(parameter_sets)
         columns = [list(parameter_sets[n]) for n in names]
         if len({len(c) for c in columns}) > 1:
-            raise BuildError("parameter_sets: every column must have the same number of values")
+            raise _build_error("parameter_sets: every column must have the same number of values")
         sets = [dict(zip(names, row)) for row in zip(*columns)]
     else:
         sets = [dict(s) for s in parameter_sets]
     names = list(sets[0]) if sets else []
     for k, s in enumerate(sets):
         if list(s) != names:
-            raise BuildError(
+            raise _build_error(
                 f"parameter set {k} has the parameters {list(s)}, but set 0 has {names}: every set must name the same parameters in the same order"
             )
     return names, sets
@@ -363,7 +376,7 @@ def _table(
     output: str,
 ) -> Any:
     if output not in _TABLE_TYPES:
-        raise BuildError(f"output `{output}`: expected one of {', '.join(_TABLE_TYPES)}")
+        raise _build_error(f"output `{output}`: expected one of {', '.join(_TABLE_TYPES)}")
     columns: Dict[str, list] = {"run": [r[0] for r in rows]}
     for name in names:
         columns[name] = [sets[r[0]][name] for r in rows]
