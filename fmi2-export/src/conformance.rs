@@ -1295,6 +1295,15 @@ pub fn null_arrays<M: CoSimModel>(cfg: &Config<M>) -> usize {
                 .set_debug_logging(true, 2, Some(&[Some(c"logEvents"), None]))
         ),
         case!(
+            "SetDebugLogging a name not UTF-8",
+            Sc,
+            fmi2Error,
+            ["category name 2 is not UTF-8"],
+            |p, _| p
+                .c
+                .set_debug_logging(true, 2, Some(&[Some(c"logEvents"), Some(c"\xff\xfe")]))
+        ),
+        case!(
             "GetFMUstate slot",
             Sc,
             fmi2Error,

@@ -258,14 +258,21 @@ pub unsafe fn set_debug_logging<M: CoSimModel>(
                 );
             };
             let mut names = Vec::with_capacity(n);
-            for &p in cats {
+            for (i, &p) in cats.iter().enumerate() {
                 match string(p) {
                     Some(s) => names.push(s),
-                    None => {
+                    None if p.is_null() => {
                         return null_argument(
                             inst,
                             Func::SetDebugLogging.name_in(inst.api()),
                             "a category name",
+                        );
+                    }
+                    None => {
+                        let func = Func::SetDebugLogging.name_in(inst.api());
+                        return inst.fail(
+                            func,
+                            Fault::error(format!("category name {} is not UTF-8", i + 1)),
                         );
                     }
                 }
