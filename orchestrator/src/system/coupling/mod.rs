@@ -251,50 +251,37 @@ impl Coupling {
             });
         }
 
-        let can_roll_back = consumers.iter().all(|c| {
-            system.components[c.component]
-                .slave
-                .fmu()
-                .description()
-                .co_simulation
-                .as_ref()
-                .is_some_and(|cs| cs.can_get_and_set_fmu_state)
-        });
-        if options.iterations > 0 && !can_roll_back {
-            let names: Vec<String> = consumers
+        // The consumers whose FMU does not declare a Co-Simulation capability.
+        let lacking = |capable: fn(&model_description::CoSimulation) -> bool| -> Vec<String> {
+            consumers
                 .iter()
-                .filter(|c| {
-                    !system.components[c.component]
-                        .slave
+                .map(|c| &system.components[c.component].slave)
+                .filter(|slave| {
+                    !slave
                         .fmu()
                         .description()
                         .co_simulation
                         .as_ref()
-                        .is_some_and(|cs| cs.can_get_and_set_fmu_state)
+                        .is_some_and(capable)
                 })
-                .map(|c| format!("`{}`", system.components[c.component].slave.name()))
-                .collect();
+                .map(|slave| format!("`{}`", slave.name()))
+                .collect()
+        };
+        let stateless = lacking(|cs| cs.can_get_and_set_fmu_state);
+        let can_roll_back = stateless.is_empty();
+        if options.iterations > 0 && !can_roll_back {
             return Err(BuildError::Coupling(format!(
                 "iterated communication steps need every continuously stepped FMU to get and set \
                  its state (canGetAndSetFMUstate), which {} does not declare",
-                names.join(", ")
+                stateless.join(", ")
             )));
         }
-        if options.step_control.is_some()
-            && let Some(fixed) = consumers.iter().find(|c| {
-                !system.components[c.component]
-                    .slave
-                    .fmu()
-                    .description()
-                    .co_simulation
-                    .as_ref()
-                    .is_some_and(|cs| cs.can_handle_variable_communication_step_size)
-            })
-        {
+        let fixed_step = lacking(|cs| cs.can_handle_variable_communication_step_size);
+        if options.step_control.is_some() && !fixed_step.is_empty() {
             return Err(BuildError::Coupling(format!(
-                "the error-controlled step changes the communication step, and component `{}` \
-                 declares canHandleVariableCommunicationStepSize=\"false\"",
-                system.components[fixed.component].slave.name()
+                "the error-controlled step changes the communication step, and {} declares \
+                 canHandleVariableCommunicationStepSize=\"false\"",
+                fixed_step.join(", ")
             )));
         }
         let rollback = options.step_control.is_some_and(|s| s.rollback) && can_roll_back;
