@@ -8,7 +8,7 @@ use std::path::Path;
 use std::process::{Command, Output};
 
 use orchestrator::sweep::params::{
-    Distribution, grid, parse_axis, parse_dist, product, read_sets, samples,
+    Distribution, MAX_SETS, grid, parse_axis, parse_dist, product, read_sets, samples,
 };
 use support::{Model, write_fmu};
 
@@ -418,4 +418,57 @@ fn bad_timing_is_the_sweep_s_error_before_any_run() {
             "no summary for a sweep that never ran"
         );
     }
+}
+
+#[test]
+fn set_counts_are_limited_before_anything_is_allocated() {
+    // Each of these panicked ("capacity overflow"), aborted on allocation or took gigabytes.
+    for argument in [
+        "x.a=0:lin:5:18446744073709551615",
+        "x.a=0:lin:5:100000000",
+        "x.a=0:1e-300:1",
+    ] {
+        let e = parse_axis(argument).unwrap_err().0;
+        assert!(
+            e.contains("more than the limit of 10000000"),
+            "{argument}: {e}"
+        );
+    }
+    let big = |name: &str| parse_axis(&format!("{name}=0:lin:1:1000000")).expect("axis");
+    let e = grid(&[big("x.a"), big("x.b")], false).unwrap_err().0;
+    assert!(e.contains("1000000 x 1000000"), "{e}");
+    assert!(e.contains("limit of 10000000"), "{e}");
+    let dist = parse_dist("x.c=uniform(0,1)").expect("dist");
+    let e = samples(&[dist], usize::MAX, 0, false).unwrap_err().0;
+    assert!(e.contains(&usize::MAX.to_string()), "{e}");
+    // The product of groups is checked too (1000 x 100000 > 10^7).
+    let a = grid(&[parse_axis("x.a=0:lin:1:1000").unwrap()], false).unwrap();
+    let b = grid(&[parse_axis("x.b=0:lin:1:100000").unwrap()], false).unwrap();
+    let e = product(vec![a, b]).unwrap_err().0;
+    assert!(e.contains("limit of 10000000"), "{e}");
+    assert_eq!(MAX_SETS, 10_000_000);
+}
+
+#[test]
+fn uniform_draws_over_the_whole_range_stay_finite_and_inside() {
+    let (a, b) = (-1e308, 1e308);
+    let dist = parse_dist("x.a=uniform(-1e308,1e308)").expect("dist");
+    for set in samples(&[dist.clone()], 1000, 7, false).unwrap() {
+        let x: f64 = set.values[0].1.parse().unwrap();
+        assert!(x.is_finite() && a <= x && x < b, "{x}");
+    }
+    for u in [f64::MIN_POSITIVE, 0.5, 1.0 - f64::EPSILON / 2.0] {
+        let x = Distribution::Uniform(a, b).quantile(u);
+        assert!(x.is_finite() && a <= x && x < b, "u = {u}: {x}");
+        let x = Distribution::Uniform(1.0, 1.0 + 1e-15).quantile(u);
+        assert!((1.0..1.0 + 1e-15).contains(&x), "u = {u}: {x}");
+    }
+}
+
+#[test]
+fn a_step_range_ends_exactly_at_its_end() {
+    let axis = parse_axis("x.a=0:0.1:0.3").unwrap();
+    assert_eq!(axis.values, ["0", "0.1", "0.2", "0.3"]);
+    let axis = parse_axis("x.a=1:-0.1:0.7").unwrap();
+    assert_eq!(axis.values.last().map(String::as_str), Some("0.7"));
 }

@@ -68,6 +68,48 @@ pub struct Axis {
     pub values: Vec<String>,
 }
 
+/// The most parameter sets one sweep may have, per axis and in all (a `--grid`, `--samples`,
+/// `--sets` file and their product): checked before anything is allocated, since every set is
+/// held in memory (a count near `usize::MAX` panicked with "capacity overflow", 10^8 sets took
+/// gigabytes) and more than 10^7 runs is no sweep one machine finishes.
+pub const MAX_SETS: usize = 10_000_000;
+
+/// Refuses `count` sets of `what` if above [`MAX_SETS`].
+fn check_count(count: usize, what: &str) -> Result<(), ParamError> {
+    if count > MAX_SETS {
+        return err(format!(
+            "{what}: {count} parameter sets, more than the limit of {MAX_SETS}"
+        ));
+    }
+    Ok(())
+}
+
+/// The product of set counts, refused above [`MAX_SETS`] (also where it overflows `usize`).
+fn checked_total(counts: impl IntoIterator<Item = usize>, what: &str) -> Result<usize, ParamError> {
+    let mut total: usize = 1;
+    let mut shown = String::new();
+    for count in counts {
+        if !shown.is_empty() {
+            shown.push_str(" x ");
+        }
+        shown.push_str(&count.to_string());
+        total = match total.checked_mul(count) {
+            Some(total) if total <= MAX_SETS => total,
+            _ => {
+                return err(format!(
+                    "{what}: {shown}{} parameter sets, more than the limit of {MAX_SETS}",
+                    if total.checked_mul(count).is_some() {
+                        ""
+                    } else {
+                        " (overflows)"
+                    }
+                ));
+            }
+        };
+    }
+    Ok(total)
+}
+
 /// The shortest text that parses back to `x`.
 pub fn number_text(x: f64) -> String {
     format!("{x}")
@@ -84,6 +126,7 @@ fn parse_number(text: &str, what: &str, argument: &str) -> Result<f64, ParamErro
 
 fn parse_count(text: &str, argument: &str) -> Result<usize, ParamError> {
     match text.trim().parse::<usize>() {
+        Ok(n) if n > MAX_SETS => check_count(n, &format!("`{argument}`")).map(|()| n),
         Ok(n) if n >= 1 => Ok(n),
         _ => err(format!(
             "`{argument}`: the number of points `{text}` must be a whole number >= 1"
@@ -133,11 +176,23 @@ pub fn parse_axis(argument: &str) -> Result<Axis, ParamError> {
                 ));
             }
             let count = ((b - a) / step + 1e-9).floor();
-            if count > 1e7 {
-                return err(format!("`{argument}`: more than 10^7 values"));
+            if !(count < MAX_SETS as f64) {
+                return err(format!(
+                    "`{argument}`: {count:e} values, more than the limit of {MAX_SETS} \
+                     parameter sets"
+                ));
             }
             (0..=count as u64)
-                .map(|i| number_text(a + i as f64 * step))
+                .map(|i| {
+                    // `0:0.1:0.3` gives 0.30000000000000004 as its last value: one within
+                    // rounding of the end is the end, as the documentation promises.
+                    let x = a + i as f64 * step;
+                    number_text(if (x - b).abs() <= 1e-9 * step.abs() {
+                        b
+                    } else {
+                        x
+                    })
+                })
                 .collect()
         }
         _ => {
@@ -182,7 +237,7 @@ fn spaced(a: f64, b: f64, n: usize, log: bool) -> Vec<f64> {
 pub fn grid(axes: &[Axis], zip: bool) -> Result<Vec<ParameterSet>, ParamError> {
     check_unique(axes.iter().map(|a| a.name.as_str()))?;
     if !zip || axes.is_empty() {
-        return Ok(combine(axes, &[]));
+        return combine(axes, &[]);
     }
     let n = axes[0].values.len();
     if let Some(other) = axes.iter().find(|a| a.values.len() != n) {
@@ -194,7 +249,7 @@ pub fn grid(axes: &[Axis], zip: bool) -> Result<Vec<ParameterSet>, ParamError> {
             other.values.len()
         ));
     }
-    Ok(combine(axes, &[(0..axes.len()).collect()]))
+    combine(axes, &[(0..axes.len()).collect()])
 }
 
 /// Splits a `--zip` group `NAME,NAME,...` into its axis names. A comma inside brackets belongs
@@ -290,15 +345,15 @@ pub fn grid_zipped(axes: &[Axis], groups: &[Vec<String>]) -> Result<Vec<Paramete
         }
         indices.push(members);
     }
-    Ok(combine(axes, &indices))
+    combine(axes, &indices)
 }
 
 /// The product of `axes`, the axes of each of `zipped` (indices into `axes`, disjoint) taken
 /// as one: every combination of the units (a zipped group, or an axis in no group) in the
 /// order of their first axis, the last unit varying fastest.
-fn combine(axes: &[Axis], zipped: &[Vec<usize>]) -> Vec<ParameterSet> {
+fn combine(axes: &[Axis], zipped: &[Vec<usize>]) -> Result<Vec<ParameterSet>, ParamError> {
     if axes.is_empty() {
-        return Vec::new();
+        return Ok(Vec::new());
     }
     // For each axis, the unit it belongs to; the units in the order of their first axis.
     let mut unit_of = vec![usize::MAX; axes.len()];
@@ -314,7 +369,7 @@ fn combine(axes: &[Axis], zipped: &[Vec<usize>]) -> Vec<ParameterSet> {
         }
         lengths.push(axes[a].values.len());
     }
-    let total: usize = lengths.iter().product();
+    let total = checked_total(lengths.iter().copied(), "--grid")?;
     let mut at = vec![0; lengths.len()];
     let mut sets = Vec::with_capacity(total);
     for _ in 0..total {
@@ -334,7 +389,7 @@ fn combine(axes: &[Axis], zipped: &[Vec<usize>]) -> Vec<ParameterSet> {
             at[unit] = 0;
         }
     }
-    sets
+    Ok(sets)
 }
 
 fn check_unique<'a>(names: impl Iterator<Item = &'a str>) -> Result<(), ParamError> {
@@ -362,7 +417,21 @@ impl Distribution {
     /// The value at cumulative probability `u` in (0, 1).
     pub fn quantile(self, u: f64) -> f64 {
         match self {
-            Self::Uniform(a, b) => a + u * (b - a),
+            Self::Uniform(a, b) => {
+                // `b - a` overflows to inf for a range like (-1e308, 1e308); the weighted sum
+                // does not. Rounding may still reach `b`, which the half-open range excludes.
+                let width = b - a;
+                let x = if width.is_finite() {
+                    a + u * width
+                } else {
+                    a * (1.0 - u) + b * u
+                };
+                if x >= b {
+                    b.next_down().max(a)
+                } else {
+                    x.max(a)
+                }
+            }
             Self::LogUniform(a, b) => (a.ln() + u * (b.ln() - a.ln())).exp(),
             Self::Normal(mean, sd) => mean + sd * Normal::standard().inverse_cdf(u),
         }
@@ -420,6 +489,7 @@ pub fn samples(
     lhs: bool,
 ) -> Result<Vec<ParameterSet>, ParamError> {
     check_unique(dists.iter().map(|d| d.name.as_str()))?;
+    check_count(n, "--samples")?;
     if dists.is_empty() {
         return Ok(Vec::new());
     }
@@ -482,6 +552,11 @@ pub fn read_sets(path: &Path) -> Result<Vec<ParameterSet>, ParamError> {
         if record.iter().any(str::is_empty) {
             return err(format!("{file}:{line}: an empty value"));
         }
+        if sets.len() == MAX_SETS {
+            return err(format!(
+                "{file}:{line}: more than the limit of {MAX_SETS} parameter sets"
+            ));
+        }
         sets.push(ParameterSet {
             values: names
                 .iter()
@@ -504,6 +579,7 @@ pub fn product(groups: Vec<Vec<ParameterSet>>) -> Result<Vec<ParameterSet>, Para
         .flat_map(|g| g[0].values.iter().map(|(n, _)| n.as_str()))
         .collect();
     check_unique(names.into_iter())?;
+    checked_total(groups.iter().map(Vec::len), "grid x samples x sets")?;
     let mut sets = vec![ParameterSet { values: Vec::new() }];
     for group in &groups {
         let mut next = Vec::with_capacity(sets.len() * group.len());
