@@ -4,6 +4,7 @@
 use std::path::Path;
 
 use clap::ValueEnum;
+use orchestrator::output::{Inputs, check_target};
 use orchestrator::spec::SystemSpec;
 pub(crate) use orchestrator::spec::instance_name as stem;
 use orchestrator::{Algorithm, OrchestratorError, SimulationConfig, ssp};
@@ -79,6 +80,73 @@ impl TimingArgs {
             algorithm: self.algorithm(declared),
             tolerance: self.tolerance,
         }
+    }
+}
+
+/// Everything a run of `system` reads, which no output may be: the system file (and the
+/// `SystemStructure.ssd` of a directory system, which `-o DIR/SystemStructure.ssd` would
+/// otherwise overwrite), each component's FMU and each parameter file of the `spec`.
+pub(crate) fn system_inputs(system: &Path, spec: Option<&SystemSpec>) -> Inputs {
+    let mut inputs = Inputs::new();
+    inputs.file(system, "the system file");
+    if system.is_dir() {
+        inputs.file(
+            &system.join("SystemStructure.ssd"),
+            "the system file (SystemStructure.ssd)",
+        );
+    }
+    for component in spec.map_or(&[][..], |s| &s.components[..]) {
+        inputs.file(
+            &component.source,
+            format!("the FMU of component `{}`", component.name),
+        );
+        for (name, _, origin) in &component.parameters {
+            let file = Path::new(&origin.file);
+            if file.is_file() {
+                inputs.file(
+                    file,
+                    format!("the parameter file of `{}.{name}`", component.name),
+                );
+            }
+        }
+    }
+    inputs
+}
+
+/// The up-front check of one output (see [`check_target`]), as a bad-input failure.
+pub(crate) fn check_output(target: &Path, inputs: &Inputs) -> Result<(), Failure> {
+    check_target(target, inputs).map_err(|e| bad_input(e.to_string()))
+}
+
+/// The longest `--call-timeout` accepted: about 31 years, far beyond any run, and far below
+/// the ~1.8e19 s where a `Duration` overflows (which panicked).
+const MAX_TIMEOUT_SECONDS: f64 = 1e9;
+
+/// A timeout option in seconds: finite, positive and at most [`MAX_TIMEOUT_SECONDS`], else a
+/// bad-input failure naming the option.
+pub(crate) fn timeout_seconds(
+    flag: &str,
+    value: Option<f64>,
+) -> Result<Option<std::time::Duration>, Failure> {
+    let Some(seconds) = value else {
+        return Ok(None);
+    };
+    if !(seconds.is_finite() && seconds > 0.0) {
+        return Err(bad_input(format!(
+            "{flag} {seconds:e}: must be a positive number of seconds"
+        )));
+    }
+    if seconds > MAX_TIMEOUT_SECONDS {
+        return Err(bad_input(format!(
+            "{flag} {seconds:e}: at most {MAX_TIMEOUT_SECONDS:e} seconds"
+        )));
+    }
+    match std::time::Duration::try_from_secs_f64(seconds) {
+        // Below a nanosecond it would be zero, which is no limit at all.
+        Ok(duration) if !duration.is_zero() => Ok(Some(duration)),
+        _ => Err(bad_input(format!(
+            "{flag} {seconds:e}: must be at least a nanosecond"
+        ))),
     }
 }
 

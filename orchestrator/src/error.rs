@@ -250,23 +250,83 @@ pub enum BuildError {
     },
 }
 
+/// A number as messages show it: positional where that is short (`0.002`, `2.6`, `-1`), in
+/// exponent form outside 1e-5..1e16 (`1e308`, `1e-300`), where `{}` of an `f64` writes
+/// hundreds of digits. Both are the shortest text that parses back to the value.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Num(pub f64);
+
+impl std::fmt::Display for Num {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        let x = self.0;
+        let magnitude = x.abs();
+        if x.is_finite() && x != 0.0 && !(1e-5..1e16).contains(&magnitude) {
+            write!(f, "{x:e}")
+        } else {
+            write!(f, "{x}")
+        }
+    }
+}
+
+/// The most base steps one run may take: 2^53, beyond which the step index no longer converts
+/// to an `f64` exactly (and no run of that length ends).
+pub const MAX_STEPS: u64 = 1 << 53;
+
 /// Timing that cannot be run.
 #[derive(Debug, thiserror::Error)]
 pub enum ConfigError {
     /// Step size not positive or not finite.
-    #[error("step size {0} must be positive and finite")]
+    #[error("step size {} must be positive and finite", Num(*.0))]
     InvalidStep(f64),
-    /// Stop time before start time or not finite.
-    #[error("stop time {stop} must be finite and not before start time {start}")]
+    /// A start or stop time that is NaN or infinite.
+    #[error("{what} {} must be finite", Num(*value))]
+    NonFiniteTime {
+        /// "start time" or "stop time".
+        what: &'static str,
+        /// The value.
+        value: f64,
+    },
+    /// Stop time before start time.
+    #[error("stop time {} must not be before start time {}", Num(*stop), Num(*start))]
     InvalidInterval {
         /// Start time.
         start: f64,
         /// Stop time.
         stop: f64,
     },
+    /// The step is too small for `f64` to tell the time stamps apart at the times of the run.
+    #[error(
+        "step size {} is below the resolution of time stamps at t = {} (there `t + step - t` \
+         is {}): use a larger step or a start time nearer 0",
+        Num(*step), Num(*time), Num(*resolved)
+    )]
+    StepBelowResolution {
+        /// Base step.
+        step: f64,
+        /// The largest time magnitude of the run.
+        time: f64,
+        /// What `(time + step) - time` comes out as.
+        resolved: f64,
+    },
+    /// More base steps than [`MAX_STEPS`].
+    #[error(
+        "(stop - start) / step = ({} - {}) / {} = {} steps, more than the limit of 2^53",
+        Num(*stop), Num(*start), Num(*step), Num(*steps)
+    )]
+    TooManySteps {
+        /// Start time.
+        start: f64,
+        /// Stop time.
+        stop: f64,
+        /// Base step.
+        step: f64,
+        /// The step count.
+        steps: f64,
+    },
     /// `(stop - start) / step` is not an integer.
     #[error(
-        "(stop - start) / step = ({stop} - {start}) / {step} = {ratio} is not an integer number of steps"
+        "(stop - start) / step = ({} - {}) / {} = {} is not an integer number of steps",
+        Num(*stop), Num(*start), Num(*step), Num(*ratio)
     )]
     NonIntegralSteps {
         /// Start time.
@@ -279,7 +339,7 @@ pub enum ConfigError {
         ratio: f64,
     },
     /// Tolerance not positive or not finite.
-    #[error("tolerance {0} must be positive and finite")]
+    #[error("tolerance {} must be positive and finite", Num(*.0))]
     InvalidTolerance(f64),
     /// No step size given anywhere.
     #[error(
@@ -428,6 +488,14 @@ pub enum RecordError {
     /// A variable pattern matched nothing.
     #[error("record pattern `{0}` matches no variable of the system")]
     NoMatch(String),
+    /// A metric's variable is not a variable of the system (or one without a number).
+    #[error("metric `{metric}`: {detail}")]
+    Metric {
+        /// The metric as labelled, `max(plant.x)`.
+        metric: String,
+        /// What is wrong with its variable.
+        detail: String,
+    },
     /// Reading a recorded value from an FMU failed.
     #[error(transparent)]
     Step(#[from] StepError),
@@ -486,11 +554,16 @@ impl OrchestratorError {
                 ..
             }) => ErrorKind::BadInput,
             Self::Step(_) | Self::Record(RecordError::Step(_)) => ErrorKind::FmuFailure,
-            Self::Record(RecordError::NoMatch(_)) => ErrorKind::BadInput,
-            Self::Record(RecordError::Io { .. }) => ErrorKind::Other,
-            Self::Record(RecordError::Output(crate::output::OutputError::IsInput { .. })) => {
+            Self::Record(RecordError::NoMatch(_) | RecordError::Metric { .. }) => {
                 ErrorKind::BadInput
             }
+            Self::Record(RecordError::Io { .. }) => ErrorKind::Other,
+            // A bad output (an input, a device, a missing directory) is found before the run.
+            Self::Record(RecordError::Output(
+                crate::output::OutputError::IsInput { .. }
+                | crate::output::OutputError::NotRegular { .. }
+                | crate::output::OutputError::Location { .. },
+            )) => ErrorKind::BadInput,
             Self::Record(RecordError::Output(_)) => ErrorKind::Other,
             Self::Interrupted { .. } => ErrorKind::Interrupted,
         }

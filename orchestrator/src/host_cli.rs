@@ -95,13 +95,7 @@ pub struct ServeArgs {
 }
 
 fn seconds(flag: &str, value: Option<f64>) -> Result<Option<Duration>, Failure> {
-    match value {
-        None => Ok(None),
-        Some(s) if s.is_finite() && s > 0.0 => Ok(Some(Duration::from_secs_f64(s))),
-        Some(s) => Err(bad_input(format!(
-            "{flag} {s}: must be a positive number of seconds"
-        ))),
-    }
+    crate::cli_common::timeout_seconds(flag, value)
 }
 
 /// The token from `file`, else `$HYDROARM_TOKEN`; an empty one is none.

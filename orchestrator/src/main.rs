@@ -14,20 +14,18 @@ mod sweep_cli;
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 use std::sync::Arc;
-use std::time::Duration;
 
 use clap::{Parser, Subcommand, ValueEnum};
 use indicatif::{ProgressBar, ProgressStyle};
 use orchestrator::describe::{describe_fmu_file, describe_system};
 use orchestrator::interrupt::Interrupt;
-use orchestrator::output::Inputs;
 use orchestrator::spec::ExperimentSpec;
 use orchestrator::{
     Algorithm, CsvRecorder, Fmu, LogLevel, NoRecorder, NonFinite, OrchestratorError, RecordOptions,
     Recorder, Simulation, StderrLog, SystemBuilder, ssp,
 };
 
-use cli_common::{Failure, TimingArgs, bad_input, is_fmu, stem};
+use cli_common::{Failure, TimingArgs, bad_input, check_output, is_fmu, stem, system_inputs};
 
 #[derive(Parser)]
 #[command(name = "orchestrator", version, about = "FMI 2.0 co-simulation master")]
@@ -185,7 +183,7 @@ fn run(args: &RunArgs) -> Result<(), Failure> {
     }
 
     // The SSP archive (if any) holds the unpacked FMUs; it lives until the end of the run.
-    let (mut builder, _archive, declared, declared_coupling) = if is_fmu(&args.system) {
+    let (mut builder, _archive, declared, declared_coupling, mut inputs) = if is_fmu(&args.system) {
         // Loaded by the builder only if the component runs in this process.
         let fmu = Fmu::open_unloaded(&args.system).map_err(OrchestratorError::from)?;
         let experiment = fmu
@@ -203,14 +201,34 @@ fn run(args: &RunArgs) -> Result<(), Failure> {
             .name(&name)
             .component(&name, fmu)
             .experiment(experiment);
-        (builder, None, None, None)
+        (builder, None, None, None, system_inputs(&args.system, None))
     } else {
         let (spec, archive) =
             ssp::read_system(&args.system).map_err(|e| bad_input(e.to_string()))?;
         let declared = spec.experiment.algorithm;
         let coupling = spec.coupling.clone();
-        (SystemBuilder::from_spec(&spec), archive, declared, coupling)
+        let inputs = system_inputs(&args.system, Some(&spec));
+        (
+            SystemBuilder::from_spec(&spec),
+            archive,
+            declared,
+            coupling,
+            inputs,
+        )
     };
+    let output = if args.no_output {
+        None
+    } else {
+        Some(
+            args.output
+                .clone()
+                .unwrap_or_else(|| PathBuf::from(format!("{}_out.csv", stem(&args.system)))),
+        )
+    };
+    // Before anything is loaded: a bad output is refused at once, not after the run.
+    if let Some(path) = &output {
+        check_output(path, &inputs)?;
+    }
     let config = args.timing.config(declared);
     let algorithm = config.algorithm;
     if !args.order.is_empty() {
@@ -230,17 +248,7 @@ fn run(args: &RunArgs) -> Result<(), Failure> {
         };
         builder = builder.parameter_text(reference.trim(), value);
     }
-    let call_timeout = match args.call_timeout {
-        None => None,
-        Some(seconds) if seconds.is_finite() && seconds > 0.0 => {
-            Some(Duration::from_secs_f64(seconds))
-        }
-        Some(seconds) => {
-            return Err(bad_input(format!(
-                "--call-timeout {seconds}: must be a positive number of seconds"
-            )));
-        }
-    };
+    let call_timeout = cli_common::timeout_seconds("--call-timeout", args.call_timeout)?;
     let builder = args.placement.apply(builder, call_timeout)?;
     let system = builder
         .log(log)
@@ -255,9 +263,7 @@ fn run(args: &RunArgs) -> Result<(), Failure> {
 
     // What the results must not overwrite, and what is removed if the process has to end
     // without unwinding (call timeout, an FMU's exit()).
-    let mut inputs = Inputs::new();
     let mut temporary: Vec<PathBuf> = Vec::new();
-    inputs.file(&args.system, "the system file");
     if let Some(archive) = &_archive {
         inputs.tree(archive.dir(), "inside the unpacked system archive");
         temporary.push(archive.dir().to_path_buf());
@@ -291,15 +297,6 @@ fn run(args: &RunArgs) -> Result<(), Failure> {
         simulation.set_coupling(options)?;
     }
 
-    let output = if args.no_output {
-        None
-    } else {
-        Some(
-            args.output
-                .clone()
-                .unwrap_or_else(|| PathBuf::from(format!("{}_out.csv", stem(&args.system)))),
-        )
-    };
     let mut csv = match &output {
         Some(path) => {
             let options = RecordOptions {

@@ -19,12 +19,32 @@ use thiserror::Error;
 #[derive(Debug, Error)]
 pub enum OutputError {
     /// The output would overwrite one of the run's own inputs.
-    #[error("refusing to write results to {path}: it is {what}; choose another --output")]
+    #[error("refusing to write results to {path}: it is {what}; choose another output file")]
     IsInput {
         /// The output path as given.
         path: PathBuf,
         /// Which input it is ("the system file", "the FMU of component `plant`", ...).
         what: String,
+    },
+    /// The output exists and is not a regular file (a directory, a device, a FIFO, a socket):
+    /// the rename of `<output>.partial` would replace it (`/dev/null` itself, as root).
+    #[error(
+        "refusing to write results to {path}: it is {what}, not a regular file (results are \
+         written beside it and renamed over it); choose a file name"
+    )]
+    NotRegular {
+        /// The output path as given.
+        path: PathBuf,
+        /// What it is ("a directory", "a character device", ...).
+        what: &'static str,
+    },
+    /// The output's directory does not exist or cannot be written.
+    #[error("cannot write results to {path}: {reason}")]
+    Location {
+        /// The output path as given.
+        path: PathBuf,
+        /// Why not.
+        reason: String,
     },
     /// Another run holds the lock.
     #[error(
@@ -75,10 +95,7 @@ impl Inputs {
     /// The first protected path that `output` would overwrite or write into.
     pub fn conflict(&self, output: &Path) -> Option<&str> {
         let output = absolute(output);
-        let same = |input: &Path| match (output.canonicalize(), input.canonicalize()) {
-            (Ok(a), Ok(b)) => a == b,
-            _ => absolute(input) == output,
-        };
+        let same = |input: &Path| same_file(&output, input);
         for (file, what) in &self.files {
             if same(file) {
                 return Some(what);
@@ -95,6 +112,109 @@ impl Inputs {
             }
         }
         None
+    }
+}
+
+/// Whether `a` and `b` name one file: the same device and inode when both exist (which sees
+/// through symlinks and hard links), else the same resolved path (an output that does not exist
+/// yet is compared by its canonical parent and name).
+pub fn same_file(a: &Path, b: &Path) -> bool {
+    use std::os::unix::fs::MetadataExt;
+    if let (Ok(ma), Ok(mb)) = (std::fs::metadata(a), std::fs::metadata(b)) {
+        return ma.dev() == mb.dev() && ma.ino() == mb.ino();
+    }
+    resolved(a) == resolved(b)
+}
+
+/// `path` made absolute, with its parent canonicalized when it exists.
+fn resolved(path: &Path) -> PathBuf {
+    let path = absolute(path);
+    if let Ok(canonical) = path.canonicalize() {
+        return canonical;
+    }
+    match (path.parent(), path.file_name()) {
+        (Some(parent), Some(name)) => parent
+            .canonicalize()
+            .map_or_else(|_| path.clone(), |p| p.join(name)),
+        _ => path,
+    }
+}
+
+/// What a non-regular file is, for the message.
+fn kind(file_type: std::fs::FileType) -> &'static str {
+    use std::os::unix::fs::FileTypeExt;
+    if file_type.is_dir() {
+        "a directory"
+    } else if file_type.is_char_device() {
+        "a character device"
+    } else if file_type.is_block_device() {
+        "a block device"
+    } else if file_type.is_fifo() {
+        "a FIFO"
+    } else if file_type.is_socket() {
+        "a socket"
+    } else {
+        "not a regular file"
+    }
+}
+
+/// The checks every result writer makes before any simulation, so that a bad output is refused
+/// at once (exit code 2) instead of after the whole run: `target` is none of the `inputs`, is a
+/// regular file if it exists (the rename of `<target>.partial` would replace a device or FIFO,
+/// and fails on a directory only after the run), and its directory exists and can be written
+/// (probed by creating and removing a file there, which also covers read-only mounts).
+///
+/// Writing to standard output (`-`, `/dev/stdout`) is refused like any device: the result is
+/// written beside the target and renamed, which a device cannot take.
+pub fn check_target(target: &Path, inputs: &Inputs) -> Result<(), OutputError> {
+    if let Some(what) = inputs.conflict(target) {
+        return Err(OutputError::IsInput {
+            path: target.to_path_buf(),
+            what: what.to_owned(),
+        });
+    }
+    // symlink_metadata would judge the link; the rename replaces the link, but what the user
+    // named is what it points to, so a link to a device is refused too.
+    if let Ok(metadata) = std::fs::metadata(target) {
+        if !metadata.is_file() {
+            return Err(OutputError::NotRegular {
+                path: target.to_path_buf(),
+                what: kind(metadata.file_type()),
+            });
+        }
+    }
+    let location = |reason: String| OutputError::Location {
+        path: target.to_path_buf(),
+        reason,
+    };
+    if target.file_name().is_none() {
+        return Err(location("it names no file".to_owned()));
+    }
+    let parent = match absolute(target).parent() {
+        Some(parent) => parent.to_path_buf(),
+        None => return Err(location("it names no file".to_owned())),
+    };
+    match std::fs::metadata(&parent) {
+        Ok(m) if m.is_dir() => {}
+        Ok(_) => {
+            return Err(location(format!("{} is not a directory", parent.display())));
+        }
+        Err(e) => {
+            return Err(location(format!(
+                "its directory {} cannot be used: {e}",
+                parent.display()
+            )));
+        }
+    }
+    match tempfile::Builder::new()
+        .prefix(".orchestrator-probe")
+        .tempfile_in(&parent)
+    {
+        Ok(_probe) => Ok(()),
+        Err(e) => Err(location(format!(
+            "its directory {} cannot be written: {e}",
+            parent.display()
+        ))),
     }
 }
 
@@ -124,12 +244,7 @@ impl ResultFile {
     /// Refuses a target that is one of `inputs`, locks `<target>.partial` (refusing if another
     /// run holds it) and truncates it.
     pub fn create(target: &Path, inputs: &Inputs) -> Result<Self, OutputError> {
-        if let Some(what) = inputs.conflict(target) {
-            return Err(OutputError::IsInput {
-                path: target.to_path_buf(),
-                what: what.to_owned(),
-            });
-        }
+        check_target(target, inputs)?;
         let partial = partial_path(target);
         let io = |source| OutputError::Io {
             path: partial.clone(),

@@ -4,7 +4,7 @@ use std::sync::Arc;
 use std::time::Duration;
 
 use crate::algorithm::Algorithm;
-use crate::error::{ConfigError, OrchestratorError, StepError};
+use crate::error::{ConfigError, MAX_STEPS, OrchestratorError, StepError};
 use crate::interrupt::Interrupt;
 use crate::record::Recorder;
 use crate::spec::ExperimentSpec;
@@ -56,12 +56,41 @@ impl SimulationConfig {
         {
             return Err(ConfigError::InvalidTolerance(tolerance));
         }
-        if !(start.is_finite() && stop.is_finite() && stop >= start) {
+        for (what, value) in [("start time", start), ("stop time", stop)] {
+            if !value.is_finite() {
+                return Err(ConfigError::NonFiniteTime { what, value });
+            }
+        }
+        if stop < start {
             return Err(ConfigError::InvalidInterval { start, stop });
         }
+        // Counted first: a count above 2^53 also fails the resolution check below, but the
+        // count says more.
         let ratio = (stop - start) / step;
         let steps = ratio.round();
-        if (ratio - steps).abs() > 1e-9 * ratio.max(1.0) || steps > u64::MAX as f64 {
+        if steps > MAX_STEPS as f64 {
+            return Err(ConfigError::TooManySteps {
+                start,
+                stop,
+                step,
+                steps,
+            });
+        }
+        // At t = 1e15 doubles are 0.125 apart: a 2 ms step gave 63 equal time stamps per value.
+        // The relative bound 1e-6 refuses that (and a 1 us step at t = 1e9) while keeping runs
+        // of 1e8 and more steps near t = 0, whose time stamps are computed as t0 + i * h.
+        let time = start.abs().max(stop.abs());
+        let resolved = (time + step) - time;
+        if (resolved - step).abs() > 1e-6 * step {
+            return Err(ConfigError::StepBelowResolution {
+                step,
+                time,
+                resolved,
+            });
+        }
+        // A step longer than a non-empty interval is no whole number of steps either (it
+        // rounded to 0 steps and ran nothing).
+        if (ratio - steps).abs() > 1e-9 * ratio.max(1.0) || (steps == 0.0 && stop > start) {
             return Err(ConfigError::NonIntegralSteps {
                 start,
                 stop,

@@ -206,11 +206,12 @@ impl Watchdog {
                         since = Instant::now();
                     } else if since.elapsed() >= timeout && !stopped.load(Ordering::Relaxed) {
                         context.abort(&format!(
-                            "call timeout: {} has not returned after {} s (--call-timeout {}); \
-                             the run is abandoned and the process ends (a hung FMU call cannot \
-                             be cancelled in-process)",
+                            "call timeout: {} has not returned after {:.3} s (--call-timeout \
+                             {}); the run is abandoned and the process ends (a hung FMU call \
+                             cannot be cancelled in-process)",
                             context.in_flight(),
-                            since.elapsed().as_secs_f64().round(),
+                            // Decimals: a sub-second limit printed as "after 0 s" said nothing.
+                            since.elapsed().as_secs_f64(),
                             timeout.as_secs_f64()
                         ));
                     }

@@ -225,7 +225,15 @@ fn a_hung_call_ends_the_run_after_the_call_timeout_naming_component_and_call() {
     let message = stderr(&output);
     let status = status.expect("the run hung although --call-timeout 0.5 was given");
     assert_eq!(status.code(), Some(3), "{message}");
-    for part in ["fmi2DoStep", "`victim`", "t = 0.299", "out.csv.partial"] {
+    // The sub-second limit with its decimals (it said "after 0 s").
+    for part in [
+        "fmi2DoStep",
+        "`victim`",
+        "t = 0.299",
+        "out.csv.partial",
+        "has not returned after 0.",
+        "(--call-timeout 0.5)",
+    ] {
         assert!(message.contains(part), "`{part}` missing: {message}");
     }
     assert_eq!(rows(&dir.path().join("out.csv.partial")).len(), 300);

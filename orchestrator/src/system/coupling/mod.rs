@@ -249,13 +249,14 @@ impl Coupling {
                 if !(control.tolerance.is_finite() && control.tolerance > 0.0) {
                     return Err(BuildError::Coupling(format!(
                         "the step control's tolerance must be a positive number, not {}",
-                        control.tolerance
+                        crate::error::Num(control.tolerance)
                     )));
                 }
                 if !(control.max_step.is_finite() && control.max_step >= clock.step) {
                     return Err(BuildError::Coupling(format!(
                         "the largest step {} must be at least the base step {}",
-                        control.max_step, clock.step
+                        crate::error::Num(control.max_step),
+                        crate::error::Num(clock.step)
                     )));
                 }
                 ((control.max_step / clock.step) * (1.0 + 1e-12)).floor() as u64
