@@ -1,6 +1,6 @@
 //! `orchestrator sweep`: many runs of one system over parameter sets, one summary row per run.
 
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 
 use indicatif::{ProgressBar, ProgressStyle};
 use orchestrator::RecordOptions;
@@ -8,7 +8,11 @@ use orchestrator::interrupt::Interrupt;
 use orchestrator::sweep::params::{self, ParameterSet};
 use orchestrator::sweep::{Metric, SweepOptions, SweepSystem, run_to_summary};
 
-use crate::cli_common::{Failure, TimingArgs, bad_input, open_system, stem};
+use orchestrator::spec::SystemSpec;
+
+use crate::cli_common::{
+    Failure, TimingArgs, bad_input, check_output, open_system, stem, system_inputs,
+};
 
 #[derive(clap::Args)]
 pub(crate) struct SweepArgs {
@@ -149,19 +153,13 @@ fn zip_groups(args: &SweepArgs) -> Result<Option<Vec<Vec<String>>>, Failure> {
     Ok(Some(groups))
 }
 
-/// The sweep's configuration as JSON, for the Parquet metadata: the arguments, and the timing
-/// every run used (the command line's, else the system's experiment, else start 0 / stop 1).
-fn configuration(
-    args: &SweepArgs,
-    system: &SweepSystem,
-    runs: usize,
-    zipped: &[Vec<String>],
-) -> String {
-    let command: Vec<String> = std::env::args().collect();
+/// What decides a sweep's rows, as JSON: the system, the sets, the metrics and the timing every
+/// run used (the command line's, else the system's experiment, else start 0 / stop 1). The
+/// Parquet metadata records it, and `--resume` refuses a summary written with other settings.
+fn settings(args: &SweepArgs, system: &SweepSystem, zipped: &[Vec<String>]) -> serde_json::Value {
     let config = system.config();
     let experiment = &system.spec().experiment;
     serde_json::json!({
-        "command": command,
         "system": args.system.display().to_string(),
         "grid": args.grid,
         "zip": zipped,
@@ -171,25 +169,107 @@ fn configuration(
         "lhs": args.lhs,
         "sets": args.sets.as_ref().map(|p| p.display().to_string()),
         "metrics": args.metrics,
-        "reuse": !args.no_reuse,
-        "runs": runs,
         "start_time": config.start_time.or(experiment.start_time).unwrap_or(0.0),
         "stop_time": config.stop_time.or(experiment.stop_time).unwrap_or(1.0),
         "step_size": config.step_size.or(experiment.step_size),
         "algorithm": format!("{:?}", config.algorithm),
         "tolerance": config.tolerance,
-        "orchestrator_version": env!("CARGO_PKG_VERSION"),
     })
-    .to_string()
 }
 
-pub(crate) fn sweep(args: &SweepArgs) -> Result<(), Failure> {
-    let metrics = args
-        .metrics
+/// The sweep's configuration as JSON, for the Parquet metadata: the [`settings`], the command
+/// line, the number of runs and whether instances were reused.
+fn configuration(
+    args: &SweepArgs,
+    system: &SweepSystem,
+    runs: usize,
+    zipped: &[Vec<String>],
+) -> String {
+    let command: Vec<String> = std::env::args().collect();
+    let mut value = settings(args, system, zipped);
+    if let Some(object) = value.as_object_mut() {
+        object.insert("command".to_owned(), serde_json::json!(command));
+        object.insert("reuse".to_owned(), serde_json::json!(!args.no_reuse));
+        object.insert("runs".to_owned(), serde_json::json!(runs));
+        object.insert(
+            "orchestrator_version".to_owned(),
+            serde_json::json!(env!("CARGO_PKG_VERSION")),
+        );
+    }
+    value.to_string()
+}
+
+/// The file beside a summary that holds its sweep's [`settings`]: `s.csv` -> `s.csv.sweep.json`.
+fn settings_path(summary: &Path) -> PathBuf {
+    let mut name = summary.file_name().unwrap_or_default().to_os_string();
+    name.push(".sweep.json");
+    summary.with_file_name(name)
+}
+
+/// The settings as compared: the system and --sets files by their canonical paths, so that
+/// another spelling of the same file is the same sweep.
+fn comparable(mut settings: serde_json::Value) -> serde_json::Value {
+    for key in ["system", "sets"] {
+        if let Some(serde_json::Value::String(path)) = settings.get(key) {
+            if let Ok(canonical) = Path::new(path).canonicalize() {
+                settings[key] = serde_json::json!(canonical.display().to_string());
+            }
+        }
+    }
+    settings
+}
+
+/// For `--resume` of an existing summary: refuses one whose sweep had other settings (rows of
+/// another stop time or grid would be mixed in), naming each difference. A summary without a
+/// settings file (written before they were kept) is resumed with a warning.
+fn check_resume(summary: &Path, settings: &serde_json::Value) -> Result<(), Failure> {
+    let path = settings_path(summary);
+    let text = match std::fs::read_to_string(&path) {
+        Ok(text) => text,
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => {
+            eprintln!(
+                "warning: {} has no settings file {}: cannot check that it was written with \
+                 these settings",
+                summary.display(),
+                path.display()
+            );
+            return Ok(());
+        }
+        Err(e) => return Err(bad_input(format!("{}: {e}", path.display()))),
+    };
+    let old: serde_json::Value =
+        serde_json::from_str(&text).map_err(|e| bad_input(format!("{}: {e}", path.display())))?;
+    let (old, new) = (comparable(old), comparable(settings.clone()));
+    let mut differences = Vec::new();
+    if let Some(keys) = new.as_object() {
+        for (key, value) in keys {
+            let before = old.get(key).unwrap_or(&serde_json::Value::Null);
+            if before != value {
+                differences.push(format!("{key}: {before} in the summary, {value} now"));
+            }
+        }
+    }
+    if differences.is_empty() {
+        return Ok(());
+    }
+    Err(bad_input(format!(
+        "--resume: {} was written with other settings ({}); resume with the same settings, or \
+         write a new summary",
+        summary.display(),
+        differences.join("; ")
+    )))
+}
+
+fn metrics_of(args: &SweepArgs) -> Result<Vec<Metric>, Failure> {
+    args.metrics
         .iter()
         .map(|m| Metric::parse(m))
         .collect::<Result<Vec<_>, _>>()
-        .map_err(bad_input)?;
+        .map_err(bad_input)
+}
+
+pub(crate) fn sweep(args: &SweepArgs) -> Result<(), Failure> {
+    let metrics = metrics_of(args)?;
     let (sets, zipped) = parameter_sets(args)?;
     let output = args
         .output
@@ -201,13 +281,36 @@ pub(crate) fn sweep(args: &SweepArgs) -> Result<(), Failure> {
             output.display()
         )));
     }
+    let (spec, _archive) = open_system(&args.system)?;
+    check_outputs(args, &output, &spec)?;
     if let Some(dir) = &args.series_dir {
         std::fs::create_dir_all(dir)
             .map_err(|e| bad_input(format!("--series-dir {}: {e}", dir.display())))?;
     }
-    let (spec, _archive) = open_system(&args.system)?;
     let config = args.timing.config(spec.experiment.algorithm);
     let system = SweepSystem::open(spec, config).map_err(Failure::from)?;
+    // A misspelt name would fail every run (exit 3): refused once, before the first.
+    system
+        .check_names(sets.first(), &metrics, &args.record)
+        .map_err(bad_input)?;
+    let sweep_settings = settings(args, &system, &zipped);
+    let resuming = args.resume && output.exists();
+    if resuming {
+        check_resume(&output, &sweep_settings)?;
+        match orchestrator::sweep::summary::drop_incomplete_line(&output) {
+            Ok(None) => {}
+            Ok(Some(line)) => eprintln!(
+                "{}: dropped its incomplete last line (the sweep writing it was killed while \
+                 writing a row), `{line}`; that set is run again",
+                output.display()
+            ),
+            Err(e) => return Err(bad_input(e.to_string())),
+        }
+    } else {
+        let path = settings_path(&output);
+        std::fs::write(&path, format!("{sweep_settings:#}\n"))
+            .map_err(|e| bad_input(format!("cannot write {}: {e}", path.display())))?;
+    }
     let interrupt = Interrupt::on_termination_signals()
         .map_err(|e| bad_input(format!("cannot install the signal handlers: {e}")))?;
     let options = SweepOptions {
@@ -327,6 +430,64 @@ pub(crate) fn sweep(args: &SweepArgs) -> Result<(), Failure> {
                 output.display()
             ),
         });
+    }
+    Ok(())
+}
+
+/// Refuses, before the first run, outputs that would overwrite an input (the system, its FMUs
+/// and parameter files, the --sets file) or each other, or that cannot be written (see
+/// [`orchestrator::output::check_target`]).
+fn check_outputs(args: &SweepArgs, summary: &Path, spec: &SystemSpec) -> Result<(), Failure> {
+    let mut inputs = system_inputs(&args.system, Some(spec));
+    if let Some(sets) = &args.sets {
+        inputs.file(sets, "the --sets file");
+    }
+    let mut with_summary = inputs.clone();
+    with_summary.file(summary, "the summary (--output)");
+    if let Some(parquet) = &args.parquet {
+        check_output(parquet, &with_summary)?;
+        inputs.file(parquet, "the --parquet file");
+    }
+    check_output(summary, &inputs)?;
+    if let Some(dir) = &args.series_dir {
+        if dir.exists() && !dir.is_dir() {
+            return Err(bad_input(format!(
+                "--series-dir {}: exists and is not a directory",
+                dir.display()
+            )));
+        }
+        // A series file `run_NNNNN.csv` must not be an input or another output either.
+        let mut protected = vec![(args.system.clone(), "the system file")];
+        protected.extend(spec.components.iter().map(|c| (c.source.clone(), "an FMU")));
+        protected.extend(args.sets.iter().map(|p| (p.clone(), "the --sets file")));
+        protected.push((summary.to_path_buf(), "the summary (--output)"));
+        protected.extend(
+            args.parquet
+                .iter()
+                .map(|p| (p.clone(), "the --parquet file")),
+        );
+        let in_dir = |path: &Path| {
+            let parent = path.parent().filter(|p| !p.as_os_str().is_empty());
+            let parent = parent.unwrap_or(Path::new("."));
+            match (parent.canonicalize(), dir.canonicalize()) {
+                (Ok(a), Ok(b)) => a == b,
+                _ => false,
+            }
+        };
+        for (path, what) in &protected {
+            let name = path.file_name().and_then(|n| n.to_str()).unwrap_or("");
+            let series_like = name
+                .strip_prefix("run_")
+                .and_then(|rest| rest.strip_suffix(".csv"))
+                .is_some_and(|n| !n.is_empty() && n.bytes().all(|b| b.is_ascii_digit()));
+            if series_like && in_dir(path) {
+                return Err(bad_input(format!(
+                    "refusing to write series files into {}: {} is {what}",
+                    dir.display(),
+                    path.display()
+                )));
+            }
+        }
     }
     Ok(())
 }

@@ -515,3 +515,308 @@ fn on_non_finite_is_an_option_of_run() {
         assert_eq!(output.status.code(), Some(0), "{mode}: {}", stderr(&output));
     }
 }
+
+/// A directory system: `sys/SystemStructure.ssd` with the chain and its FMUs.
+fn write_directory_system(dir: &Path) -> std::path::PathBuf {
+    let sys = dir.join("sys");
+    fs::create_dir(&sys).expect("mkdir");
+    write_chain_ssd(&sys, 2.0, None);
+    fs::rename(sys.join("chain.ssd"), sys.join("SystemStructure.ssd")).expect("rename");
+    sys
+}
+
+#[test]
+fn outputs_never_overwrite_inputs_or_each_other() {
+    let dir = tempfile::tempdir().expect("dir");
+    let sys = write_directory_system(dir.path());
+    let ssd = fs::read(sys.join("SystemStructure.ssd")).expect("ssd");
+    // The system given as a directory: its .ssd is an input all the same.
+    let output = orchestrator(
+        &["run", "sys", "-o", "sys/SystemStructure.ssd", "--quiet"],
+        dir.path(),
+    );
+    assert_eq!(output.status.code(), Some(2), "{}", stderr(&output));
+    assert!(
+        stderr(&output).contains("the system file"),
+        "{}",
+        stderr(&output)
+    );
+    assert_eq!(fs::read(sys.join("SystemStructure.ssd")).expect("ssd"), ssd);
+    assert!(!sys.join("SystemStructure.ssd.partial").exists());
+
+    // A hard link to an FMU is the FMU.
+    fs::hard_link(sys.join("gain.fmu"), dir.path().join("link.csv")).expect("link");
+    let output = orchestrator(&["run", "sys", "-o", "link.csv", "--quiet"], dir.path());
+    assert_eq!(output.status.code(), Some(2), "{}", stderr(&output));
+    assert!(stderr(&output).contains("FMU"), "{}", stderr(&output));
+
+    let fmu = write_fmu(dir.path(), Model::Source);
+    let original = fs::read(&fmu).expect("fmu");
+    for (out, parquet, what) in [
+        ("s.csv", "source.fmu", "the system file"),
+        ("s.csv", "s.csv", "the summary"),
+        ("source.fmu", "s.parquet", "the system file"),
+    ] {
+        let output = orchestrator(
+            &[
+                "sweep",
+                "source.fmu",
+                "--grid",
+                "source.k=1,2",
+                "-o",
+                out,
+                "--parquet",
+                parquet,
+                // Else an existing -o is refused for existing, before the check that matters.
+                "--resume",
+                "-q",
+            ],
+            dir.path(),
+        );
+        assert_eq!(output.status.code(), Some(2), "{}", stderr(&output));
+        assert!(stderr(&output).contains(what), "{}", stderr(&output));
+        assert_eq!(fs::read(&fmu).expect("fmu"), original);
+        assert!(!dir.path().join("s.csv").exists());
+    }
+}
+
+#[test]
+fn bad_output_locations_are_refused_before_the_run() {
+    let dir = tempfile::tempdir().expect("dir");
+    write_fmu(dir.path(), Model::Source);
+    fs::create_dir(dir.path().join("outdir")).expect("mkdir");
+    let fifo = Command::new("mkfifo")
+        .arg(dir.path().join("fifo"))
+        .status()
+        .expect("mkfifo");
+    assert!(fifo.success());
+    for (out, what) in [
+        ("outdir", "a directory"),
+        ("fifo", "a FIFO"),
+        ("/dev/null", "a character device"),
+        ("missing/out.csv", "missing"),
+    ] {
+        let output = orchestrator(&["run", "source.fmu", "-o", out, "-q"], dir.path());
+        assert_eq!(output.status.code(), Some(2), "{out}: {}", stderr(&output));
+        assert!(stderr(&output).contains(what), "{out}: {}", stderr(&output));
+        assert!(!dir.path().join(format!("{out}.partial")).exists(), "{out}");
+    }
+    let meta = fs::symlink_metadata(dir.path().join("fifo")).expect("fifo");
+    assert!(std::os::unix::fs::FileTypeExt::is_fifo(&meta.file_type()));
+
+    for parquet in ["outdir", "/nonexistent/x.parquet"] {
+        let output = orchestrator(
+            &[
+                "sweep",
+                "source.fmu",
+                "--grid",
+                "source.k=1,2",
+                "-o",
+                "s.csv",
+                "--parquet",
+                parquet,
+                "-q",
+            ],
+            dir.path(),
+        );
+        assert_eq!(
+            output.status.code(),
+            Some(2),
+            "{parquet}: {}",
+            stderr(&output)
+        );
+        // Refused before the first run: no summary was started.
+        assert!(!dir.path().join("s.csv").exists(), "{parquet}");
+    }
+}
+
+#[test]
+fn timing_and_timeouts_are_checked_with_short_numbers() {
+    let dir = tempfile::tempdir().expect("dir");
+    write_fmu(dir.path(), Model::Source);
+    for (options, expected) in [
+        (
+            &["--call-timeout", "1e20"][..],
+            "--call-timeout 1e20: at most 1e9",
+        ),
+        (
+            &["--call-timeout", "nan"][..],
+            "--call-timeout NaN: must be a positive",
+        ),
+        (
+            &[
+                "--start-time",
+                "1e15",
+                "--stop-time",
+                "1.000000000000001e15",
+                "--step",
+                "0.002",
+            ][..],
+            "step size 0.002 is below the resolution of time stamps at t = 1000000000000001",
+        ),
+        (
+            &["--start-time", "-inf"][..],
+            "start time -inf must be finite",
+        ),
+        (&["--stop-time", "nan"][..], "stop time NaN must be finite"),
+        (
+            &["--stop-time", "2e10", "--step", "1e-9"][..],
+            "= 2e19 steps, more than the limit of 2^53",
+        ),
+        (&["--step", "1e308"][..], "1e308"),
+        (
+            &["--tolerance", "-1e-300"][..],
+            "tolerance -1e-300 must be positive",
+        ),
+        (&["--step", "1e-300"][..], "1e-300"),
+    ] {
+        let mut args = vec!["run", "source.fmu", "--no-output", "-q"];
+        args.extend_from_slice(options);
+        let output = orchestrator(&args, dir.path());
+        let message = stderr(&output);
+        assert_eq!(output.status.code(), Some(2), "{options:?}: {message}");
+        assert!(message.contains(expected), "{options:?}: {message}");
+        // No number written out in hundreds of digits.
+        assert!(message.len() < 400, "{options:?}: {message}");
+    }
+}
+
+fn summary_rows(path: &Path) -> Vec<String> {
+    fs::read_to_string(path)
+        .expect("summary")
+        .lines()
+        .map(str::to_owned)
+        .collect()
+}
+
+#[test]
+fn resume_refuses_other_settings_and_drops_a_cut_off_row() {
+    let dir = tempfile::tempdir().expect("dir");
+    write_fmu(dir.path(), Model::Source);
+    let sweep = |stop: &str, extra: &[&str]| {
+        let mut args = vec![
+            "sweep",
+            "source.fmu",
+            "--grid",
+            "source.k=1,2,3",
+            "--metric",
+            "max(source.y)",
+            "--step",
+            "0.1",
+            "-o",
+            "r.csv",
+            "-q",
+        ];
+        args.extend_from_slice(&["--stop-time", stop]);
+        args.extend_from_slice(extra);
+        orchestrator(&args, dir.path())
+    };
+    let output = sweep("0.5", &[]);
+    assert_eq!(output.status.code(), Some(0), "{}", stderr(&output));
+    let rows = summary_rows(&dir.path().join("r.csv"));
+    assert_eq!(rows.len(), 4, "{rows:?}");
+
+    let output = sweep("0.3", &["--resume"]);
+    assert_eq!(output.status.code(), Some(2), "{}", stderr(&output));
+    assert!(
+        stderr(&output).contains("stop_time: 0.5"),
+        "{}",
+        stderr(&output)
+    );
+    let mut grid = vec!["--resume"];
+    grid.extend(["--grid", "source.y0=0,1"]);
+    let output = sweep("0.5", &grid);
+    assert_eq!(output.status.code(), Some(2), "{}", stderr(&output));
+    assert!(stderr(&output).contains("grid:"), "{}", stderr(&output));
+    assert_eq!(summary_rows(&dir.path().join("r.csv")), rows);
+
+    // A row cut off by a kill: dropped, and its set is run again.
+    let text = fs::read_to_string(dir.path().join("r.csv")).expect("summary");
+    fs::write(dir.path().join("r.csv"), &text[..text.len() - 6]).expect("cut");
+    let output = sweep("0.5", &["--resume"]);
+    assert_eq!(output.status.code(), Some(0), "{}", stderr(&output));
+    assert!(
+        stderr(&output).contains("dropped its incomplete last line"),
+        "{}",
+        stderr(&output)
+    );
+    let again = summary_rows(&dir.path().join("r.csv"));
+    assert_eq!(again.len(), 4, "{again:?}");
+    let mut runs: Vec<&str> = again[1..].iter().map(|r| &r[..1]).collect();
+    runs.sort_unstable();
+    assert_eq!(runs, ["0", "1", "2"]);
+}
+
+#[test]
+fn sweep_names_are_checked_once_before_the_first_run() {
+    let dir = tempfile::tempdir().expect("dir");
+    write_fmu(dir.path(), Model::Source);
+    for (options, expected) in [
+        (&["--grid", "source.kk=1,2"][..], "did you mean `k`"),
+        (
+            &["--grid", "source.k=1,2", "--metric", "max(nope.x)"][..],
+            "metric `max(nope.x)`",
+        ),
+        (
+            &[
+                "--grid",
+                "source.k=1,2",
+                "--series-dir",
+                "sd",
+                "--record",
+                "nomatch",
+            ][..],
+            "record pattern `nomatch` matches no variable",
+        ),
+    ] {
+        let mut args = vec![
+            "sweep",
+            "source.fmu",
+            "--stop-time",
+            "0.2",
+            "-o",
+            "n.csv",
+            "-q",
+        ];
+        args.extend_from_slice(options);
+        let output = orchestrator(&args, dir.path());
+        let message = stderr(&output);
+        assert_eq!(output.status.code(), Some(2), "{options:?}: {message}");
+        assert!(message.contains(expected), "{options:?}: {message}");
+        assert!(
+            !dir.path().join("n.csv").exists(),
+            "{options:?}: no run started"
+        );
+    }
+    // Bare names of a one-FMU system, in --metric as in --grid.
+    let output = orchestrator(
+        &[
+            "sweep",
+            "source.fmu",
+            "--grid",
+            "k=1,2",
+            "--metric",
+            "final(y)",
+            "--stop-time",
+            "0.2",
+            "--step",
+            "0.1",
+            "-o",
+            "b.csv",
+            "-q",
+        ],
+        dir.path(),
+    );
+    assert_eq!(output.status.code(), Some(0), "{}", stderr(&output));
+    let rows = summary_rows(&dir.path().join("b.csv"));
+    assert!(rows[0].contains("final(y)"), "{rows:?}");
+    // Rows are written as runs end: find run 1 (k = 2).
+    let row = rows.iter().find(|r| r.starts_with("1,")).expect("run 1");
+    let last: f64 = row
+        .split(',')
+        .nth(3)
+        .expect("metric")
+        .parse()
+        .expect("number");
+    assert_eq!(last, 2.0 * 0.2f64.sin());
+}

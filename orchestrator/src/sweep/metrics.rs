@@ -216,24 +216,62 @@ impl MetricsRecorder {
 
 impl Recorder for MetricsRecorder {
     fn start(&mut self, system: &mut System) -> Result<(), RecordError> {
+        // In a system of one component a bare variable name is accepted, as in --grid.
+        let single = (system.len() == 1)
+            .then(|| system.slave(0).map(|s| s.name().to_owned()))
+            .flatten();
+        let names: Vec<String> = self
+            .metrics
+            .iter()
+            .map(|m| match &single {
+                Some(component)
+                    if !m.variable.starts_with(&format!("{component}."))
+                        && system
+                            .slave(0)
+                            .is_some_and(|s| s.fmu().variable(&m.variable).is_some()) =>
+                {
+                    format!("{component}.{}", m.variable)
+                }
+                _ => m.variable.clone(),
+            })
+            .collect();
         let options = RecordOptions {
-            variables: self.metrics.iter().map(|m| m.variable.clone()).collect(),
+            variables: names.clone(),
             every: 1,
         };
-        self.sampler = Sampler::new(system, &options)?;
+        self.sampler = Sampler::new(system, &options).map_err(|e| match e {
+            RecordError::NoMatch(name) => {
+                let metric = self
+                    .metrics
+                    .iter()
+                    .zip(&names)
+                    .find(|(_, n)| **n == name)
+                    .map_or(name.clone(), |(m, _)| m.label());
+                RecordError::Metric {
+                    metric,
+                    detail: format!("`{name}` is no variable of the system"),
+                }
+            }
+            other => other,
+        })?;
         self.columns.clear();
         self.accumulators = vec![Accumulator::default(); self.metrics.len()];
-        for metric in &self.metrics {
+        for (metric, name) in self.metrics.iter().zip(&names) {
             // A name is matched as a pattern by the sampler; a metric names one variable.
-            let column = match self.sampler.column(&metric.variable) {
+            let column = match self.sampler.column(name) {
                 Some(Column::String(..)) => {
-                    return Err(RecordError::NoMatch(format!(
-                        "{} (a String variable has no number to reduce)",
-                        metric.variable
-                    )));
+                    return Err(RecordError::Metric {
+                        metric: metric.label(),
+                        detail: "a String variable has no number to reduce".to_owned(),
+                    });
                 }
                 Some(column) => column,
-                None => return Err(RecordError::NoMatch(metric.variable.clone())),
+                None => {
+                    return Err(RecordError::Metric {
+                        metric: metric.label(),
+                        detail: format!("`{name}` is no variable of the system"),
+                    });
+                }
             };
             self.columns.push(column);
         }

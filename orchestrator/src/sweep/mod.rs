@@ -147,6 +147,100 @@ impl SweepSystem {
         builder
     }
 
+    /// Checks, before the first run, the names every run would resolve: each parameter of
+    /// `set` and each metric's variable must name a variable of the system (a bare variable name
+    /// in a system of one component), and each series `record` pattern must match one; the
+    /// error is the one a run gives, with its "did you mean" suggestions.
+    pub fn check_names(
+        &self,
+        set: Option<&ParameterSet>,
+        metrics: &[Metric],
+        record: &[String],
+    ) -> Result<(), String> {
+        for (name, _) in set.map_or(&[][..], |s| &s.values[..]) {
+            self.resolve(name)
+                .map_err(|e| format!("parameter `{name}`: {e}"))?;
+        }
+        for metric in metrics {
+            let info = self
+                .resolve(&metric.variable)
+                .map_err(|e| format!("metric `{}`: {e}", metric.label()))?;
+            if info.base_type == model_description::BaseType::String {
+                return Err(format!(
+                    "metric `{}`: a String variable has no number to reduce",
+                    metric.label()
+                ));
+            }
+        }
+        for pattern in record {
+            let found = self.spec.components.iter().zip(&self.fmus).any(|(c, fmu)| {
+                fmu.variables().any(|(v, _)| {
+                    crate::record::matches(pattern, &format!("{}.{}", c.name, v.name))
+                })
+            });
+            if !found {
+                return Err(crate::error::RecordError::NoMatch(pattern.clone()).to_string());
+            }
+        }
+        Ok(())
+    }
+
+    /// `instance.variable` (every dot tried as the separator; the variable alone in a system
+    /// of one component) to its variable, or the builder's error with its suggestions.
+    fn resolve(&self, reference: &str) -> Result<crate::fmu::VariableInfo, String> {
+        use crate::system::builder::hint;
+        let components = &self.spec.components;
+        let mut first_known: Option<(usize, &str)> = None;
+        for (dot, _) in reference.match_indices('.') {
+            let (component, variable) = (&reference[..dot], &reference[dot + 1..]);
+            if let Some(c) = components.iter().position(|c| c.name == component) {
+                match self.fmus[c].variable(variable) {
+                    Some(info) => return Ok(info),
+                    None if first_known.is_none() => first_known = Some((c, variable)),
+                    None => {}
+                }
+            }
+        }
+        let variable_names = |c: usize| {
+            self.fmus[c]
+                .variables()
+                .map(|(v, _)| v.name.clone())
+                .collect::<Vec<_>>()
+        };
+        if components.len() == 1 && first_known.is_none() {
+            return self.fmus[0].variable(reference).ok_or_else(|| {
+                crate::BuildError::UnknownVariable {
+                    component: components[0].name.clone(),
+                    variable: reference.to_owned(),
+                    hint: hint(reference, variable_names(0).into_iter()),
+                    origin: None,
+                }
+                .to_string()
+            });
+        }
+        Err(match first_known {
+            Some((c, variable)) => crate::BuildError::UnknownVariable {
+                component: components[c].name.clone(),
+                variable: variable.to_owned(),
+                hint: hint(variable, variable_names(c).into_iter()),
+                origin: None,
+            },
+            None => crate::BuildError::UnknownComponent {
+                reference: reference.to_owned(),
+                hint: hint(
+                    reference,
+                    components.iter().zip(&self.fmus).flat_map(|(c, fmu)| {
+                        fmu.variables()
+                            .map(|(v, _)| format!("{}.{}", c.name, v.name))
+                            .collect::<Vec<_>>()
+                    }),
+                ),
+                origin: None,
+            },
+        }
+        .to_string())
+    }
+
     /// The unit of `instance.variable` from its FMU's model description (its own `unit`, else
     /// its declared type's), if it has one.
     pub fn unit(&self, reference: &str) -> Option<String> {

@@ -165,6 +165,29 @@ pub fn finished(path: &Path, parameters: &[String]) -> Result<HashSet<Vec<String
     Ok(done)
 }
 
+/// Cuts a row that a killed sweep left half-written (the file does not end in a newline) off
+/// the end of the summary at `path`, so that `--resume` can read and append to it; returns the
+/// dropped text, if any. The header line is never dropped.
+pub fn drop_incomplete_line(path: &Path) -> Result<Option<String>, SummaryError> {
+    let io = |e: std::io::Error| error(path, e.to_string());
+    let bytes = std::fs::read(path).map_err(io)?;
+    if bytes.is_empty() || bytes.ends_with(b"\n") {
+        return Ok(None);
+    }
+    let Some(end) = bytes.iter().rposition(|&b| b == b'\n') else {
+        // Only a partial header: nothing to resume from.
+        return Err(error(
+            path,
+            "its header line is incomplete: not a sweep summary",
+        ));
+    };
+    let dropped = String::from_utf8_lossy(&bytes[end + 1..]).into_owned();
+    let file = OpenOptions::new().write(true).open(path).map_err(io)?;
+    file.set_len(end as u64 + 1).map_err(io)?;
+    file.sync_data().map_err(io)?;
+    Ok(Some(dropped))
+}
+
 /// The key [`finished`] uses for a set.
 pub fn key(set: &ParameterSet) -> Vec<String> {
     set.values.iter().map(|(_, v)| v.clone()).collect()

@@ -791,7 +791,7 @@ impl Resolver<'_> {
 
 /// `; did you mean `a`?` (or `a`, `b` or `c`) with the up to three `candidates` closest to
 /// `name` by edit distance, within a third of its length (at least 2); empty if none is close.
-fn hint(name: &str, candidates: impl Iterator<Item = String>) -> String {
+pub(crate) fn hint(name: &str, candidates: impl Iterator<Item = String>) -> String {
     let limit = (name.chars().count() / 3).max(2);
     let mut close: Vec<(usize, String)> = candidates
         .filter_map(|candidate| {

@@ -10,7 +10,7 @@
 //! - `coupling.rs`: the coupling loop (extrapolation, error-controlled step with rollback,
 //!   algebraic loops solved), on the same clock.
 
-mod builder;
+pub(crate) mod builder;
 mod coupling;
 mod exchange;
 mod executor;
