@@ -409,8 +409,8 @@ pub enum StepError {
         last_successful_time: Option<f64>,
     },
     /// The FMU refused a start value; the importer's error carries the reason the FMU logged.
-    /// With `fmi2Discard` (the value is out of the FMU's range) this is bad input, else an FMU
-    /// failure.
+    /// With `fmi2Discard` or `fmi2Error` (the value is out of the FMU's range) this is bad
+    /// input, with `fmi2Fatal` an FMU failure.
     #[error("start value {reference} = {value} refused: {source}")]
     Parameter {
         /// `component.variable`.
@@ -543,12 +543,13 @@ impl OrchestratorError {
             Self::Fmu(_) | Self::Config(_) => ErrorKind::BadInput,
             Self::Build(BuildError::Instantiate { .. }) => ErrorKind::FmuFailure,
             Self::Build(_) => ErrorKind::BadInput,
-            // A start value the FMU discards (out of its range) is the user's to fix; an
-            // fmi2Error stays the FMU's.
+            // A start value the FMU refuses (Discard or Error: out of its range, not finite) is
+            // the user's to fix, as the README says; only fmi2Fatal stays the FMU's.
             Self::Step(StepError::Parameter {
                 source:
                     FmiError::Status {
-                        status: fmi2_import::fmi2Status::fmi2Discard,
+                        status:
+                            fmi2_import::fmi2Status::fmi2Discard | fmi2_import::fmi2Status::fmi2Error,
                         ..
                     },
                 ..

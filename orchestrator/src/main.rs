@@ -363,6 +363,16 @@ fn run(args: &RunArgs) -> Result<(), Failure> {
         Ok(summary) => summary,
         Err(error) => {
             let mut failure = Failure::from(error);
+            if rows == 0
+                && let Some(path) = &partial
+            {
+                // The run never started (a refused start value, a --record pattern matching
+                // nothing, a failed initialization): a header-only or empty `.partial` file
+                // holds no result, only clutter.
+                drop(csv);
+                let _ = std::fs::remove_file(path);
+                return Err(failure);
+            }
             if let Some(path) = &partial {
                 if failure.code >= 128 {
                     failure.message =

@@ -352,22 +352,21 @@ fn fmu_error_mid_run_keeps_rows_and_names_instance_function_and_message() {
 }
 
 #[test]
-fn fmu_error_during_initialization_is_an_fmu_failure() {
+fn setting_an_output_is_refused_when_the_system_is_built() {
+    // `steps` is an output the FMU calculates: FMI allows no start value for it. It was passed
+    // on, the FMU refused it and the run failed as the FMU's fault (exit 3); it is the user's.
     let dir = tempfile::tempdir().expect("dir");
-    let system = SystemBuilder::new()
+    let error = SystemBuilder::new()
         .component("src", write_fmu(dir.path(), Model::Source))
-        // `steps` is an output: the FMU refuses to set it.
         .parameter("src.steps", Value::Integer(3))
         .build()
-        .expect("build");
-    let config = SimulationConfig {
-        step_size: Some(0.1),
-        ..SimulationConfig::default()
-    };
-    let error = Simulation::new(system, &config)
-        .expect("simulation")
-        .run(&mut orchestrator::NoRecorder)
+        .map(|_| ())
         .expect_err("refused");
-    assert_eq!(error.kind(), ErrorKind::FmuFailure);
-    assert!(error.to_string().contains("fmi2SetInteger"), "{error}");
+    let error = OrchestratorError::from(error);
+    assert_eq!(error.kind(), ErrorKind::BadInput);
+    let message = error.to_string();
+    assert!(
+        message.contains("src.steps") && message.contains("output"),
+        "{message}"
+    );
 }

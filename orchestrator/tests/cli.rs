@@ -820,3 +820,53 @@ fn sweep_names_are_checked_once_before_the_first_run() {
         .expect("number");
     assert_eq!(last, 2.0 * 0.2f64.sin());
 }
+
+#[test]
+fn refused_start_values_are_bad_input_and_leave_no_partial_file() {
+    let dir = tempfile::tempdir().expect("dir");
+    write_fmu(dir.path(), Model::Source);
+    for (param, expected) in [
+        ("source.y=1", "it is an output variable the FMU calculates"),
+        ("source.k=nan", "the value NaN is not finite"),
+        ("source.k=1e999", "the value inf is not finite"),
+    ] {
+        let output = orchestrator(
+            &["run", "source.fmu", "-o", "o.csv", "--param", param, "-q"],
+            dir.path(),
+        );
+        let message = stderr(&output);
+        assert_eq!(output.status.code(), Some(2), "{param}: {message}");
+        assert!(message.contains(expected), "{param}: {message}");
+        assert!(
+            message.contains("source."),
+            "{param}: names the variable: {message}"
+        );
+        assert!(!dir.path().join("o.csv.partial").exists(), "{param}");
+    }
+    let output = orchestrator(
+        &[
+            "run",
+            "source.fmu",
+            "-o",
+            "o.csv",
+            "--record",
+            "nomatch",
+            "-q",
+        ],
+        dir.path(),
+    );
+    assert_eq!(output.status.code(), Some(2), "{}", stderr(&output));
+    assert!(!dir.path().join("o.csv.partial").exists());
+
+    // A NaN parameter binding of the system file, with its file and line.
+    let ssp = dir.path().join("nan");
+    fs::create_dir(&ssp).expect("mkdir");
+    write_chain_ssd(&ssp, f64::NAN, None);
+    let output = orchestrator(&["run", "nan/chain.ssd", "--no-output", "-q"], dir.path());
+    let message = stderr(&output);
+    assert_eq!(output.status.code(), Some(2), "{message}");
+    assert!(
+        message.contains("chain.ssd:") && message.contains("g1.k: the value NaN is not finite"),
+        "{message}"
+    );
+}

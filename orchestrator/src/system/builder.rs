@@ -7,7 +7,8 @@ use std::sync::Arc;
 
 use fmi2_import::{FmiError, LogSink, fmi2Status};
 use model_description::{
-    BaseType, Causality, EnumItem, ModelDescription, SimpleTypeKind, VariableValue,
+    BaseType, Causality, EnumItem, Initial, ModelDescription, ScalarVariable, SimpleTypeKind,
+    Variability, VariableValue,
 };
 
 use super::{Component, Connection, NonFinite, Parameter, System, UnitConversion};
@@ -426,14 +427,20 @@ impl SystemBuilder {
         for decl in &self.parameters {
             let (component, info) = resolver.resolve(&decl.reference, &decl.origin)?;
             let description = components[component].slave.fmu().description();
+            let invalid = |detail: String| BuildError::InvalidParameter {
+                reference: decl.reference.text(),
+                detail,
+                origin: decl.origin.clone(),
+            };
+            settable(&description.model_variables[info.index]).map_err(invalid)?;
             let items = enumeration_items(description, info.index);
-            let value = typed_value(&decl.value, info.base_type, items).map_err(|detail| {
-                BuildError::InvalidParameter {
-                    reference: decl.reference.text(),
-                    detail,
-                    origin: decl.origin.clone(),
-                }
-            })?;
+            let value = typed_value(&decl.value, info.base_type, items).map_err(invalid)?;
+            // Refused here (exit 2) rather than passed on for the FMU to fail with.
+            if let Value::Real(x) = value
+                && !x.is_finite()
+            {
+                return Err(invalid(format!("the value {x} is not finite")));
+            }
             parameters.push(Parameter {
                 component,
                 vr: info.vr,
@@ -499,6 +506,37 @@ impl SystemBuilder {
         );
         system.set_on_non_finite(self.non_finite);
         Ok(system)
+    }
+}
+
+/// Whether a start value may be given to `variable`: the FMI rules for setting a variable
+/// before initialization (fmi2SetXXX in Instantiated or Initialization Mode) are that it is an
+/// input, or not constant with `initial` exact or approx (parameters, fixed or tunable, are
+/// exact). An output computed by the FMU, the independent variable (time) or a constant
+/// cannot be set; passing it on made the FMU fail the run (exit 3) instead of naming the
+/// variable.
+fn settable(variable: &ScalarVariable) -> Result<(), String> {
+    if variable.causality == Causality::Independent {
+        return Err("it is the independent variable (time), which the master sets".to_owned());
+    }
+    if variable.variability == Variability::Constant {
+        return Err("it is a constant".to_owned());
+    }
+    if variable.causality == Causality::Input {
+        return Ok(());
+    }
+    match variable.effective_initial() {
+        Some(Initial::Exact | Initial::Approx) => Ok(()),
+        _ => Err(format!(
+            "it is {} {} variable the FMU calculates (initial = calculated): only parameters, \
+             inputs and variables with a start value can be set",
+            if variable.causality == Causality::Output {
+                "an"
+            } else {
+                "a"
+            },
+            variable.causality.as_str()
+        )),
     }
 }
 
