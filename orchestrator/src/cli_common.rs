@@ -131,21 +131,22 @@ pub(crate) fn timeout_seconds(
     let Some(seconds) = value else {
         return Ok(None);
     };
+    let shown = orchestrator::error::Num(seconds);
     if !(seconds.is_finite() && seconds > 0.0) {
         return Err(bad_input(format!(
-            "{flag} {seconds:e}: must be a positive number of seconds"
+            "{flag} {shown}: must be a positive number of seconds"
         )));
     }
     if seconds > MAX_TIMEOUT_SECONDS {
         return Err(bad_input(format!(
-            "{flag} {seconds:e}: at most {MAX_TIMEOUT_SECONDS:e} seconds"
+            "{flag} {shown}: at most {MAX_TIMEOUT_SECONDS:e} seconds"
         )));
     }
     match std::time::Duration::try_from_secs_f64(seconds) {
         // Below a nanosecond it would be zero, which is no limit at all.
         Ok(duration) if !duration.is_zero() => Ok(Some(duration)),
         _ => Err(bad_input(format!(
-            "{flag} {seconds:e}: must be at least a nanosecond"
+            "{flag} {shown}: must be at least a nanosecond"
         ))),
     }
 }

@@ -1,4 +1,5 @@
-//! `orchestrator`: run FMI 2.0 co-simulations (an SSP system or a single FMU) and inspect FMUs.
+//! `orchestrator`: run FMI 2.0 and 3.0 co-simulations (an SSP system or a single FMU) and inspect
+//! FMUs.
 //!
 //! Exit codes: 0 success (also when an FMU terminated the simulation early), 1 other failure
 //! (e.g. the result file cannot be written or is locked by another run), 2 bad input or usage, 3
@@ -28,7 +29,11 @@ use orchestrator::{
 use cli_common::{Failure, TimingArgs, bad_input, check_output, is_fmu, stem, system_inputs};
 
 #[derive(Parser)]
-#[command(name = "orchestrator", version, about = "FMI 2.0 co-simulation master")]
+#[command(
+    name = "orchestrator",
+    version,
+    about = "FMI 2.0 / 3.0 co-simulation master"
+)]
 struct Cli {
     #[command(subcommand)]
     command: Command,
@@ -66,8 +71,11 @@ struct RunArgs {
     ///
     /// Rows go to `<output>.partial` (locked: a second run writing the same output is refused)
     /// as they are completed, and the file is renamed to OUTPUT only when the run ends normally;
-    /// a failed or interrupted run leaves the `.partial` file. Refused if it is the system
-    /// file, an FMU of the system, or inside an unpacked archive.
+    /// a failed or interrupted run leaves the `.partial` file. Refused before the run (exit 2)
+    /// if it is the same file as an input (the system file, a directory system's
+    /// SystemStructure.ssd, an FMU, a parameter file; also through links), inside an unpacked
+    /// archive, an existing non-regular file (directory, device, FIFO: standard output
+    /// included, as the file is renamed into place), or in a missing or read-only directory.
     #[arg(long, short)]
     output: Option<PathBuf>,
     /// Do not write a result file.
@@ -85,8 +93,8 @@ struct RunArgs {
     /// A pattern is matched against the whole `instance.variable` name, case-sensitively; `*`
     /// matches any text, dots included (`plant.*`, `*.y`, `plant.valve[*].u`), and nothing else
     /// is special (`[`, `]`, `?` are literal). Quote it for the shell: `--record 'plant.*'`.
-    /// Patterns select variables of any causality (outputs, inputs, parameters, locals) except
-    /// String ones. Columns follow the system's component order, then each FMU's variable
+    /// Patterns select variables of any causality (outputs, inputs, parameters, locals) and of
+    /// every type (Strings are written quoted). Columns follow the system's component order, then each FMU's variable
     /// order, whatever the order of the patterns; a variable matched twice is recorded once. A
     /// pattern that matches nothing is an error (exit code 2).
     #[arg(long = "record", value_name = "PATTERN")]

@@ -175,13 +175,13 @@ pub fn check_target(target: &Path, inputs: &Inputs) -> Result<(), OutputError> {
     }
     // symlink_metadata would judge the link; the rename replaces the link, but what the user
     // named is what it points to, so a link to a device is refused too.
-    if let Ok(metadata) = std::fs::metadata(target) {
-        if !metadata.is_file() {
-            return Err(OutputError::NotRegular {
-                path: target.to_path_buf(),
-                what: kind(metadata.file_type()),
-            });
-        }
+    if let Ok(metadata) = std::fs::metadata(target)
+        && !metadata.is_file()
+    {
+        return Err(OutputError::NotRegular {
+            path: target.to_path_buf(),
+            what: kind(metadata.file_type()),
+        });
     }
     let location = |reason: String| OutputError::Location {
         path: target.to_path_buf(),

@@ -19,7 +19,7 @@ pub(crate) struct SweepArgs {
     /// The system: .ssp / .ssd / directory, or one .fmu.
     system: PathBuf,
     /// A grid axis `instance.variable=VALUES` (repeatable): a list `0,2.5,5`, a range
-    /// `a:step:b` (b included when reached), `a:lin:b:n` (n values, both ends included) or
+    /// `a:step:b` (b included when reached; a value within 1e-9 of a step of b is b), `a:lin:b:n` (n values, both ends included) or
     /// `a:log:b:n` (n values spaced evenly in the logarithm). Axes combine as a product unless
     /// zipped (`--zip`).
     #[arg(long = "grid", value_name = "INST.VAR=VALUES")]
@@ -49,7 +49,7 @@ pub(crate) struct SweepArgs {
     #[arg(long, requires = "samples")]
     lhs: bool,
     /// A CSV file of parameter sets: a header of `instance.variable` names, one set per row.
-    /// Grid, samples and file combine as a product.
+    /// Grid, samples and file combine as a product, of at most 10^7 sets.
     #[arg(long, value_name = "FILE.csv")]
     sets: Option<PathBuf>,
     /// A figure of merit `REDUCTION(instance.variable)` (repeatable); reductions: min, max,
@@ -83,6 +83,8 @@ pub(crate) struct SweepArgs {
     #[arg(long, default_value_t = 1, value_parser = clap::value_parser!(u64).range(1..))]
     record_every: u64,
     /// Continue the sweep in the existing summary: the sets that have a row are not run again.
+    /// Refused if the summary was written with other settings (kept in
+    /// `<summary>.sweep.json`); a last row cut off by a kill is dropped and run again.
     #[arg(long)]
     resume: bool,
     #[command(flatten)]
@@ -210,10 +212,10 @@ fn settings_path(summary: &Path) -> PathBuf {
 /// another spelling of the same file is the same sweep.
 fn comparable(mut settings: serde_json::Value) -> serde_json::Value {
     for key in ["system", "sets"] {
-        if let Some(serde_json::Value::String(path)) = settings.get(key) {
-            if let Ok(canonical) = Path::new(path).canonicalize() {
-                settings[key] = serde_json::json!(canonical.display().to_string());
-            }
+        if let Some(serde_json::Value::String(path)) = settings.get(key)
+            && let Ok(canonical) = Path::new(path).canonicalize()
+        {
+            settings[key] = serde_json::json!(canonical.display().to_string());
         }
     }
     settings

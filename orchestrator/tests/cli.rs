@@ -870,3 +870,15 @@ fn refused_start_values_are_bad_input_and_leave_no_partial_file() {
         "{message}"
     );
 }
+
+#[test]
+fn help_texts_say_what_is_supported() {
+    let dir = tempfile::tempdir().expect("dir");
+    let top = String::from_utf8_lossy(&orchestrator(&["--help"], dir.path()).stdout).into_owned();
+    assert!(top.contains("FMI 2.0 / 3.0"), "{top}");
+    let run =
+        String::from_utf8_lossy(&orchestrator(&["run", "--help"], dir.path()).stdout).into_owned();
+    // Strings are recorded (quoted), so --help must not say they are left out.
+    assert!(!run.contains("except String"), "{run}");
+    assert!(run.contains("Strings are written quoted"), "{run}");
+}

@@ -453,7 +453,7 @@ fn set_counts_are_limited_before_anything_is_allocated() {
 fn uniform_draws_over_the_whole_range_stay_finite_and_inside() {
     let (a, b) = (-1e308, 1e308);
     let dist = parse_dist("x.a=uniform(-1e308,1e308)").expect("dist");
-    for set in samples(&[dist.clone()], 1000, 7, false).unwrap() {
+    for set in samples(&[dist], 1000, 7, false).unwrap() {
         let x: f64 = set.values[0].1.parse().unwrap();
         assert!(x.is_finite() && a <= x && x < b, "{x}");
     }

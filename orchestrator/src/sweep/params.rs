@@ -176,7 +176,8 @@ pub fn parse_axis(argument: &str) -> Result<Axis, ParamError> {
                 ));
             }
             let count = ((b - a) / step + 1e-9).floor();
-            if !(count < MAX_SETS as f64) {
+            // count + 1 values; NaN where the width overflowed against an infinite step.
+            if count.is_nan() || count >= MAX_SETS as f64 {
                 return err(format!(
                     "`{argument}`: {count:e} values, more than the limit of {MAX_SETS} \
                      parameter sets"
