@@ -454,8 +454,10 @@ fn uniform_draws_over_the_whole_range_stay_finite_and_inside() {
     let (a, b) = (-1e308, 1e308);
     let dist = parse_dist("x.a=uniform(-1e308,1e308)").expect("dist");
     for set in samples(&[dist], 1000, 7, false).unwrap() {
-        let x: f64 = set.values[0].1.parse().unwrap();
+        let text = &set.values[0].1;
+        let x: f64 = text.parse().unwrap();
         assert!(x.is_finite() && a <= x && x < b, "{x}");
+        assert!(text.len() < 30, "written short: {text}");
     }
     for u in [f64::MIN_POSITIVE, 0.5, 1.0 - f64::EPSILON / 2.0] {
         let x = Distribution::Uniform(a, b).quantile(u);

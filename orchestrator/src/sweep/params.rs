@@ -110,9 +110,10 @@ fn checked_total(counts: impl IntoIterator<Item = usize>, what: &str) -> Result<
     Ok(total)
 }
 
-/// The shortest text that parses back to `x`.
+/// The shortest text that parses back to `x`, in exponent form outside 1e-5..1e16 (a draw of
+/// `uniform(-1e308,1e308)` took 309 digits in the summary).
 pub fn number_text(x: f64) -> String {
-    format!("{x}")
+    crate::error::Num(x).to_string()
 }
 
 fn parse_number(text: &str, what: &str, argument: &str) -> Result<f64, ParamError> {
