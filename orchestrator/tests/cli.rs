@@ -590,10 +590,13 @@ fn bad_output_locations_are_refused_before_the_run() {
         .status()
         .expect("mkfifo");
     assert!(fifo.success());
+    std::os::unix::fs::symlink("fifo", dir.path().join("link")).expect("symlink");
     for (out, what) in [
         ("outdir", "a directory"),
         ("fifo", "a FIFO"),
-        ("/dev/null", "a character device"),
+        // Through a link too. (No `-o /dev/null` here: should the check regress, a test run as
+        // root would replace the system's /dev/null with a regular file.)
+        ("link", "a FIFO"),
         ("missing/out.csv", "missing"),
     ] {
         let output = orchestrator(&["run", "source.fmu", "-o", out, "-q"], dir.path());
