@@ -192,9 +192,10 @@ impl CoSimModel for ArmFmu {
         sim.t = t;
         sim.step(h, &tau).map_err(|e| {
             ModelError::error(format!(
-                "arm integration over [{t}, {}] s stopped at t = {} s: {e}",
-                t + h,
-                sim.t
+                "arm integration over [{}, {}] s stopped at t = {} s: {e}",
+                ode::Short(t),
+                ode::Short(t + h),
+                ode::Short(sim.t)
             ))
         })?;
         if let Some(i) = sim.x.iter().position(|v| !v.is_finite()) {

@@ -279,9 +279,10 @@ impl CoSimModel for HydraulicDriveFmu {
         sim.t = t;
         sim.step(h, &inputs).map_err(|e| {
             ModelError::error(format!(
-                "drive integration over [{t}, {}] s stopped at t = {} s: {e}",
-                t + h,
-                sim.t
+                "drive integration over [{}, {}] s stopped at t = {} s: {e}",
+                ode::Short(t),
+                ode::Short(t + h),
+                ode::Short(sim.t)
             ))
         })?;
         if let Some(i) = sim.x.iter().position(|v| !v.is_finite()) {

@@ -395,9 +395,10 @@ impl CoSimModel for HydraulicRobotFmu {
         sim.t = t;
         sim.step(h).map_err(|e| {
             ModelError::error(format!(
-                "plant integration over [{t}, {}] s stopped at t = {} s: {e}",
-                t + h,
-                sim.t
+                "plant integration over [{}, {}] s stopped at t = {} s: {e}",
+                ode::Short(t),
+                ode::Short(t + h),
+                ode::Short(sim.t)
             ))
         })?;
         if let Some(i) = non_finite(&sim.x) {

@@ -25,12 +25,35 @@ pub enum OdeError {
     InvalidInput,
 }
 
+/// A time as messages show it: positional where that is short (`0.002`), in exponent form outside
+/// 1e-5..1e16 (`4.5e-300`), where `{}` of an `f64` writes hundreds of digits (a tolerance of 1e-300
+/// stopped the integration at such a time).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Short(pub f64);
+
+impl fmt::Display for Short {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        let x = self.0;
+        if x.is_finite() && x != 0.0 && !(1e-5..1e16).contains(&x.abs()) {
+            write!(f, "{x:e}")
+        } else {
+            write!(f, "{x}")
+        }
+    }
+}
+
 impl fmt::Display for OdeError {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         match self {
-            OdeError::StepSizeUnderflow { t } => write!(f, "step size underflow at t = {t}"),
-            OdeError::NonFinite { t } => write!(f, "non-finite state or derivative at t = {t}"),
-            OdeError::TooManySteps { t } => write!(f, "too many steps, stopped at t = {t}"),
+            OdeError::StepSizeUnderflow { t } => {
+                write!(f, "step size underflow at t = {}", Short(*t))
+            }
+            OdeError::NonFinite { t } => {
+                write!(f, "non-finite state or derivative at t = {}", Short(*t))
+            }
+            OdeError::TooManySteps { t } => {
+                write!(f, "too many steps, stopped at t = {}", Short(*t))
+            }
             OdeError::InvalidInput => {
                 write!(
                     f,
@@ -42,3 +65,23 @@ impl fmt::Display for OdeError {
 }
 
 impl std::error::Error for OdeError {}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn times_are_written_short() {
+        assert_eq!(
+            OdeError::TooManySteps {
+                t: 4.516962934391918e-300
+            }
+            .to_string(),
+            "too many steps, stopped at t = 4.516962934391918e-300"
+        );
+        assert_eq!(Short(0.002).to_string(), "0.002");
+        assert_eq!(Short(0.0).to_string(), "0");
+        assert_eq!(Short(2.6).to_string(), "2.6");
+        assert_eq!(Short(1e308).to_string(), "1e308");
+    }
+}

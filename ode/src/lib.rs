@@ -20,7 +20,7 @@ mod rk4;
 mod solver;
 
 pub use dopri5::{DOPRI5_STATE_LEN, Dopri5, Tolerances};
-pub use error::OdeError;
+pub use error::{OdeError, Short};
 pub use rk4::Rk4;
 pub use solver::Solver;
 
