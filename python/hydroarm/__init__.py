@@ -60,7 +60,8 @@ def _text(value: Any) -> str:
         return str(int(value))
     if isinstance(value, (float, np.floating)):
         # The shortest text that reads back to the same double, written as the orchestrator
-        # writes numbers (`2.5`, `-1`, never an exponent), so messages name the value alike.
+        # writes numbers (`2.5`, `-1`; an exponent only outside 1e-5..1e16, `1e308`, where
+        # positional text runs to hundreds of digits), so messages name the value alike.
         return _hydroarm.number_text(float(value))
     if isinstance(value, str):
         return value

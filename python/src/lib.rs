@@ -95,7 +95,11 @@ fn exception(py: Python<'_>, failure: Failure) -> PyErr {
                 | OrchestratorError::Record(RecordError::NoMatch(_)) => {
                     BuildError::new_err(message)
                 }
-                OrchestratorError::Step(_) if error.kind() == ErrorKind::BadInput => {
+                // Also a metric naming no variable and a refused output file: bad input, as
+                // the CLI's exit code 2 says.
+                OrchestratorError::Step(_) | OrchestratorError::Record(_)
+                    if error.kind() == ErrorKind::BadInput =>
+                {
                     BuildError::new_err(message)
                 }
                 OrchestratorError::Step(_) | OrchestratorError::Record(_) => {
