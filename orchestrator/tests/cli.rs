@@ -757,6 +757,10 @@ fn sweep_names_are_checked_once_before_the_first_run() {
     for (options, expected) in [
         (&["--grid", "source.kk=1,2"][..], "did you mean `k`"),
         (
+            &["--grid", "source.y=1,2"][..],
+            "parameter `source.y`: it is an output variable the FMU calculates",
+        ),
+        (
             &["--grid", "source.k=1,2", "--metric", "max(nope.x)"][..],
             "metric `max(nope.x)`",
         ),

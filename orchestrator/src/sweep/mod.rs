@@ -158,11 +158,17 @@ impl SweepSystem {
         record: &[String],
     ) -> Result<(), String> {
         for (name, _) in set.map_or(&[][..], |s| &s.values[..]) {
-            self.resolve(name)
+            let (c, info) = self
+                .resolve(name)
                 .map_err(|e| format!("parameter `{name}`: {e}"))?;
+            // An output or the time would be refused by every run's build: refused once here.
+            crate::system::builder::settable(
+                &self.fmus[c].description().model_variables[info.index],
+            )
+            .map_err(|e| format!("parameter `{name}`: {e}"))?;
         }
         for metric in metrics {
-            let info = self
+            let (_, info) = self
                 .resolve(&metric.variable)
                 .map_err(|e| format!("metric `{}`: {e}", metric.label()))?;
             if info.base_type == model_description::BaseType::String {
@@ -187,7 +193,7 @@ impl SweepSystem {
 
     /// `instance.variable` (every dot tried as the separator; the variable alone in a system
     /// of one component) to its variable, or the builder's error with its suggestions.
-    fn resolve(&self, reference: &str) -> Result<crate::fmu::VariableInfo, String> {
+    fn resolve(&self, reference: &str) -> Result<(usize, crate::fmu::VariableInfo), String> {
         use crate::system::builder::hint;
         let components = &self.spec.components;
         let mut first_known: Option<(usize, &str)> = None;
@@ -195,7 +201,7 @@ impl SweepSystem {
             let (component, variable) = (&reference[..dot], &reference[dot + 1..]);
             if let Some(c) = components.iter().position(|c| c.name == component) {
                 match self.fmus[c].variable(variable) {
-                    Some(info) => return Ok(info),
+                    Some(info) => return Ok((c, info)),
                     None if first_known.is_none() => first_known = Some((c, variable)),
                     None => {}
                 }
@@ -208,15 +214,18 @@ impl SweepSystem {
                 .collect::<Vec<_>>()
         };
         if components.len() == 1 && first_known.is_none() {
-            return self.fmus[0].variable(reference).ok_or_else(|| {
-                crate::BuildError::UnknownVariable {
-                    component: components[0].name.clone(),
-                    variable: reference.to_owned(),
-                    hint: hint(reference, variable_names(0).into_iter()),
-                    origin: None,
-                }
-                .to_string()
-            });
+            return self.fmus[0]
+                .variable(reference)
+                .map(|info| (0, info))
+                .ok_or_else(|| {
+                    crate::BuildError::UnknownVariable {
+                        component: components[0].name.clone(),
+                        variable: reference.to_owned(),
+                        hint: hint(reference, variable_names(0).into_iter()),
+                        origin: None,
+                    }
+                    .to_string()
+                });
         }
         Err(match first_known {
             Some((c, variable)) => crate::BuildError::UnknownVariable {

@@ -515,7 +515,7 @@ impl SystemBuilder {
 /// exact). An output computed by the FMU, the independent variable (time) or a constant
 /// cannot be set; passing it on made the FMU fail the run (exit 3) instead of naming the
 /// variable.
-fn settable(variable: &ScalarVariable) -> Result<(), String> {
+pub(crate) fn settable(variable: &ScalarVariable) -> Result<(), String> {
     if variable.causality == Causality::Independent {
         return Err("it is the independent variable (time), which the master sets".to_owned());
     }
