@@ -167,6 +167,15 @@ fn kind(file_type: std::fs::FileType) -> &'static str {
 /// Writing to standard output (`-`, `/dev/stdout`) is refused like any device: the result is
 /// written beside the target and renamed, which a device cannot take.
 pub fn check_target(target: &Path, inputs: &Inputs) -> Result<(), OutputError> {
+    if target == Path::new("-") {
+        // Else a file named `-` would appear, which is not what `-` asks for.
+        return Err(OutputError::Location {
+            path: target.to_path_buf(),
+            reason: "standard output is not supported (results are written to a file and \
+                     renamed into place); give a file name"
+                .to_owned(),
+        });
+    }
     if let Some(what) = inputs.conflict(target) {
         return Err(OutputError::IsInput {
             path: target.to_path_buf(),

@@ -598,6 +598,7 @@ fn bad_output_locations_are_refused_before_the_run() {
         // root would replace the system's /dev/null with a regular file.)
         ("link", "a FIFO"),
         ("missing/out.csv", "missing"),
+        ("-", "standard output is not supported"),
     ] {
         let output = orchestrator(&["run", "source.fmu", "-o", out, "-q"], dir.path());
         assert_eq!(output.status.code(), Some(2), "{out}: {}", stderr(&output));
