@@ -1,4 +1,5 @@
-//! `orchestrator`: run FMI 2.0 co-simulations (an SSP system or a single FMU) and inspect FMUs.
+//! `orchestrator`: run FMI 2.0 and 3.0 co-simulations (an SSP system or a single FMU) and inspect
+//! FMUs.
 //!
 //! Exit codes: 0 success (also when an FMU terminated the simulation early), 1 other failure
 //! (e.g. the result file cannot be written or is locked by another run), 2 bad input or usage, 3
@@ -14,23 +15,25 @@ mod sweep_cli;
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 use std::sync::Arc;
-use std::time::Duration;
 
 use clap::{Parser, Subcommand, ValueEnum};
 use indicatif::{ProgressBar, ProgressStyle};
 use orchestrator::describe::{describe_fmu_file, describe_system};
 use orchestrator::interrupt::Interrupt;
-use orchestrator::output::Inputs;
 use orchestrator::spec::ExperimentSpec;
 use orchestrator::{
     Algorithm, CsvRecorder, Fmu, LogLevel, NoRecorder, NonFinite, OrchestratorError, RecordOptions,
     Recorder, Simulation, StderrLog, SystemBuilder, ssp,
 };
 
-use cli_common::{Failure, TimingArgs, bad_input, is_fmu, stem};
+use cli_common::{Failure, TimingArgs, bad_input, check_output, is_fmu, stem, system_inputs};
 
 #[derive(Parser)]
-#[command(name = "orchestrator", version, about = "FMI 2.0 co-simulation master")]
+#[command(
+    name = "orchestrator",
+    version,
+    about = "FMI 2.0 / 3.0 co-simulation master"
+)]
 struct Cli {
     #[command(subcommand)]
     command: Command,
@@ -68,8 +71,11 @@ struct RunArgs {
     ///
     /// Rows go to `<output>.partial` (locked: a second run writing the same output is refused)
     /// as they are completed, and the file is renamed to OUTPUT only when the run ends normally;
-    /// a failed or interrupted run leaves the `.partial` file. Refused if it is the system
-    /// file, an FMU of the system, or inside an unpacked archive.
+    /// a failed or interrupted run leaves the `.partial` file. Refused before the run (exit 2)
+    /// if it is the same file as an input (the system file, a directory system's
+    /// SystemStructure.ssd, an FMU, a parameter file; also through links), inside an unpacked
+    /// archive, an existing non-regular file (directory, device, FIFO: standard output
+    /// included, as the file is renamed into place), or in a missing or read-only directory.
     #[arg(long, short)]
     output: Option<PathBuf>,
     /// Do not write a result file.
@@ -87,8 +93,8 @@ struct RunArgs {
     /// A pattern is matched against the whole `instance.variable` name, case-sensitively; `*`
     /// matches any text, dots included (`plant.*`, `*.y`, `plant.valve[*].u`), and nothing else
     /// is special (`[`, `]`, `?` are literal). Quote it for the shell: `--record 'plant.*'`.
-    /// Patterns select variables of any causality (outputs, inputs, parameters, locals) except
-    /// String ones. Columns follow the system's component order, then each FMU's variable
+    /// Patterns select variables of any causality (outputs, inputs, parameters, locals) and of
+    /// every type (Strings are written quoted). Columns follow the system's component order, then each FMU's variable
     /// order, whatever the order of the patterns; a variable matched twice is recorded once. A
     /// pattern that matches nothing is an error (exit code 2).
     #[arg(long = "record", value_name = "PATTERN")]
@@ -189,7 +195,7 @@ fn run(args: &RunArgs) -> Result<(), Failure> {
         .map_err(|e| bad_input(format!("cannot install the signal handlers: {e}")))?;
 
     // The SSP archive (if any) holds the unpacked FMUs; it lives until the end of the run.
-    let (mut builder, _archive, declared, declared_coupling) = if is_fmu(&args.system) {
+    let (mut builder, _archive, declared, declared_coupling, mut inputs) = if is_fmu(&args.system) {
         // Loaded by the builder only if the component runs in this process.
         let fmu = Fmu::open_unloaded(&args.system).map_err(OrchestratorError::from)?;
         let experiment = fmu
@@ -207,7 +213,7 @@ fn run(args: &RunArgs) -> Result<(), Failure> {
             .name(&name)
             .component(&name, fmu)
             .experiment(experiment);
-        (builder, None, None, None)
+        (builder, None, None, None, system_inputs(&args.system, None))
     } else {
         let (mut spec, archive) =
             ssp::read_system(&args.system).map_err(|e| bad_input(e.to_string()))?;
@@ -217,8 +223,28 @@ fn run(args: &RunArgs) -> Result<(), Failure> {
         }
         let declared = spec.experiment.algorithm;
         let coupling = spec.coupling.clone();
-        (SystemBuilder::from_spec(&spec), archive, declared, coupling)
+        let inputs = system_inputs(&args.system, Some(&spec));
+        (
+            SystemBuilder::from_spec(&spec),
+            archive,
+            declared,
+            coupling,
+            inputs,
+        )
     };
+    let output = if args.no_output {
+        None
+    } else {
+        Some(
+            args.output
+                .clone()
+                .unwrap_or_else(|| PathBuf::from(format!("{}_out.csv", stem(&args.system)))),
+        )
+    };
+    // Before anything is loaded: a bad output is refused at once, not after the run.
+    if let Some(path) = &output {
+        check_output(path, &inputs)?;
+    }
     let config = args.timing.config(declared);
     let algorithm = config.algorithm;
     if !args.order.is_empty() {
@@ -238,17 +264,7 @@ fn run(args: &RunArgs) -> Result<(), Failure> {
         };
         builder = builder.parameter_text(reference.trim(), value);
     }
-    let call_timeout = match args.call_timeout {
-        None => None,
-        Some(seconds) if seconds.is_finite() && seconds > 0.0 => {
-            Some(Duration::from_secs_f64(seconds))
-        }
-        Some(seconds) => {
-            return Err(bad_input(format!(
-                "--call-timeout {seconds}: must be a positive number of seconds"
-            )));
-        }
-    };
+    let call_timeout = cli_common::timeout_seconds("--call-timeout", args.call_timeout)?;
     let builder = args.placement.apply(builder, call_timeout)?;
     let system = builder
         .log(log)
@@ -263,9 +279,7 @@ fn run(args: &RunArgs) -> Result<(), Failure> {
 
     // What the results must not overwrite, and what is removed if the process has to end
     // without unwinding (call timeout, an FMU's exit()).
-    let mut inputs = Inputs::new();
     let mut temporary: Vec<PathBuf> = Vec::new();
-    inputs.file(&args.system, "the system file");
     if let Some(archive) = &_archive {
         inputs.tree(archive.dir(), "inside the unpacked system archive");
         temporary.push(archive.dir().to_path_buf());
@@ -298,15 +312,6 @@ fn run(args: &RunArgs) -> Result<(), Failure> {
 
     // Before the output exists, so that nothing is left of a run that never started.
     cli_common::started_uninterrupted(&interrupt, "loading and instantiating the FMUs")?;
-    let output = if args.no_output {
-        None
-    } else {
-        Some(
-            args.output
-                .clone()
-                .unwrap_or_else(|| PathBuf::from(format!("{}_out.csv", stem(&args.system)))),
-        )
-    };
     let mut csv = match &output {
         Some(path) => {
             let options = RecordOptions {
@@ -371,6 +376,16 @@ fn run(args: &RunArgs) -> Result<(), Failure> {
         Ok(summary) => summary,
         Err(error) => {
             let mut failure = Failure::from(error);
+            if rows == 0
+                && let Some(path) = &partial
+            {
+                // The run never started (a refused start value, a --record pattern matching
+                // nothing, a failed initialization): a header-only or empty `.partial` file
+                // holds no result, only clutter.
+                drop(csv);
+                let _ = std::fs::remove_file(path);
+                return Err(failure);
+            }
             if let Some(path) = &partial {
                 if failure.code >= 128 {
                     failure.message =
