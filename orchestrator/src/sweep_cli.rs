@@ -283,7 +283,16 @@ pub(crate) fn sweep(args: &SweepArgs) -> Result<(), Failure> {
             output.display()
         )));
     }
-    let (spec, _archive) = open_system(&args.system)?;
+    // First, as for `run`: a signal while the system is unpacked and opened must not leave the
+    // unpacked directories behind.
+    let interrupt = Interrupt::on_termination_signals()
+        .map_err(|e| bad_input(format!("cannot install the signal handlers: {e}")))?;
+    let (mut spec, _archive) = open_system(&args.system)?;
+    if let Some(step) = args.timing.step {
+        // Every decimated component keeps its sampling period on another base step.
+        spec.rebase_step(step)
+            .map_err(|e| bad_input(format!("{}: --step {step}: {e}", args.system.display())))?;
+    }
     check_outputs(args, &output, &spec)?;
     if let Some(dir) = &args.series_dir {
         std::fs::create_dir_all(dir)
@@ -295,6 +304,7 @@ pub(crate) fn sweep(args: &SweepArgs) -> Result<(), Failure> {
     system
         .check_names(sets.first(), &metrics, &args.record)
         .map_err(bad_input)?;
+    crate::cli_common::started_uninterrupted(&interrupt, "opening the system")?;
     let sweep_settings = settings(args, &system, &zipped);
     let resuming = args.resume && output.exists();
     if resuming {
@@ -313,8 +323,6 @@ pub(crate) fn sweep(args: &SweepArgs) -> Result<(), Failure> {
         std::fs::write(&path, format!("{sweep_settings:#}\n"))
             .map_err(|e| bad_input(format!("cannot write {}: {e}", path.display())))?;
     }
-    let interrupt = Interrupt::on_termination_signals()
-        .map_err(|e| bad_input(format!("cannot install the signal handlers: {e}")))?;
     let options = SweepOptions {
         metrics,
         jobs: args.jobs,
