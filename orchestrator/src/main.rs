@@ -256,13 +256,23 @@ fn run(args: &RunArgs) -> Result<(), Failure> {
         let names: Vec<&str> = args.order.iter().map(|name| name.trim()).collect();
         builder = builder.order(&names);
     }
+    let mut given: Vec<(&str, &str)> = Vec::with_capacity(args.params.len());
     for param in &args.params {
         let Some((reference, value)) = param.split_once('=') else {
             return Err(bad_input(format!(
                 "--param `{param}`: expected instance.variable=value"
             )));
         };
-        builder = builder.parameter_text(reference.trim(), value);
+        let reference = reference.trim();
+        // Twice is a slip (a sweep refuses it too), not an override: the first value would be
+        // silently lost.
+        if let Some((_, first)) = given.iter().find(|(r, _)| *r == reference) {
+            return Err(bad_input(format!(
+                "--param {reference} is given twice (`{first}` and `{value}`)"
+            )));
+        }
+        given.push((reference, value));
+        builder = builder.parameter_text(reference, value);
     }
     let call_timeout = cli_common::timeout_seconds("--call-timeout", args.call_timeout)?;
     let builder = args.placement.apply(builder, call_timeout)?;

@@ -323,6 +323,25 @@ fn boolean_parameters_take_true_false_one_zero() {
         dir.path(),
     );
     assert_eq!(output.status.code(), Some(2), "{}", stderr(&output));
+    // The same variable twice is a slip, not an override.
+    let output = orchestrator(
+        &[
+            "run",
+            "gain.fmu",
+            "--param",
+            "gain.offset=1",
+            "--param",
+            "gain.offset = 2",
+            "--quiet",
+        ],
+        dir.path(),
+    );
+    assert_eq!(output.status.code(), Some(2), "{}", stderr(&output));
+    assert!(
+        stderr(&output).contains("gain.offset is given twice (`1` and ` 2`)"),
+        "{}",
+        stderr(&output)
+    );
 }
 
 #[test]
