@@ -509,8 +509,10 @@ def test_one_output_pattern_may_be_given_as_a_string(paper_ssp):
         lambda p: hydroarm.System("x").add_component("a", p, decimation=-1),
         lambda p: hydroarm.System("x").add_component("", p),
         lambda p: hydroarm.simulate(p, stop_time=0.02, record_every=0),
+        lambda p: hydroarm.sweep(p, [{"plant.nope": 1.0}, {"plant.nope": 2.0}], stop_time=0.02),
+        lambda p: hydroarm.sweep(p, [{"plant.payload.m": 1.0}], metrics=["max(plant.nope)"], stop_time=0.02),
     ],
-    ids=["sets-differ", "output-kind", "decimation", "empty-name", "record-every"],
+    ids=["sets-differ", "output-kind", "decimation", "empty-name", "record-every", "sweep-name", "metric-name"],
 )
 def test_bad_arguments_are_build_errors_with_exit_code_2(paper_ssp, call):
     with pytest.raises(hydroarm.BuildError) as raised:

@@ -253,7 +253,16 @@ fn a_system_of_foreign_fmus_gives_the_same_bits_in_process_and_isolated() {
 
 /// `orchestrator serve` on a free loopback port for `connections` connections; the address.
 fn serve(connections: usize, extra: &[&str]) -> (Child, String) {
-    let mut child = Command::new(env!("CARGO_BIN_EXE_orchestrator"))
+    serve_in(connections, extra, None)
+}
+
+/// [`serve`] with `$TMPDIR` set to `tmp`, if given.
+fn serve_in(connections: usize, extra: &[&str], tmp: Option<&Path>) -> (Child, String) {
+    let mut command = Command::new(env!("CARGO_BIN_EXE_orchestrator"));
+    if let Some(tmp) = tmp {
+        command.env("TMPDIR", tmp);
+    }
+    let mut child = command
         .args(["serve", "--listen", "127.0.0.1:0", "--connections"])
         .arg(connections.to_string())
         .args(extra)
@@ -361,7 +370,8 @@ fn the_paper_system_gives_the_same_csv_in_process_isolated_and_remote() {
 fn a_remote_crash_is_reported_with_its_signal_and_the_listener_stays_ready() {
     let dir = tempfile::tempdir().expect("dir");
     write_victim(dir.path());
-    let (mut server, address) = serve(2, &[]);
+    let serve_tmp = tempfile::tempdir().expect("serve's TMPDIR");
+    let (mut server, address) = serve_in(2, &[], Some(serve_tmp.path()));
     let remote = format!("victim={address}");
     let mut list = args(&[
         "run",
@@ -394,6 +404,51 @@ fn a_remote_crash_is_reported_with_its_signal_and_the_listener_stays_ready() {
     assert_eq!(output.status.code(), Some(0), "{}", stderr(&output));
     assert_eq!(rows(&dir.path().join("next.csv")).len(), 1001);
     assert!(server.wait().expect("serve ends").success());
+    // The crashed host could not remove the FMU it unpacked; the listener did.
+    let left: Vec<_> = fs::read_dir(serve_tmp.path())
+        .expect("read TMPDIR")
+        .map(|e| e.expect("entry").file_name())
+        .collect();
+    assert!(left.is_empty(), "left in serve's TMPDIR: {left:?}");
+}
+
+/// A peer that accepts the connection and never answers the Hello is given up after the call
+/// timeout (it held the run 30 s past a 1 s timeout).
+#[test]
+fn a_silent_peer_is_given_up_after_the_call_timeout() {
+    let dir = tempfile::tempdir().expect("dir");
+    write_victim(dir.path());
+    let listener = std::net::TcpListener::bind("127.0.0.1:0").expect("bind");
+    let address = listener.local_addr().expect("address").to_string();
+    std::thread::spawn(move || {
+        let mut held = Vec::new();
+        for stream in listener.incoming() {
+            held.push(stream);
+        }
+    });
+    let remote = format!("victim={address}");
+    let started = std::time::Instant::now();
+    let output = run(
+        dir.path(),
+        &args(&[
+            "run",
+            "victim.fmu",
+            "--no-output",
+            "--quiet",
+            "--remote",
+            &remote,
+            "--call-timeout",
+            "1",
+        ]),
+    );
+    let message = stderr(&output);
+    assert_eq!(output.status.code(), Some(3), "{message}");
+    assert!(message.contains("hello"), "{message}");
+    assert!(
+        started.elapsed() < Duration::from_secs(15),
+        "{:?}",
+        started.elapsed()
+    );
 }
 
 #[test]

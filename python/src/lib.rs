@@ -498,6 +498,10 @@ fn sweep(
     let spec = system.spec.clone();
     let outcomes = run_detached(py, &interrupt, move || {
         let opened = SweepSystem::open(spec, config)?;
+        // As `orchestrator sweep` does: a misspelt name would fail every run.
+        opened
+            .check_names(indexed.first().map(|(_, set)| set), &options.metrics, &[])
+            .map_err(Failure::Build)?;
         let mut outcomes = Vec::with_capacity(indexed.len());
         run_sets(&opened, &indexed, &options, &mut |outcome| {
             outcomes.push(outcome)
@@ -521,8 +525,8 @@ fn sweep(
     Ok((labels, rows))
 }
 
-/// `x` as the text the orchestrator writes numbers in (Rust's `{}`: the shortest digits that
-/// read back to `x`, never an exponent), the text a sweep's ranges are given to runs in.
+/// `x` as the text the orchestrator writes numbers in (the shortest digits that read back to
+/// `x`, in exponent form outside 1e-5..1e16), the text a sweep's ranges are given to runs in.
 #[pyfunction]
 fn number_text(x: f64) -> String {
     orchestrator::sweep::params::number_text(x)

@@ -216,6 +216,9 @@ impl Connection {
 }
 
 /// Waits up to `limit` for `child` to end.
+/// How long a master waits for a host's answer to its Hello without a call timeout.
+const HELLO_PATIENCE: Duration = Duration::from_secs(30);
+
 fn wait_for(child: &mut Child, limit: Duration) -> Option<std::process::ExitStatus> {
     let deadline = Instant::now() + limit;
     loop {
@@ -482,12 +485,13 @@ impl HostedInstance {
             prefetch: Prefetch::default(),
             placement: placement.clone(),
         };
-        // A host that does not answer the Hello within a while is not a host.
-        hosted
-            .conn
-            .input
-            .get_mut()
-            .set_timeout(Some(Duration::from_secs(30)));
+        // A host that does not answer the Hello within a while is not a host; with a call
+        // timeout, that while is no longer than any call may take (a silent peer on a wrong
+        // port held the run 30 s past a 1 s timeout).
+        let patience = options
+            .call_timeout
+            .map_or(HELLO_PATIENCE, |limit| limit.min(HELLO_PATIENCE));
+        hosted.conn.input.get_mut().set_timeout(Some(patience));
         hosted.hello(options.token.as_deref().unwrap_or_default())?;
         drop(link_file);
         hosted.set_call_timeout(options.call_timeout);

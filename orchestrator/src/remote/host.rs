@@ -1061,8 +1061,17 @@ fn hand_over(stream: TcpStream, config: &ListenConfig) -> io::Result<()> {
             .arg("--call-timeout")
             .arg(limit.as_secs_f64().to_string());
     }
+    // The host unpacks the FMU it is sent under a directory of this connection's own, removed
+    // when the host has ended however it ended: a host that crashes, is killed on a call
+    // timeout or loses its master cannot remove what it unpacked, and a long-lived `serve`
+    // would pile those up.
+    let scratch = tempfile::Builder::new()
+        .prefix("hydroarm-serve-")
+        .tempdir()?;
+    command.env("TMPDIR", scratch.path());
     let mut child = command.stdin(Stdio::from(socket)).spawn()?;
     let status = child.wait()?;
+    drop(scratch);
     let how = describe_exit(status);
     if !status.success() {
         eprintln!("serve: host process {} {how}", child.id());
