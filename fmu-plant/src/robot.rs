@@ -27,10 +27,12 @@ pub mod state {
 /// Failures of the plant model outside the integrator.
 #[derive(Debug, Clone, Copy, PartialEq, thiserror::Error)]
 pub enum PlantError {
-    /// The load pressure that holds joint `joint` (0-based) reaches the supply pressure: the valve cannot supply
+    /// The load pressure that holds joint `joint` (0-based; the message names it 1-based, as the variables do) reaches the supply pressure: the valve cannot supply
     /// even the leakage flow, so there is no static equilibrium at this pose.
     #[error(
-        "no static equilibrium: holding pressure {p_load:.4e} Pa of joint {joint} exceeds the supply"
+        "no static equilibrium: holding pressure {p_load:.4e} Pa of joint {} (joint[{}]) exceeds the supply",
+        joint + 1,
+        joint + 1
     )]
     NoEquilibrium {
         /// Joint index, 0 or 1.
