@@ -487,6 +487,27 @@ fn coupling_options_in_the_master_annotation_and_their_errors() {
         ("solveLoops=\"maybe\"", "", "true or false"),
         ("iterations=\"-2\"", "", "whole number"),
         ("", "<hydroarm:Bond effort=\"a.y\"/>", "`flow`"),
+        // A typo is refused, not ignored (the loop asked for would not run).
+        (
+            "iteration=\"5\"",
+            "",
+            "unknown Master attribute `iteration`",
+        ),
+        (
+            "",
+            "<hydroarm:Bund effort=\"a.y\" flow=\"b.y\"/>",
+            "unknown element `Bund`",
+        ),
+        (
+            "",
+            "<hydroarm:Bond effort=\"a.y\" flow=\"b.y\" flwo=\"c.y\"/>",
+            "unknown Bond attribute `flwo`",
+        ),
+        (
+            "",
+            "<hydroarm:Bond effort=\"a.y\" flow=\"b.y\"/><hydroarm:Bond effort=\"a.y\" flow=\"b.y\"/>",
+            "declared twice",
+        ),
     ] {
         let error = error_of(&document("", "", &master(attributes, children)));
         assert!(error.message.contains(message), "{attributes}: {error}");

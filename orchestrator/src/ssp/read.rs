@@ -646,6 +646,7 @@ fn read_master(system: &Element, file: &str) -> Result<Option<Algorithm>, SspErr
             ),
         ));
     }
+    check_master_shape(master, file)?;
     let name = master.required("algorithm", file)?.trim();
     [Algorithm::Jacobi, Algorithm::GaussSeidel]
         .into_iter()
@@ -658,6 +659,76 @@ fn read_master(system: &Element, file: &str) -> Result<Option<Algorithm>, SspErr
                 format!("unknown master algorithm `{name}` (expected `jacobi` or `gauss-seidel`)"),
             )
         })
+}
+
+/// The attributes a Master element may have (besides namespace declarations).
+const MASTER_ATTRIBUTES: [&str; 10] = [
+    "algorithm",
+    "extrapolation",
+    "stepTolerance",
+    "maxStep",
+    "rollback",
+    "iterations",
+    "inputDerivatives",
+    "solveLoops",
+    "loopTolerance",
+    "description",
+];
+
+/// Refuses what the Master element cannot mean: an attribute or child this orchestrator does not
+/// know (a typo such as `iteration="5"` would otherwise be ignored and the run not be the one
+/// asked for), a Bond attribute other than effort and flow, and the same Bond twice.
+fn check_master_shape(master: &Element, file: &str) -> Result<(), SspError> {
+    let known = |key: &str, allowed: &[&str]| {
+        allowed.contains(&key) || key == "xmlns" || key.starts_with("xmlns:")
+    };
+    if let Some(key) = master
+        .attribute_names()
+        .find(|k| !known(k, &MASTER_ATTRIBUTES))
+    {
+        return Err(SspError::at(
+            file,
+            master.line,
+            format!(
+                "unknown Master attribute `{key}` (known: {})",
+                MASTER_ATTRIBUTES.join(", ")
+            ),
+        ));
+    }
+    let mut bonds: Vec<(&str, &str, usize)> = Vec::new();
+    for child in &master.children {
+        if child.name != "Bond" {
+            return Err(SspError::at(
+                file,
+                child.line,
+                format!(
+                    "unknown element `{}` in the Master element (known: Bond)",
+                    child.name
+                ),
+            ));
+        }
+        if let Some(key) = child
+            .attribute_names()
+            .find(|k| !known(k, &["effort", "flow", "description"]))
+        {
+            return Err(SspError::at(
+                file,
+                child.line,
+                format!("unknown Bond attribute `{key}` (known: effort, flow)"),
+            ));
+        }
+        let effort = child.attr("effort").unwrap_or_default().trim();
+        let flow = child.attr("flow").unwrap_or_default().trim();
+        if let Some((_, _, line)) = bonds.iter().find(|(e, f, _)| *e == effort && *f == flow) {
+            return Err(SspError::at(
+                file,
+                child.line,
+                format!("Bond {effort} / {flow} is declared twice (first on line {line})"),
+            ));
+        }
+        bonds.push((effort, flow, child.line));
+    }
+    Ok(())
 }
 
 /// The coupling loop a system declares, in attributes and children of its Master element:

@@ -27,6 +27,11 @@ pub(crate) struct Element {
 const MAX_STORED_DEPTH: usize = 24;
 
 impl Element {
+    /// The qualified names of its attributes, in document order.
+    pub(crate) fn attribute_names(&self) -> impl Iterator<Item = &str> {
+        self.attributes.iter().map(|(k, _)| k.as_str())
+    }
+
     /// The value of attribute `key` (matched on the qualified name, e.g. `name` or `xmlns:ssd`).
     pub(crate) fn attr(&self, key: &str) -> Option<&str> {
         self.attributes
