@@ -981,9 +981,9 @@ pub fn check_listen(config: &ListenConfig) -> Result<(), String> {
 /// connection is closed. A master that disconnects ends only its own host.
 pub fn listen(listener: TcpListener, config: &ListenConfig) -> io::Result<()> {
     let mut served = 0;
-    for connection in listener.incoming() {
-        let stream = match connection {
-            Ok(stream) => stream,
+    loop {
+        let stream = match listener.accept() {
+            Ok((stream, _)) => stream,
             Err(error) => {
                 eprintln!("serve: accept failed: {error}");
                 continue;
@@ -1002,12 +1002,14 @@ pub fn listen(listener: TcpListener, config: &ListenConfig) -> io::Result<()> {
         });
         served += 1;
         if last {
+            // Closed before the last connection is served: a later master is refused at once
+            // rather than queued by the kernel and left waiting for a Hello nobody answers.
+            drop(listener);
             // Tests wait for their connections to be served completely.
             let _ = worker.join();
             return Ok(());
         }
     }
-    Ok(())
 }
 
 fn hand_over(stream: TcpStream, config: &ListenConfig) -> io::Result<()> {
