@@ -89,6 +89,12 @@ pub(crate) struct SweepArgs {
     resume: bool,
     #[command(flatten)]
     timing: TimingArgs,
+    /// The longest one FMU call of a component in a host process (a placement of the system)
+    /// may take: the host is killed and that run is a `failed` row, and the sweep goes on.
+    /// Calls in the sweep's own process cannot be cancelled and are not bounded
+    /// [default: no limit].
+    #[arg(long, value_name = "SECONDS", allow_hyphen_values = true)]
+    call_timeout: Option<f64>,
     /// No progress bar and no closing report.
     #[arg(long, short)]
     quiet: bool,
@@ -299,7 +305,10 @@ pub(crate) fn sweep(args: &SweepArgs) -> Result<(), Failure> {
             .map_err(|e| bad_input(format!("--series-dir {}: {e}", dir.display())))?;
     }
     let config = args.timing.config(spec.experiment.algorithm);
-    let system = SweepSystem::open(spec, config).map_err(Failure::from)?;
+    let call_timeout = crate::cli_common::timeout_seconds("--call-timeout", args.call_timeout)?;
+    let system = SweepSystem::open(spec, config)
+        .map_err(Failure::from)?
+        .call_timeout(call_timeout);
     // A misspelt name would fail every run (exit 3): refused once, before the first.
     system
         .check_names(sets.first(), &metrics, &args.record)

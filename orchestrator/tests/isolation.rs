@@ -821,9 +821,12 @@ fn a_sweep_over_a_hosted_fmu_records_a_crashing_run_as_failed_and_goes_on() {
         },
         coupling: None,
     };
-    let system = SweepSystem::open(spec, SimulationConfig::default()).expect("open");
-    // Run 1 crashes its FMU at step 30; runs 0 and 2 are normal.
-    let sets: Vec<(usize, ParameterSet)> = [0, Action::Crash as i32, 0]
+    let system = SweepSystem::open(spec, SimulationConfig::default())
+        .expect("open")
+        .call_timeout(Some(Duration::from_millis(500)));
+    // Run 1 crashes its FMU at step 30, run 3 hangs there (a hung hosted FMU once held the
+    // sweep for ever); runs 0 and 2 are normal.
+    let sets: Vec<(usize, ParameterSet)> = [0, Action::Crash as i32, 0, Action::Hang as i32]
         .iter()
         .enumerate()
         .map(|(i, action)| {
@@ -844,12 +847,19 @@ fn a_sweep_over_a_hosted_fmu_records_a_crashing_run_as_failed_and_goes_on() {
     });
     outcomes.sort_by_key(|o| o.index);
     let statuses: Vec<&str> = outcomes.iter().map(|o| o.status.name()).collect();
-    assert_eq!(statuses, ["ok", "failed", "ok"]);
+    assert_eq!(statuses, ["ok", "failed", "ok", "failed"]);
     let RunStatus::Failed(message) = &outcomes[1].status else {
         unreachable!()
     };
     assert!(
         message.contains("SIGSEGV") && message.contains("t = 0.029"),
+        "{message}"
+    );
+    let RunStatus::Failed(message) = &outcomes[3].status else {
+        unreachable!()
+    };
+    assert!(
+        message.contains("did not return within 0.5 s") && message.contains("t = 0.029"),
         "{message}"
     );
 }

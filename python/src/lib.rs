@@ -305,9 +305,13 @@ fn compose(
             text.split_once('.')
                 .map(|(a, b)| (a.to_owned(), b.to_owned()))
                 .ok_or_else(|| {
-                    BuildError::new_err(format!(
-                        "connection `{from} -> {to}`: `{text}` is not instance.variable"
-                    ))
+                    // Through `exception`, so that it carries `exit_code` like every other.
+                    exception(
+                        py,
+                        Failure::Build(format!(
+                            "connection `{from} -> {to}`: `{text}` is not instance.variable"
+                        )),
+                    )
                 })
         };
         spec.connections.push(ConnectionSpec {

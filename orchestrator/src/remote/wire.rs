@@ -26,6 +26,9 @@ pub const MAGIC: &[u8; 8] = b"HYDROFMI";
 pub const DEFAULT_MAX_FRAME: u32 = 256 << 20;
 /// Set on a request kind: no reply on success (see the module documentation).
 pub const QUIET: u8 = 0x80;
+/// Frames longer than this (and than the buffer already is) are read as their bytes arrive,
+/// so that a header alone commits no memory.
+const INCREMENTAL_ABOVE: usize = 1 << 20;
 
 /// Request kinds (master to host).
 pub mod kind {
@@ -794,8 +797,19 @@ impl FrameReader {
                 limit: self.limit,
             });
         }
-        self.buf.resize(length as usize, 0);
-        input.read_exact(&mut self.buf)?;
+        let length = length as usize;
+        if length <= self.buf.capacity().max(INCREMENTAL_ABOVE) {
+            self.buf.resize(length, 0);
+            input.read_exact(&mut self.buf)?;
+        } else {
+            // A long frame grows the buffer with the bytes that arrive, not with what the header
+            // announced: a peer announcing 200 MiB and sending 1 KB held 200 MiB of the host.
+            self.buf.clear();
+            input.take(length as u64).read_to_end(&mut self.buf)?;
+            if self.buf.len() < length {
+                return Err(io::Error::from(io::ErrorKind::UnexpectedEof).into());
+            }
+        }
         Ok(Some((self.buf[0], &self.buf[1..])))
     }
 
@@ -808,6 +822,26 @@ impl FrameReader {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// A header announcing 200 MiB followed by 1 KB is an error, and the buffer grew with the
+    /// bytes that came, not with the announcement.
+    #[test]
+    fn a_long_frame_commits_only_the_memory_of_what_arrived() {
+        let mut bytes = (200u32 << 20).to_le_bytes().to_vec();
+        bytes.extend(std::iter::repeat_n(7u8, 1024));
+        let mut reader = FrameReader::new(DEFAULT_MAX_FRAME);
+        let result = reader.read(&mut bytes.as_slice());
+        assert!(result.is_err());
+        assert!(reader.buf.capacity() < 1 << 20, "{}", reader.buf.capacity());
+        // A whole long frame still reads.
+        let mut bytes = (3u32 << 20).to_le_bytes().to_vec();
+        bytes.extend(std::iter::repeat_n(9u8, 3 << 20));
+        let (kind, payload) = reader
+            .read(&mut bytes.as_slice())
+            .expect("read")
+            .expect("frame");
+        assert_eq!((kind, payload.len()), (9, (3 << 20) - 1));
+    }
 
     fn frame(build: impl FnOnce(&mut FrameWriter)) -> Vec<u8> {
         let mut w = FrameWriter::default();

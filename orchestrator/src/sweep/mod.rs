@@ -49,6 +49,8 @@ pub struct SweepSystem {
     fmus: Vec<Arc<Fmu>>,
     config: SimulationConfig,
     log: Arc<dyn LogSink>,
+    /// The longest one call of a hosted component may take (see [`SweepSystem::call_timeout`]).
+    call_timeout: Option<std::time::Duration>,
 }
 
 impl std::fmt::Debug for SweepSystem {
@@ -90,7 +92,17 @@ impl SweepSystem {
             log: Arc::new(StderrLog {
                 level: LogLevel::Error,
             }),
+            call_timeout: None,
         })
+    }
+
+    /// The longest one FMU call of a component in a host process may take: a call that takes
+    /// longer kills its host and fails that run (a `failed` row), and the sweep goes on. A hung
+    /// hosted FMU otherwise held the sweep for ever. (Calls in the sweep's own process cannot
+    /// be cancelled, so they are not bounded.)
+    pub fn call_timeout(mut self, timeout: Option<std::time::Duration>) -> Self {
+        self.call_timeout = timeout;
+        self
     }
 
     /// Where the FMUs' log messages go.
@@ -121,6 +133,12 @@ impl SweepSystem {
             .name(&self.spec.name)
             .experiment(self.spec.experiment)
             .log(Arc::clone(&self.log));
+        if self.call_timeout.is_some() {
+            builder = builder.host_options(crate::remote::HostOptions {
+                call_timeout: self.call_timeout,
+                ..crate::remote::HostOptions::default()
+            });
+        }
         for (component, fmu) in self.spec.components.iter().zip(&self.fmus) {
             builder = builder
                 .component(&component.name, fmu)
