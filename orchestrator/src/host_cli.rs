@@ -206,6 +206,14 @@ impl PlacementArgs {
                     "--remote `{item}`: no address after `=`"
                 )));
             }
+            orchestrator::remote::check_address(address.trim())
+                .map_err(|e| bad_input(format!("--remote `{item}`: {e}")))?;
+            if self.isolate.iter().any(|n| n.trim() == name.trim()) {
+                return Err(bad_input(format!(
+                    "component `{}` is given both --isolate and --remote: choose one",
+                    name.trim()
+                )));
+            }
             builder = builder.placement(name.trim(), Placement::Remote(address.trim().to_owned()));
         }
         Ok(builder.host_options(HostOptions {

@@ -82,6 +82,25 @@ pub struct HostOptions {
     pub call_timeout: Option<Duration>,
 }
 
+/// Checks that `address` has the form `HOST:PORT` (PORT 1 to 65535; an IPv6 host in brackets),
+/// so that a typo is bad input before anything is loaded rather than a failed connection later.
+pub fn check_address(address: &str) -> Result<(), String> {
+    let Some((host, port)) = address.rsplit_once(':') else {
+        return Err(format!("remote address `{address}`: expected HOST:PORT"));
+    };
+    if host.is_empty() || host == "[]" {
+        return Err(format!(
+            "remote address `{address}`: no host before the port"
+        ));
+    }
+    match port.parse::<u16>() {
+        Ok(p) if p > 0 => Ok(()),
+        _ => Err(format!(
+            "remote address `{address}`: port `{port}` is not a number from 1 to 65535"
+        )),
+    }
+}
+
 /// The program started as a local host: `$HYDROARM_HOST`, else this executable if it is the
 /// `orchestrator` binary, else an `orchestrator` beside this executable or one directory up
 /// (where Cargo puts it for tests and examples).
@@ -334,4 +353,26 @@ pub(crate) fn function_name(name: &str) -> &'static str {
         .find(|known| **known == name)
         .copied()
         .unwrap_or("an FMI function")
+}
+
+#[cfg(test)]
+mod address_tests {
+    use super::check_address;
+
+    #[test]
+    fn remote_addresses_are_host_and_port() {
+        for good in ["127.0.0.1:7450", "machine.example:1", "[::1]:65535"] {
+            assert_eq!(check_address(good), Ok(()), "{good}");
+        }
+        for (bad, message) in [
+            ("nonsense", "expected HOST:PORT"),
+            ("host:99999", "1 to 65535"),
+            ("host:0", "1 to 65535"),
+            (":7450", "no host"),
+            ("host:port", "is not a number"),
+        ] {
+            let error = check_address(bad).expect_err(bad);
+            assert!(error.contains(message), "{bad}: {error}");
+        }
+    }
 }

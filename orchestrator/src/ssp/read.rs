@@ -880,6 +880,8 @@ fn read_placement(component: &Element, file: &str) -> Result<Placement, SspError
                     "a remote placement needs a non-empty address (HOST:PORT)".to_owned(),
                 ));
             }
+            crate::remote::check_address(address)
+                .map_err(|message| SspError::at(file, placement.line, message))?;
             Ok(Placement::Remote(address.to_owned()))
         }
         other => Err(SspError::at(
