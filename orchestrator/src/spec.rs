@@ -119,22 +119,32 @@ impl SystemSpec {
                 continue;
             }
             let period = f64::from(component.decimation) * base;
-            let ratio = period / step;
-            let whole = ratio.round();
-            if !(whole >= 1.0 && whole <= f64::from(u32::MAX))
-                || (ratio - whole).abs() > 1e-9 * whole
-            {
+            let Some(decimation) = decimation_of(period, step) else {
                 return Err(format!(
                     "component `{}` samples every {period} s (decimation {} of the system's base \
                      step {base} s), which is not a whole multiple of the step {step} s",
                     component.name, component.decimation
                 ));
-            }
-            component.decimation = whole as u32;
+            };
+            component.decimation = decimation;
         }
         self.experiment.step_size = Some(step);
         Ok(())
     }
+}
+
+/// `period` as a whole number of base steps of `step` s (within 1e-9 relative, at least 1 and
+/// at most `u32::MAX`): the decimation of a component sampled every `period` s; `None` if it
+/// is not one. Used for `osp:StepSizeHint` and by [`SystemSpec::rebase_step`].
+pub(crate) fn decimation_of(period: f64, step: f64) -> Option<u32> {
+    let ratio = period / step;
+    let whole = ratio.round();
+    let fits = ratio.is_finite()
+        && whole >= 1.0
+        && whole <= f64::from(u32::MAX)
+        && (ratio - whole).abs() <= 1e-9 * whole;
+    // In range: checked just above.
+    fits.then_some(whole as u32)
 }
 
 /// The instance name of an FMU run on its own: the file stem, with characters other than

@@ -19,8 +19,6 @@ const MAX_DESCRIPTION_BYTES: u64 = 64 * 1024 * 1024;
 const FMU_TYPE: &str = "application/x-fmu-sharedlibrary";
 /// The only parameter binding type defined by SSP 1.0.
 const PARAMETER_SET_TYPE: &str = "application/x-ssp-parameter-set";
-/// Relative step-size hints this far from a whole multiple of the base step are rejected.
-const DECIMATION_TOLERANCE: f64 = 1e-9;
 
 /// Where the references of an SSD resolve to, and how files are named in messages.
 pub(crate) struct Place {
@@ -907,19 +905,14 @@ fn apply_step_hints(drafts: &mut [Draft], base: Option<f64>, file: &str) -> Resu
                 draft.spec.name
             )));
         };
-        let ratio = hint / base;
-        let whole = ratio.round();
-        if !(ratio.is_finite() && whole >= 1.0 && whole <= f64::from(u32::MAX))
-            || (ratio - whole).abs() > DECIMATION_TOLERANCE * whole
-        {
+        let Some(decimation) = crate::spec::decimation_of(hint, base) else {
             return Err(err(format!(
                 "component `{}`: step size hint {hint} is not a whole multiple of the base step \
                  {base}",
                 draft.spec.name
             )));
-        }
-        // In range: checked just above.
-        draft.spec.decimation = whole as u32;
+        };
+        draft.spec.decimation = decimation;
     }
     Ok(())
 }

@@ -591,6 +591,12 @@ impl System {
         let clipped = k < wanted;
         let mut retried = false;
         let order = coupling.options.extrapolation.order();
+        // The share of the predictor's mismatch that is the step's error estimate.
+        let share = if coupling.iterations > 0 {
+            implicit_share(order)
+        } else {
+            1.0
+        };
         let n_out = coupling.d1.len();
         // A termination reported by an attempt that is rolled back did not happen.
         let finishing = self.finishing;
@@ -605,11 +611,6 @@ impl System {
             }
             self.step_consumers(coupling, n, t, k)?;
             let converged = self.iterate(coupling, n, t, k, finishing)?;
-            let share = if coupling.iterations > 0 {
-                implicit_share(order)
-            } else {
-                1.0
-            };
             let mut error: f64 = 0.0;
             if let Some(control) = coupling.options.step_control {
                 for p in 0..n_out {
@@ -645,11 +646,6 @@ impl System {
             break error;
         };
         let h = k as f64 * clock.step;
-        let share = if coupling.iterations > 0 {
-            implicit_share(order)
-        } else {
-            1.0
-        };
         for p in 0..n_out {
             if coupling.extrapolated[p] {
                 let mismatch = share * (self.real.out_value(p) - coupling.predicted[p]).abs();
