@@ -422,6 +422,45 @@ fn parameter_errors_name_the_line() {
     );
 }
 
+/// A parameter file or FMU that exists but is not a regular file (a directory, a FIFO) is named
+/// for what it is: reading a FIFO would block, and "does not exist" would send the user looking
+/// for a file that is there.
+#[test]
+fn sources_that_are_not_regular_files_say_what_they_are() {
+    assert_error(
+        &with_bindings("          <ssd:ParameterBinding source=\"resources\"/>\n"),
+        19,
+        "resources is a directory, not a file",
+    );
+    let dir = workspace();
+    let status = std::process::Command::new("mkfifo")
+        .arg(dir.path().join("fifo.ssv"))
+        .status()
+        .expect("run mkfifo");
+    assert!(status.success());
+    let path = dir.path().join("t.ssd");
+    fs::write(
+        &path,
+        with_bindings("          <ssd:ParameterBinding source=\"fifo.ssv\"/>\n"),
+    )
+    .expect("write");
+    let error = read_ssd(&path).expect_err("a FIFO is refused");
+    assert!(
+        error.message.contains("fifo.ssv is not a regular file"),
+        "{error}"
+    );
+    fs::write(
+        &path,
+        with_bindings("").replace("resources/a.fmu", "fifo.ssv"),
+    )
+    .expect("write");
+    let error = read_ssd(&path).expect_err("a FIFO source is refused");
+    assert!(
+        error.message.contains("fifo.ssv is not a regular file"),
+        "{error}"
+    );
+}
+
 #[test]
 fn errors_in_an_ssv_file_name_that_file() {
     let dir = workspace();

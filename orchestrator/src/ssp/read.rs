@@ -296,7 +296,8 @@ fn read_component(element: &Element, file: &str, place: &Place) -> Result<Draft,
     let (source, label) = place.resolve(uri, file, line)?;
     if !source.is_file() {
         return Err(err(format!(
-            "component `{name}`: source file {label} does not exist"
+            "component `{name}`: source file {label} {}",
+            not_a_file(&source)
         )));
     }
 
@@ -384,6 +385,16 @@ fn osp_annotations(owner: &Element) -> Vec<&Element> {
     annotations(owner, "com.opensimulationplatform")
 }
 
+/// Why `path`, which is not a regular file, cannot be read as one (a FIFO or a device would
+/// block or stream for ever; a directory is a likely typo).
+fn not_a_file(path: &Path) -> &'static str {
+    match std::fs::metadata(path) {
+        Err(_) => "does not exist",
+        Ok(meta) if meta.is_dir() => "is a directory, not a file",
+        Ok(_) => "is not a regular file (a FIFO, socket or device)",
+    }
+}
+
 /// Appends the parameters of every `ssd:ParameterBinding` of `owner` to `out`.
 fn read_bindings(
     owner: &Element,
@@ -428,7 +439,7 @@ fn read_bindings(
         if let Some(uri) = source {
             let (path, label) = place.resolve(uri, file, line)?;
             if !path.is_file() {
-                return Err(err(format!("parameter file {label} does not exist")));
+                return Err(err(format!("parameter file {label} {}", not_a_file(&path))));
             }
             let text = read_text(&path, &label)?;
             let set = xml::parse(&text, &label)?;
