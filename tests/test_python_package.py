@@ -327,6 +327,19 @@ def test_sweep_options_give_the_same_table(paper_ssp, plant_fmu, controller_fmu,
     pd.testing.assert_frame_equal(table.to_pandas()[same], local_sweep[same])
 
 
+def test_an_empty_sweep_has_the_same_schema(paper_ssp, local_sweep):
+    # No sets: no rows, but the columns and their types of any other sweep of the same axes.
+    empty = hydroarm.sweep(paper_ssp, pd.DataFrame({name: pd.Series([], dtype="float64") for name in SWEEP_AXES}), SWEEP_METRICS, stop_time=SWEEP_STOP)
+    assert len(empty) == 0
+    assert list(empty.columns) == list(local_sweep.columns)
+    assert dict(empty.dtypes) == dict(local_sweep.dtypes)
+    table = hydroarm.sweep(paper_ssp, [], SWEEP_METRICS, stop_time=SWEEP_STOP, output="arrow")
+    full = hydroarm.sweep(paper_ssp, hydroarm.grid(SWEEP_AXES)[:1], SWEEP_METRICS, stop_time=SWEEP_STOP, output="arrow")
+    assert table.num_rows == 0
+    for name in ["run", "status", *SWEEP_METRICS, "seconds", "error"]:
+        assert table.schema.field(name).type == full.schema.field(name).type, name
+
+
 def test_sweep_errors(paper_ssp):
     with pytest.raises(hydroarm.BuildError, match="nope"):
         hydroarm.sweep(paper_ssp, [{"plant.payload.m": 1.0}], metrics=["nope(plant.joint[1].q)"])

@@ -347,17 +347,20 @@ def grid(axes: Mapping[str, Iterable[Any]]) -> List[Dict[str, Any]]:
 def _sets(parameter_sets: Any) -> Tuple[List[str], List[Dict[str, Any]]]:
     """Parameter sets as a list of dicts with the same keys, from a list of dicts, a mapping of
     columns, or a pandas DataFrame."""
+    # A DataFrame or a mapping of columns names its parameters even when it has no rows.
+    declared: Optional[List[str]] = None
     if hasattr(parameter_sets, "to_dict") and hasattr(parameter_sets, "columns"):
+        declared = [str(c) for c in parameter_sets.columns]
         sets = parameter_sets.to_dict("records")
     elif isinstance(parameter_sets, Mapping):
-        names = list(parameter_sets)
-        columns = [list(parameter_sets[n]) for n in names]
+        declared = list(parameter_sets)
+        columns = [list(parameter_sets[n]) for n in declared]
         if len({len(c) for c in columns}) > 1:
             raise _build_error("parameter_sets: every column must have the same number of values")
-        sets = [dict(zip(names, row)) for row in zip(*columns)]
+        sets = [dict(zip(declared, row)) for row in zip(*columns)]
     else:
         sets = [dict(s) for s in parameter_sets]
-    names = list(sets[0]) if sets else []
+    names = list(sets[0]) if sets else (declared or [])
     for k, s in enumerate(sets):
         if list(s) != names:
             raise _build_error(
@@ -388,15 +391,35 @@ def _table(
     columns["error"] = [r[4] for r in rows]
     if output == "records":
         return [dict(zip(columns, values)) for values in zip(*columns.values())]
+    # The columns' types are fixed, not inferred from the values, so that a sweep with no rows
+    # (no sets, or every set already done) has the same schema as any other.
     if output == "arrow":
         import pyarrow
 
-        return pyarrow.table(columns)
+        def arrow_type(name: str) -> Any:
+            if name == "run":
+                return pyarrow.int64()
+            if name in ("status", "error"):
+                return pyarrow.string()
+            if name in labels or name == "seconds" or not columns[name]:
+                return pyarrow.float64()
+            return pyarrow.array(columns[name]).type
+
+        schema = pyarrow.schema([(name, arrow_type(name)) for name in columns])
+        return pyarrow.table(columns, schema=schema)
     import pandas
 
     frame = pandas.DataFrame(columns)
-    for label in labels:
+    frame["run"] = frame["run"].astype("int64")
+    for label in [*labels, "seconds"]:
         frame[label] = frame[label].astype("float64")
+    for name in names:
+        if not columns[name]:
+            frame[name] = frame[name].astype("float64")
+    if not rows:
+        text = pandas.Series(["text"]).dtype
+        for name in ("status", "error"):
+            frame[name] = frame[name].astype(text)
     return frame
 
 
