@@ -120,12 +120,15 @@ pub(crate) fn system_inputs(system: &Path, spec: Option<&SystemSpec>) -> Inputs 
             &component.source,
             format!("the FMU of component `{}`", component.name),
         );
-        for (name, _, origin) in &component.parameters {
-            let file = Path::new(&origin.file);
+        for parameter in &component.parameters {
+            let file = Path::new(&parameter.origin.file);
             if file.is_file() {
                 inputs.file(
                     file,
-                    format!("the parameter file of `{}.{name}`", component.name),
+                    format!(
+                        "the parameter file of `{}.{}`",
+                        component.name, parameter.variable
+                    ),
                 );
             }
         }

@@ -107,13 +107,18 @@ pub fn describe_system(spec: &SystemSpec) -> Result<String, FmuError> {
     let count: usize = spec.components.iter().map(|c| c.parameters.len()).sum();
     let _ = writeln!(out, "\nParameters ({count})\n");
     for component in &spec.components {
-        for (variable, value, origin) in &component.parameters {
+        for parameter in &component.parameters {
+            let unit = parameter
+                .unit
+                .as_ref()
+                .map_or(String::new(), |u| format!(" {}", u.name));
             let _ = writeln!(
                 out,
-                "  {}.{} = {}    ({origin})",
+                "  {}.{} = {}{unit}    ({})",
                 component.name,
-                variable,
-                value_text(value)
+                parameter.variable,
+                value_text(&parameter.value),
+                parameter.origin
             );
         }
     }

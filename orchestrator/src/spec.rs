@@ -40,6 +40,34 @@ pub enum Value {
     String(String),
 }
 
+/// A start value of one variable of a component.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ParameterSpec {
+    /// The variable's name in its FMU.
+    pub variable: String,
+    /// The value.
+    pub value: Value,
+    /// The unit a Real value is given in (SSP: the `unit` attribute of `ssv:Real`, with its
+    /// definition from the parameter set's or the system's `Units` if it has one); `None`: the
+    /// variable's own unit. The builder converts the value to the variable's unit, or refuses
+    /// it when it cannot.
+    pub unit: Option<model_description::Unit>,
+    /// Where it was given.
+    pub origin: Origin,
+}
+
+impl ParameterSpec {
+    /// A value in the variable's own unit.
+    pub fn new(variable: impl Into<String>, value: Value, origin: Origin) -> Self {
+        Self {
+            variable: variable.into(),
+            value,
+            unit: None,
+            origin,
+        }
+    }
+}
+
 /// One FMU instance of the system.
 #[derive(Debug, Clone, PartialEq)]
 pub struct ComponentSpec {
@@ -47,8 +75,9 @@ pub struct ComponentSpec {
     pub name: String,
     /// The .fmu file (absolute, or relative to the current directory).
     pub source: PathBuf,
-    /// Start values to apply before initialization: (variable name, value, where it was given).
-    pub parameters: Vec<(String, Value, Origin)>,
+    /// Start values to apply before initialization, in order (a later value of the same
+    /// variable wins).
+    pub parameters: Vec<ParameterSpec>,
     /// Communication step of this component as a multiple of the system's base step (>= 1).
     pub decimation: u32,
     /// Where the component was declared.

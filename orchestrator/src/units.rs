@@ -9,7 +9,7 @@
 //! `m` from `meter`).
 
 use model_description::{
-    BaseUnit, ModelDescription, ScalarVariable, SimpleTypeKind, VariableValue,
+    BaseUnit, ModelDescription, ScalarVariable, SimpleTypeKind, Unit, VariableValue,
 };
 
 /// `to = factor * from + offset`.
@@ -149,6 +149,60 @@ pub fn match_units(
             ),
         }),
     }
+}
+
+/// The map from a value given in `given` (a unit the system description defines, with or
+/// without a `<BaseUnit>`) to the unit `to` of a variable of `fmu`; `Err` with the reason when
+/// there is none. A unit the master cannot relate to the variable's is refused rather than
+/// passed on: a start value in `bar` for a variable in `Pa` taken as it stands would be 10^5
+/// off. In order:
+/// - the variable has no unit, or its own unit is `given`: unchanged;
+/// - both have a `<BaseUnit>` of the same dimension: converted through SI;
+/// - `given` is a `<DisplayUnit>` of the variable's unit: `value = (display - offset) / factor`.
+pub fn value_in_unit(
+    given: &Unit,
+    fmu: &ModelDescription,
+    to: Option<&str>,
+) -> Result<Option<Conversion>, String> {
+    let Some(to) = to else {
+        return Ok(None);
+    };
+    if given.name == to {
+        return Ok(None);
+    }
+    let target = fmu.unit(to);
+    let target_base = target.and_then(|u| u.base_unit);
+    if let (Some(a), Some(b)) = (given.base_unit, target_base) {
+        if exponents(&a) != exponents(&b) {
+            return Err(format!(
+                "the value's unit `{}` ({}) cannot be converted to the variable's unit `{to}` \
+                 ({}): they measure different quantities",
+                given.name,
+                dimension(&a),
+                dimension(&b)
+            ));
+        }
+        return Ok(Some(Conversion {
+            factor: a.factor / b.factor,
+            offset: (a.offset - b.offset) / b.factor,
+        }));
+    }
+    if let Some(display) = target
+        .into_iter()
+        .flat_map(|u| &u.display_units)
+        .find(|d| d.name == given.name)
+    {
+        return Ok(Some(Conversion {
+            factor: 1.0 / display.factor,
+            offset: -display.offset / display.factor,
+        }));
+    }
+    Err(format!(
+        "the value's unit `{}` cannot be converted to the variable's unit `{to}`: define `{}` \
+         with an <ssc:BaseUnit> in the parameter set's (or the system's) Units, or give the \
+         value in `{to}`",
+        given.name, given.name
+    ))
 }
 
 #[cfg(test)]

@@ -258,7 +258,11 @@ fn errors_from_a_spec_name_file_and_line() {
             ComponentSpec {
                 name: "gain".to_owned(),
                 source: write_fmu(dir.path(), Model::Gain),
-                parameters: vec![("k".to_owned(), Value::Real(2.0), origin(6))],
+                parameters: vec![orchestrator::spec::ParameterSpec::new(
+                    "k",
+                    Value::Real(2.0),
+                    origin(6),
+                )],
                 decimation: 1,
                 origin: origin(5),
                 placement: orchestrator::remote::Placement::default(),

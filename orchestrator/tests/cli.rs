@@ -180,7 +180,11 @@ fn write_chain_ssd(dir: &Path, k: f64, algorithm: Option<orchestrator::Algorithm
             component(
                 "g1",
                 Model::Gain,
-                vec![("k".to_owned(), Value::Real(k), Origin::default())],
+                vec![orchestrator::spec::ParameterSpec::new(
+                    "k",
+                    Value::Real(k),
+                    Origin::default(),
+                )],
             ),
         ],
         connections: vec![ConnectionSpec {

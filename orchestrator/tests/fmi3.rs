@@ -271,7 +271,7 @@ fn write_mixed_ssd(dir: &Path, algorithm: Option<Algorithm>) -> PathBuf {
         source: source.clone(),
         parameters: parameters
             .into_iter()
-            .map(|(n, v)| (n.to_owned(), v, Origin::default()))
+            .map(|(n, v)| orchestrator::spec::ParameterSpec::new(n, v, Origin::default()))
             .collect(),
         decimation: 1,
         origin: Origin::default(),

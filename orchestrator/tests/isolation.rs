@@ -574,7 +574,9 @@ fn a_library_user_places_components_without_the_cli() {
 
 #[test]
 fn a_system_file_places_a_component_in_its_own_process() {
-    use orchestrator::spec::{ComponentSpec, ExperimentSpec, Origin, SystemSpec, Value};
+    use orchestrator::spec::{
+        ComponentSpec, ExperimentSpec, Origin, ParameterSpec, SystemSpec, Value,
+    };
     let dir = tempfile::tempdir().expect("dir");
     let victim = write_victim(dir.path());
     let spec = SystemSpec {
@@ -589,7 +591,10 @@ fn a_system_file_places_a_component_in_its_own_process() {
                     Origin::default(),
                 ),
                 ("act_at".to_owned(), Value::Integer(20), Origin::default()),
-            ],
+            ]
+            .into_iter()
+            .map(|(variable, value, origin)| ParameterSpec::new(variable, value, origin))
+            .collect(),
             decimation: 1,
             origin: Origin::default(),
             placement: Placement::Process,
@@ -731,13 +736,18 @@ fn children(parent: u32) -> Vec<u32> {
 
 #[test]
 fn one_of_two_overlapped_hosts_crashing_ends_the_run_cleanly() {
-    use orchestrator::spec::{ComponentSpec, ExperimentSpec, Origin, SystemSpec, Value};
+    use orchestrator::spec::{
+        ComponentSpec, ExperimentSpec, Origin, ParameterSpec, SystemSpec, Value,
+    };
     let dir = tempfile::tempdir().expect("dir");
     let victim = write_victim(dir.path());
     let component = |name: &str, parameters: Vec<(String, Value, Origin)>| ComponentSpec {
         name: name.to_owned(),
         source: victim.clone(),
-        parameters,
+        parameters: parameters
+            .into_iter()
+            .map(|(variable, value, origin)| ParameterSpec::new(variable, value, origin))
+            .collect(),
         decimation: 1,
         origin: Origin::default(),
         placement: Placement::Process,

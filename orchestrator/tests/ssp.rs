@@ -7,7 +7,7 @@ use std::path::{Path, PathBuf};
 
 use orchestrator::Algorithm;
 use orchestrator::spec::{
-    ComponentSpec, ConnectionSpec, ExperimentSpec, Origin, SystemSpec, Value,
+    ComponentSpec, ConnectionSpec, ExperimentSpec, Origin, ParameterSpec, SystemSpec, Value,
 };
 use orchestrator::ssp::{ConnectorType, SspError, read_ssd, read_ssp, read_system, write_ssd};
 
@@ -22,7 +22,7 @@ fn parameters(component: &ComponentSpec) -> Vec<(&str, &Value, usize)> {
     component
         .parameters
         .iter()
-        .map(|(name, value, origin)| (name.as_str(), value, origin.line))
+        .map(|p| (p.variable.as_str(), &p.value, p.origin.line))
         .collect()
 }
 
@@ -86,8 +86,8 @@ fn inline_external_prefixed_and_system_parameters() {
             ("label", &Value::String("a & b".to_owned()), 22),
         ]
     );
-    assert!(ctrl.parameters[0].2.file.ends_with("params/ctrl.ssv"));
-    assert!(ctrl.parameters[3].2.file.ends_with("params.ssd"));
+    assert!(ctrl.parameters[0].origin.file.ends_with("params/ctrl.ssv"));
+    assert!(ctrl.parameters[3].origin.file.ends_with("params.ssd"));
     assert_eq!(
         ctrl.decimation, 2,
         "StepSizeHint 0.004 over base step 0.002"
@@ -103,7 +103,12 @@ fn inline_external_prefixed_and_system_parameters() {
             ("init.y0", &Value::Real(-1e-3), 42),
         ]
     );
-    assert!(plant.parameters[0].2.file.ends_with("params/plant.ssv"));
+    assert!(
+        plant.parameters[0]
+            .origin
+            .file
+            .ends_with("params/plant.ssv")
+    );
     assert_eq!(plant.decimation, 1);
     assert_eq!(
         spec.experiment,
@@ -714,7 +719,7 @@ fn without_origins(mut spec: SystemSpec) -> SystemSpec {
     for component in &mut spec.components {
         component.origin = Origin::default();
         for parameter in &mut component.parameters {
-            parameter.2 = Origin::default();
+            parameter.origin = Origin::default();
         }
     }
     for connection in &mut spec.connections {
@@ -727,16 +732,15 @@ fn without_origins(mut spec: SystemSpec) -> SystemSpec {
 fn write_then_read_round_trips() {
     let dir = workspace();
     let base = dir.path().canonicalize().expect("canonical");
-    let component =
-        |name: &str, decimation: u32, parameters: Vec<(String, Value, Origin)>| ComponentSpec {
-            name: name.to_owned(),
-            source: base.join(format!("resources/{name}.fmu")),
-            parameters,
-            decimation,
-            origin: Origin::default(),
-            placement: orchestrator::remote::Placement::default(),
-        };
-    let p = |name: &str, value: Value| (name.to_owned(), value, Origin::default());
+    let component = |name: &str, decimation: u32, parameters: Vec<ParameterSpec>| ComponentSpec {
+        name: name.to_owned(),
+        source: base.join(format!("resources/{name}.fmu")),
+        parameters,
+        decimation,
+        origin: Origin::default(),
+        placement: orchestrator::remote::Placement::default(),
+    };
+    let p = |name: &str, value: Value| ParameterSpec::new(name, value, Origin::default());
     let spec = SystemSpec {
         name: "round <trip> & \"quotes\"".to_owned(),
         components: vec![
@@ -754,7 +758,37 @@ fn write_then_read_round_trips() {
                     ),
                 ],
             ),
-            component("b", 3, vec![p("joint[1].q0", Value::Real(0.5))]),
+            component(
+                "b",
+                3,
+                vec![
+                    p("joint[1].q0", Value::Real(0.5)),
+                    // Units round-trip: a defined one with its BaseUnit (written to the set's
+                    // Units), and one known by name only.
+                    ParameterSpec {
+                        unit: Some(model_description::Unit {
+                            name: "bar".to_owned(),
+                            base_unit: Some(model_description::BaseUnit {
+                                kg: 1,
+                                m: -1,
+                                s: -2,
+                                factor: 1e5,
+                                ..model_description::BaseUnit::default()
+                            }),
+                            display_units: Vec::new(),
+                        }),
+                        ..p("supply.p", Value::Real(100.0))
+                    },
+                    ParameterSpec {
+                        unit: Some(model_description::Unit {
+                            name: "mbar".to_owned(),
+                            base_unit: None,
+                            display_units: Vec::new(),
+                        }),
+                        ..p("valve.dp_N", Value::Real(7.0))
+                    },
+                ],
+            ),
         ],
         connections: vec![
             ConnectionSpec {
@@ -885,7 +919,7 @@ fn written_parameters_keep_the_winning_value() {
     let values = |c: &ComponentSpec| -> Vec<(String, Value)> {
         c.parameters
             .iter()
-            .map(|(n, v, _)| (n.clone(), v.clone()))
+            .map(|p| (p.variable.clone(), p.value.clone()))
             .collect()
     };
     let expected = |c: &ComponentSpec| -> Vec<(String, Value)> {

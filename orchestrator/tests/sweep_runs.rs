@@ -7,7 +7,9 @@ mod support;
 use std::path::Path;
 
 use orchestrator::interrupt::Interrupt;
-use orchestrator::spec::{ComponentSpec, ConnectionSpec, ExperimentSpec, Origin, SystemSpec};
+use orchestrator::spec::{
+    ComponentSpec, ConnectionSpec, ExperimentSpec, Origin, ParameterSpec, SystemSpec,
+};
 use orchestrator::sweep::params::{grid, parse_axis};
 use orchestrator::sweep::{
     Metric, ParameterSet, RunStatus, SweepOptions, SweepSystem, parallel, run_sets, run_to_summary,
@@ -31,7 +33,11 @@ fn spec(dir: &Path) -> SystemSpec {
             component(
                 "src",
                 Model::Source,
-                vec![("y0".to_owned(), Value::Real(0.25), Origin::default())],
+                vec![ParameterSpec::new(
+                    "y0",
+                    Value::Real(0.25),
+                    Origin::default(),
+                )],
             ),
             component("g", Model::Gain, Vec::new()),
         ],
@@ -486,9 +492,11 @@ fn reused_instances_give_the_runs_of_fresh_ones_bit_for_bit() {
                 .iter_mut()
                 .find(|c| c.name == "controller")
                 .unwrap();
-            controller
-                .parameters
-                .push(("mu[1]".to_owned(), Value::Real(1.5), Origin::default()));
+            controller.parameters.push(ParameterSpec::new(
+                "mu[1]",
+                Value::Real(1.5),
+                Origin::default(),
+            ));
         },
         SimulationConfig {
             stop_time: Some(0.8),

@@ -30,7 +30,7 @@ fn library() -> &'static Path {
 }
 
 const UNITS: &str = r#"  <UnitDefinitions>
-    <Unit name="Pa"><BaseUnit kg="1" m="-1" s="-2"/></Unit>
+    <Unit name="Pa"><BaseUnit kg="1" m="-1" s="-2"/><DisplayUnit name="mbar" factor="0.01"/></Unit>
     <Unit name="kPa"><BaseUnit kg="1" m="-1" s="-2" factor="1000"/></Unit>
     <Unit name="rad"><BaseUnit rad="1"/></Unit>
     <Unit name="deg"><BaseUnit rad="1" factor="0.017453292519943295"/></Unit>
@@ -261,6 +261,98 @@ fn unit_mismatch_in_a_system_file_names_the_file_and_line() {
     assert!(
         message.contains("kg m-1 s-2") && message.contains("rad"),
         "{message}"
+    );
+}
+
+/// An SSD with one component `dst` (input `u` in `u_unit`) whose inline parameter set gives
+/// `u = value` in `unit`, with `units` (ssc:Unit elements) in the set's Units.
+fn unit_ssd(dir: &Path, u_unit: &str, value: &str, unit: &str, units: &str) -> PathBuf {
+    write_fmu(dir, "dst", None, Some(u_unit));
+    let text = format!(
+        r#"<?xml version="1.0" encoding="UTF-8"?>
+<ssd:SystemStructureDescription xmlns:ssc="http://ssp-standard.org/SSP1/SystemStructureCommon" xmlns:ssd="http://ssp-standard.org/SSP1/SystemStructureDescription" xmlns:ssv="http://ssp-standard.org/SSP1/SystemStructureParameterValues" version="1.0" name="units">
+  <ssd:System name="units">
+    <ssd:Elements>
+      <ssd:Component name="dst" source="dst.fmu">
+        <ssd:ParameterBindings>
+          <ssd:ParameterBinding>
+            <ssd:ParameterValues>
+              <ssv:ParameterSet version="1.0" name="set">
+                <ssv:Parameters>
+                  <ssv:Parameter name="u"><ssv:Real value="{value}" unit="{unit}"/></ssv:Parameter>
+                </ssv:Parameters>
+                <ssv:Units>{units}</ssv:Units>
+              </ssv:ParameterSet>
+            </ssd:ParameterValues>
+          </ssd:ParameterBinding>
+        </ssd:ParameterBindings>
+      </ssd:Component>
+    </ssd:Elements>
+  </ssd:System>
+</ssd:SystemStructureDescription>
+"#
+    );
+    let path = dir.join("units.ssd");
+    fs::write(&path, text).expect("write ssd");
+    path
+}
+
+/// `dst.u` at t0 as the FMU received it (`dst.y` echoes it), from [`unit_ssd`].
+fn start_value_through_units(
+    dir: &Path,
+    u_unit: &str,
+    value: &str,
+    unit: &str,
+    units: &str,
+) -> Result<f64, String> {
+    let spec = orchestrator::ssp::read_ssd(&unit_ssd(dir, u_unit, value, unit, units))
+        .map_err(|e| e.to_string())?;
+    let system = SystemBuilder::from_spec(&spec)
+        .build()
+        .map_err(|e| e.to_string())?;
+    let mut recorder = record(&["dst.y"]);
+    Simulation::new(system, &config())
+        .expect("simulation")
+        .run(&mut recorder)
+        .expect("run");
+    Ok(recorder.series("dst.y").expect("y")[0])
+}
+
+#[test]
+fn ssp_parameter_values_are_converted_from_their_unit() {
+    let dir = tempfile::tempdir().expect("dir");
+    let bar =
+        r#"<ssc:Unit name="bar"><ssc:BaseUnit kg="1" m="-1" s="-2" factor="100000"/></ssc:Unit>"#;
+    // A unit the parameter set defines, converted through SI: 2 bar = 200000 Pa.
+    let pa = start_value_through_units(dir.path(), "Pa", "2", "bar", bar).expect("bar");
+    assert_eq!(pa, 200_000.0);
+    // With an offset: 25 degC = 298.15 K (the FMU's own degC is not consulted; the set's is).
+    let celsius = r#"<ssc:Unit name="Celsius"><ssc:BaseUnit K="1" offset="273.15"/></ssc:Unit>"#;
+    let kelvin = start_value_through_units(dir.path(), "K", "25", "Celsius", celsius).expect("C");
+    assert!((kelvin - 298.15).abs() < 1e-12, "{kelvin}");
+    // The variable's own unit, undefined in the set: unchanged.
+    let same = start_value_through_units(dir.path(), "Pa", "3", "Pa", "").expect("Pa");
+    assert_eq!(same, 3.0);
+    // A display unit of the variable's unit in its FMU: 5 mbar = 500 Pa.
+    let display = start_value_through_units(dir.path(), "Pa", "5", "mbar", "").expect("mbar");
+    assert!((display - 500.0).abs() < 1e-9, "{display}");
+    // Another dimension, and a unit the master cannot relate, are refused with file and line.
+    let error = start_value_through_units(dir.path(), "rad", "2", "bar", bar).expect_err("dim");
+    assert!(
+        error.contains("units.ssd:11") && error.contains("kg m-1 s-2") && error.contains("rad"),
+        "{error}"
+    );
+    let error = start_value_through_units(dir.path(), "Pa", "2", "psi", "").expect_err("psi");
+    assert!(
+        error.contains("units.ssd:11") && error.contains("`psi`") && error.contains("BaseUnit"),
+        "{error}"
+    );
+    // A unit definition with a zero factor is refused where it stands.
+    let broken = r#"<ssc:Unit name="bar"><ssc:BaseUnit kg="1" factor="0"/></ssc:Unit>"#;
+    let error = start_value_through_units(dir.path(), "Pa", "2", "bar", broken).expect_err("0");
+    assert!(
+        error.contains("units.ssd:13") && error.contains("non-zero"),
+        "{error}"
     );
 }
 

@@ -9,8 +9,11 @@ use super::SspError;
 use super::ssv::{self, Parameter, parse_real};
 use super::xml::{self, Element};
 use crate::remote::Placement;
-use crate::spec::{ComponentSpec, ConnectionSpec, ExperimentSpec, Origin, SystemSpec};
+use crate::spec::{
+    ComponentSpec, ConnectionSpec, ExperimentSpec, Origin, ParameterSpec, SystemSpec,
+};
 use crate::{Algorithm, Bond, CouplingOptions, Extrapolation, LoopSolver, StepControl};
+use model_description::Unit;
 
 /// Largest SSD or SSV file read (they are a few kilobytes in practice).
 const MAX_DESCRIPTION_BYTES: u64 = 64 * 1024 * 1024;
@@ -166,6 +169,7 @@ pub(crate) fn parse_ssd(text: &str, file: &str, place: &Place) -> Result<SystemS
         ));
     }
     ssv::check_version(&root, file, "SSP")?;
+    let units = ssv::read_units(&root, file)?;
     let system = root.child("System").ok_or_else(|| {
         SspError::at(
             file,
@@ -184,7 +188,7 @@ pub(crate) fn parse_ssd(text: &str, file: &str, place: &Place) -> Result<SystemS
     for element in system.child("Elements").map_or(&[][..], |e| &e.children) {
         match element.name.as_str() {
             "Component" => {
-                let draft = read_component(element, file, place)?;
+                let draft = read_component(element, file, place, &units)?;
                 if let Some(&first) = index.get(&draft.spec.name) {
                     return Err(SspError::at(
                         file,
@@ -226,9 +230,10 @@ pub(crate) fn parse_ssd(text: &str, file: &str, place: &Place) -> Result<SystemS
     // System-level bindings name `<component>.<variable>`; they go before the component's own
     // bindings so that those override them.
     let mut system_parameters = Vec::new();
-    read_bindings(system, file, place, &mut system_parameters)?;
+    read_bindings(system, file, place, &units, &mut system_parameters)?;
     let mut inherited: Vec<Vec<Parameter>> = drafts.iter().map(|_| Vec::new()).collect();
-    for (full_name, value, origin) in system_parameters {
+    for parameter in system_parameters {
+        let full_name = &parameter.variable;
         let owner = drafts
             .iter()
             .enumerate()
@@ -245,11 +250,14 @@ pub(crate) fn parse_ssd(text: &str, file: &str, place: &Place) -> Result<SystemS
                     "system parameter `{full_name}` does not start with a component name \
                      followed by `.`"
                 ),
-                origin,
+                origin: parameter.origin,
             });
         };
         let variable = full_name[name_len + 1..].to_owned();
-        inherited[owner].push((variable, value, origin));
+        inherited[owner].push(ParameterSpec {
+            variable,
+            ..parameter
+        });
     }
     for (draft, mut parameters) in drafts.iter_mut().zip(inherited) {
         parameters.append(&mut draft.spec.parameters);
@@ -270,7 +278,12 @@ pub(crate) fn parse_ssd(text: &str, file: &str, place: &Place) -> Result<SystemS
     })
 }
 
-fn read_component(element: &Element, file: &str, place: &Place) -> Result<Draft, SspError> {
+fn read_component(
+    element: &Element,
+    file: &str,
+    place: &Place,
+    units: &[Unit],
+) -> Result<Draft, SspError> {
     let line = element.line;
     let err = |message: String| SspError::at(file, line, message);
     let name = element.required("name", file)?;
@@ -342,7 +355,7 @@ fn read_component(element: &Element, file: &str, place: &Place) -> Result<Draft,
     }
 
     let mut parameters = Vec::new();
-    read_bindings(element, file, place, &mut parameters)?;
+    read_bindings(element, file, place, units, &mut parameters)?;
 
     let step_hint = osp_annotations(element)
         .into_iter()
@@ -396,10 +409,12 @@ fn not_a_file(path: &Path) -> &'static str {
 }
 
 /// Appends the parameters of every `ssd:ParameterBinding` of `owner` to `out`.
+/// `units`: the SSD's unit definitions, for the values of inline parameter sets.
 fn read_bindings(
     owner: &Element,
     file: &str,
     place: &Place,
+    units: &[Unit],
     out: &mut Vec<Parameter>,
 ) -> Result<(), SspError> {
     for binding in owner
@@ -443,7 +458,8 @@ fn read_bindings(
             }
             let text = read_text(&path, &label)?;
             let set = xml::parse(&text, &label)?;
-            ssv::read_parameter_set(&set, &label, prefix, out)?;
+            // A separate file defines its own units (SSP: an .ssv is self-contained).
+            ssv::read_parameter_set(&set, &label, prefix, &[], out)?;
         }
         if let Some(values) = inline {
             let set = values.children.first().ok_or_else(|| {
@@ -453,7 +469,7 @@ fn read_bindings(
                     "<ssd:ParameterValues> holds no <ssv:ParameterSet>".to_owned(),
                 )
             })?;
-            ssv::read_parameter_set(set, file, prefix, out)?;
+            ssv::read_parameter_set(set, file, prefix, units, out)?;
         }
     }
     Ok(())

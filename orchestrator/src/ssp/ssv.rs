@@ -3,10 +3,12 @@
 
 use super::SspError;
 use super::xml::Element;
-use crate::spec::{Origin, Value};
+use model_description::{BaseUnit, Unit};
 
-/// One parameter as read: full variable name (prefix applied), value, where it was given.
-pub(crate) type Parameter = (String, Value, Origin);
+use crate::spec::{Origin, ParameterSpec, Value};
+
+/// One parameter as read: full variable name (prefix applied), value, unit, where it was given.
+pub(crate) type Parameter = ParameterSpec;
 
 /// Accepts the SSP versions this reader understands.
 pub(crate) fn check_version(element: &Element, file: &str, what: &str) -> Result<(), SspError> {
@@ -22,11 +24,13 @@ pub(crate) fn check_version(element: &Element, file: &str, what: &str) -> Result
 }
 
 /// Appends the parameters of the `ssv:ParameterSet` `set` (found in `file`) to `out`, each name
-/// prefixed with `prefix`.
+/// prefixed with `prefix`. A value's `unit` is looked up in the set's own `Units`, then in
+/// `outer_units` (the SSD's, for a set inline in it).
 pub(crate) fn read_parameter_set(
     set: &Element,
     file: &str,
     prefix: &str,
+    outer_units: &[Unit],
     out: &mut Vec<Parameter>,
 ) -> Result<(), SspError> {
     if set.name != "ParameterSet" {
@@ -45,26 +49,105 @@ pub(crate) fn read_parameter_set(
             "<ssv:ParameterSet> lacks its <ssv:Parameters> element".to_owned(),
         )
     })?;
+    let mut units = read_units(set, file)?;
+    units.extend(outer_units.iter().cloned());
     for parameter in parameters.children_named("Parameter") {
         let name = parameter.required("name", file)?;
-        let value = parameter_value(parameter, name, file)?;
-        out.push((
-            format!("{prefix}{name}"),
+        let (value, unit) = parameter_value(parameter, name, file)?;
+        out.push(ParameterSpec {
+            variable: format!("{prefix}{name}"),
             value,
-            Origin {
+            // A unit the file does not define is known by its name only; the builder accepts
+            // it if it is the variable's own unit or one of its FMU's display units.
+            unit: unit.map(|unit| {
+                units
+                    .iter()
+                    .find(|u| u.name == unit)
+                    .cloned()
+                    .unwrap_or(Unit {
+                        name: unit.to_owned(),
+                        base_unit: None,
+                        display_units: Vec::new(),
+                    })
+            }),
+            origin: Origin {
                 file: file.to_owned(),
                 line: parameter.line,
             },
-        ));
+        });
     }
     Ok(())
 }
 
-/// The value of one `ssv:Parameter`: its first child of a known type.
-fn parameter_value(parameter: &Element, name: &str, file: &str) -> Result<Value, SspError> {
+/// The `<ssc:Unit>` definitions of `owner`'s `Units` child (an `ssv:ParameterSet` or the
+/// `ssd:SystemStructureDescription`), each with its `<ssc:BaseUnit>` if it has one.
+pub(crate) fn read_units(owner: &Element, file: &str) -> Result<Vec<Unit>, SspError> {
+    let mut units = Vec::new();
+    for unit in owner
+        .children_named("Units")
+        .flat_map(|u| u.children_named("Unit"))
+    {
+        let name = unit.required("name", file)?;
+        let base_unit = match unit.child("BaseUnit") {
+            None => None,
+            Some(base) => {
+                let exponent = |key: &str| match base.attr(key) {
+                    None => Ok(0),
+                    Some(text) => parse_integer(text, file, base.line),
+                };
+                let number = |key: &str, default: f64| match base.attr(key) {
+                    None => Ok(default),
+                    Some(text) => parse_real(text, file, base.line),
+                };
+                let base_unit = BaseUnit {
+                    kg: exponent("kg")?,
+                    m: exponent("m")?,
+                    s: exponent("s")?,
+                    a: exponent("A")?,
+                    k: exponent("K")?,
+                    mol: exponent("mol")?,
+                    cd: exponent("cd")?,
+                    rad: exponent("rad")?,
+                    factor: number("factor", 1.0)?,
+                    offset: number("offset", 0.0)?,
+                };
+                if !(base_unit.factor.is_finite()
+                    && base_unit.factor != 0.0
+                    && base_unit.offset.is_finite())
+                {
+                    return Err(SspError::at(
+                        file,
+                        base.line,
+                        format!(
+                            "unit `{name}`: factor {} and offset {} must be finite and the \
+                             factor non-zero",
+                            base_unit.factor, base_unit.offset
+                        ),
+                    ));
+                }
+                Some(base_unit)
+            }
+        };
+        units.push(Unit {
+            name: name.to_owned(),
+            base_unit,
+            display_units: Vec::new(),
+        });
+    }
+    Ok(units)
+}
+
+/// The value of one `ssv:Parameter` (its first child of a known type) and the unit a Real
+/// value is given in.
+fn parameter_value<'a>(
+    parameter: &'a Element,
+    name: &str,
+    file: &str,
+) -> Result<(Value, Option<&'a str>), SspError> {
     for typed in &parameter.children {
         let line = typed.line;
         let text = || typed.required("value", file);
+        let unit = typed.attr("unit").map(str::trim).filter(|u| !u.is_empty());
         let value = match typed.name.as_str() {
             "Real" | "Float64" | "Float32" => Value::Real(parse_real(text()?, file, line)?),
             "Integer" | "Int8" | "UInt8" | "Int16" | "UInt16" | "Int32" | "UInt32" | "Int64"
@@ -98,7 +181,12 @@ fn parameter_value(parameter: &Element, name: &str, file: &str) -> Result<Value,
             // Annotations and anything a later SSP version adds around the value.
             _ => continue,
         };
-        return Ok(value);
+        let unit = if matches!(value, Value::Real(_)) {
+            unit
+        } else {
+            None
+        };
+        return Ok((value, unit));
     }
     Err(SspError::at(
         file,

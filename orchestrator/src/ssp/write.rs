@@ -251,29 +251,47 @@ fn write_component(
             "              <ssv:ParameterSet version=\"1.0\" name=\"{PARAMETER_SET_NAME}\">\n                \
              <ssv:Parameters>"
         );
-        for (index, (variable, value, _)) in component.parameters.iter().enumerate() {
+        let mut units: Vec<&model_description::Unit> = Vec::new();
+        for (index, parameter) in component.parameters.iter().enumerate() {
             // Later values override earlier ones, so only the last of each name is written.
             if component.parameters[index + 1..]
                 .iter()
-                .any(|(later, _, _)| later == variable)
+                .any(|later| later.variable == parameter.variable)
             {
                 continue;
             }
-            let (element, text) = match value {
+            let (element, text) = match &parameter.value {
                 Value::Real(x) => ("ssv:Real", real(*x)),
                 Value::Integer(i) => ("ssv:Integer", i.to_string()),
                 Value::Boolean(b) => ("ssv:Boolean", b.to_string()),
                 Value::String(s) => ("ssv:String", s.clone()),
             };
+            let unit = match &parameter.unit {
+                Some(unit) => {
+                    if unit.base_unit.is_some() && units.iter().all(|u| u.name != unit.name) {
+                        units.push(unit);
+                    }
+                    format!(" unit=\"{}\"", escape(&unit.name))
+                }
+                None => String::new(),
+            };
             let _ = writeln!(
                 out,
-                "                  <ssv:Parameter name=\"{}\"><{element} value=\"{}\"/></ssv:Parameter>",
-                escape(variable),
+                "                  <ssv:Parameter name=\"{}\"><{element} value=\"{}\"{unit}/></ssv:Parameter>",
+                escape(&parameter.variable),
                 escape(&text)
             );
         }
+        out.push_str("                </ssv:Parameters>\n");
+        if !units.is_empty() {
+            out.push_str("                <ssv:Units>\n");
+            for unit in units {
+                write_unit(out, unit);
+            }
+            out.push_str("                </ssv:Units>\n");
+        }
         out.push_str(
-            "                </ssv:Parameters>\n              </ssv:ParameterSet>\n            \
+            "              </ssv:ParameterSet>\n            \
              </ssd:ParameterValues>\n          </ssd:ParameterBinding>\n        \
              </ssd:ParameterBindings>\n",
         );
@@ -344,6 +362,41 @@ fn source_uri(source: &Path, base: &Path) -> String {
 }
 
 /// An `xs:double` that reads back to the same `f64`.
+/// One `<ssc:Unit>` with its `<ssc:BaseUnit>` (only non-zero exponents, factor and offset only
+/// when they are not 1 and 0).
+fn write_unit(out: &mut String, unit: &model_description::Unit) {
+    let _ = write!(
+        out,
+        "                  <ssc:Unit name=\"{}\">",
+        escape(&unit.name)
+    );
+    if let Some(b) = unit.base_unit {
+        out.push_str("<ssc:BaseUnit");
+        for (name, exponent) in [
+            ("kg", b.kg),
+            ("m", b.m),
+            ("s", b.s),
+            ("A", b.a),
+            ("K", b.k),
+            ("mol", b.mol),
+            ("cd", b.cd),
+            ("rad", b.rad),
+        ] {
+            if exponent != 0 {
+                let _ = write!(out, " {name}=\"{exponent}\"");
+            }
+        }
+        if b.factor != 1.0 {
+            let _ = write!(out, " factor=\"{}\"", real(b.factor));
+        }
+        if b.offset != 0.0 {
+            let _ = write!(out, " offset=\"{}\"", real(b.offset));
+        }
+        out.push_str("/>");
+    }
+    out.push_str("</ssc:Unit>\n");
+}
+
 fn real(x: f64) -> String {
     if x.is_nan() {
         "NaN".to_owned()

@@ -148,9 +148,8 @@ impl SweepSystem {
                 .placement(&component.name, component.placement.clone());
         }
         for component in &self.spec.components {
-            for (variable, value, _) in &component.parameters {
-                builder =
-                    builder.parameter(&format!("{}.{variable}", component.name), value.clone());
+            for parameter in &component.parameters {
+                builder = builder.parameter_spec(&component.name, parameter);
             }
         }
         for connection in &self.spec.connections {

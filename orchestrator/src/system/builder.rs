@@ -7,7 +7,7 @@ use std::sync::Arc;
 
 use fmi2_import::{FmiError, LogSink, fmi2Status};
 use model_description::{
-    BaseType, Causality, EnumItem, Initial, ModelDescription, ScalarVariable, SimpleTypeKind,
+    BaseType, Causality, EnumItem, Initial, ModelDescription, ScalarVariable, SimpleTypeKind, Unit,
     Variability, VariableValue,
 };
 
@@ -16,8 +16,8 @@ use crate::error::{BuildError, FmuError};
 use crate::fmu::{Fmu, LogLevel, StderrLog, VariableInfo};
 use crate::remote::{HostOptions, Placement};
 use crate::slave::{Slave, value_type_name};
-use crate::spec::{ExperimentSpec, Origin, SystemSpec, Value};
-use crate::units::{UnitMatch, match_units, unit_of};
+use crate::spec::{ExperimentSpec, Origin, ParameterSpec, SystemSpec, Value};
+use crate::units::{UnitMatch, match_units, unit_of, value_in_unit};
 
 /// Where a component's FMU comes from: a file (opened once per distinct path) or an FMU already
 /// opened (shared, e.g. across the systems of a parameter sweep).
@@ -84,6 +84,8 @@ enum ParameterValue {
 struct ParameterDecl {
     reference: Reference,
     value: ParameterValue,
+    /// The unit a Real value is given in, if not the variable's own.
+    unit: Option<Unit>,
     origin: Option<Origin>,
 }
 
@@ -191,12 +193,8 @@ impl SystemBuilder {
                 decimation: component.decimation,
                 origin: Some(component.origin.clone()),
             });
-            for (variable, value, origin) in &component.parameters {
-                builder.parameters.push(ParameterDecl {
-                    reference: Reference::Split(component.name.clone(), variable.clone()),
-                    value: ParameterValue::Typed(value.clone()),
-                    origin: Some(origin.clone()),
-                });
+            for parameter in &component.parameters {
+                builder = builder.parameter_spec(&component.name, parameter);
             }
         }
         for connection in &spec.connections {
@@ -240,7 +238,21 @@ impl SystemBuilder {
         self.parameters.push(ParameterDecl {
             reference: Reference::Dotted(reference.to_owned()),
             value: ParameterValue::Typed(value),
+            unit: None,
             origin: None,
+        });
+        self
+    }
+
+    /// A start value of component `component` as a system description gives it: in its unit
+    /// (converted to the variable's, or refused when it cannot be) and with its origin for
+    /// messages.
+    pub fn parameter_spec(mut self, component: &str, parameter: &ParameterSpec) -> Self {
+        self.parameters.push(ParameterDecl {
+            reference: Reference::Split(component.to_owned(), parameter.variable.clone()),
+            value: ParameterValue::Typed(parameter.value.clone()),
+            unit: parameter.unit.clone(),
+            origin: Some(parameter.origin.clone()),
         });
         self
     }
@@ -253,6 +265,7 @@ impl SystemBuilder {
         self.parameters.push(ParameterDecl {
             reference: Reference::Dotted(reference.to_owned()),
             value: ParameterValue::Text(text.to_owned()),
+            unit: None,
             origin: None,
         });
         self
@@ -434,7 +447,14 @@ impl SystemBuilder {
             };
             settable(&description.model_variables[info.index]).map_err(invalid)?;
             let items = enumeration_items(description, info.index);
-            let value = typed_value(&decl.value, info.base_type, items).map_err(invalid)?;
+            let mut value = typed_value(&decl.value, info.base_type, items).map_err(invalid)?;
+            if let (Some(unit), Value::Real(x)) = (&decl.unit, &mut value) {
+                let variable = &description.model_variables[info.index];
+                let to = unit_of(description, variable);
+                if let Some(conversion) = value_in_unit(unit, description, to).map_err(invalid)? {
+                    *x = conversion.apply(*x);
+                }
+            }
             // Refused here (exit 2) rather than passed on for the FMU to fail with.
             if let Value::Real(x) = value
                 && !x.is_finite()
