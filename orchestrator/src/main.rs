@@ -108,7 +108,8 @@ struct RunArgs {
     /// `--algorithm gauss-seidel`.
     #[arg(long, value_name = "A,B,...", value_delimiter = ',')]
     order: Vec<String>,
-    /// Record every N-th step (the last step is always recorded).
+    /// Record every N-th step (the last step is always recorded: the stop time, or where an FMU
+    /// ended the simulation).
     #[arg(long, default_value_t = 1, value_parser = clap::value_parser!(u64).range(1..))]
     record_every: u64,
     /// End the run if one FMU call takes longer than SECONDS: the component, the call and the

@@ -24,6 +24,15 @@ pub trait Recorder {
     /// Called at tick 0 (after initialization) and after every tick.
     fn record(&mut self, system: &mut System, tick: u64) -> Result<(), RecordError>;
 
+    /// Called when a component ended the simulation (`fmi2Terminated`, FMI 3.0
+    /// `terminateSimulation`) and the run ends at `tick`, after [`Recorder::record`] was called
+    /// for that tick: it is the run's last communication point, so a recorder that skipped it
+    /// (one that records every n-th tick) takes it now. At most once per run.
+    fn end_early(&mut self, system: &mut System, tick: u64) -> Result<(), RecordError> {
+        let _ = (system, tick);
+        Ok(())
+    }
+
     /// Called once at the end of the run, also when the run failed.
     fn finish(&mut self) -> Result<(), RecordError> {
         Ok(())
@@ -129,6 +138,8 @@ pub(crate) struct Sampler {
     warned: Vec<bool>,
     /// Whether any column is a String one.
     has_text: bool,
+    /// The tick of the last row taken.
+    taken: Option<u64>,
 }
 
 impl Sampler {
@@ -201,6 +212,8 @@ impl Sampler {
         Ok(sampler)
     }
 
+    /// Every `every`-th tick, and the stop time (the end of a run a component ended early is
+    /// taken by [`Recorder::end_early`]).
     fn wants(&self, system: &System, tick: u64) -> bool {
         tick.is_multiple_of(self.every) || tick == system.clock().steps
     }
@@ -597,6 +610,18 @@ impl CsvRecorder {
     }
 }
 
+impl CsvRecorder {
+    /// Writes the row of `tick`.
+    fn take(&mut self, system: &mut System, tick: u64) -> Result<(), RecordError> {
+        self.sampler.refresh_checked(system, tick)?;
+        self.sampler.taken = Some(tick);
+        self.write_row(system.clock().time(tick))
+            .map_err(|e| self.io(e))?;
+        self.rows += 1;
+        Ok(())
+    }
+}
+
 impl Recorder for CsvRecorder {
     fn start(&mut self, system: &mut System) -> Result<(), RecordError> {
         self.sampler = Sampler::new(system, &self.options)?;
@@ -617,11 +642,14 @@ impl Recorder for CsvRecorder {
         if !self.sampler.wants(system, tick) {
             return Ok(());
         }
-        self.sampler.refresh_checked(system, tick)?;
-        self.write_row(system.clock().time(tick))
-            .map_err(|e| self.io(e))?;
-        self.rows += 1;
-        Ok(())
+        self.take(system, tick)
+    }
+
+    fn end_early(&mut self, system: &mut System, tick: u64) -> Result<(), RecordError> {
+        if self.sampler.taken == Some(tick) {
+            return Ok(());
+        }
+        self.take(system, tick)
     }
 
     fn finish(&mut self) -> Result<(), RecordError> {
@@ -710,7 +738,22 @@ impl Recorder for MemoryRecorder {
         if !self.sampler.wants(system, tick) {
             return Ok(());
         }
+        self.take(system, tick)
+    }
+
+    fn end_early(&mut self, system: &mut System, tick: u64) -> Result<(), RecordError> {
+        if self.sampler.taken == Some(tick) {
+            return Ok(());
+        }
+        self.take(system, tick)
+    }
+}
+
+impl MemoryRecorder {
+    /// Keeps the row of `tick`.
+    fn take(&mut self, system: &mut System, tick: u64) -> Result<(), RecordError> {
         self.sampler.refresh_checked(system, tick)?;
+        self.sampler.taken = Some(tick);
         self.times.push(system.clock().time(tick));
         let row = self
             .sampler

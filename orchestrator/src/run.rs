@@ -513,13 +513,19 @@ impl Simulation {
             match self.step() {
                 Ok(true) => {}
                 Ok(false) => return Ok(()),
-                // A component that completed the tick and then asked to end: the tick's values
-                // are valid and recorded, then the run ends there.
-                Err(error) if error.is_termination() && self.tick > before => {
+                // A component asked to end: the run ends at the last tick every component
+                // completed, `self.tick`: the tick that was stepping if the component completed
+                // it first (its values are valid and recorded), else the one before, already
+                // offered to the recorder. Either way the recorder keeps that last row, whatever
+                // its decimation.
+                Err(error) if error.is_termination() => {
                     self.plan
                         .calls
                         .enter(self.tick, watchdog::ALL, Call::Record);
-                    recorder.record(&mut self.system, self.tick)?;
+                    if self.tick > before {
+                        recorder.record(&mut self.system, self.tick)?;
+                    }
+                    recorder.end_early(&mut self.system, self.tick)?;
                     return Err(error.into());
                 }
                 Err(error) => return Err(error.into()),

@@ -280,6 +280,37 @@ fn an_fmu_that_terminates_the_simulation_ends_the_run_normally() {
     assert_eq!(done[900][0], 0.9);
     assert_eq!(done[900][1], 0.9, "the completed step's row is recorded");
 
+    // Recording every 2nd tick, the last row is still the run's end, once: tick 899 (the step
+    // from it failed) and tick 901 (completed, then the run ended).
+    for (action, at, file, last, before) in [
+        (Action::Terminate, 900, "every.csv", 0.899, 0.898),
+        (
+            Action::CompleteThenTerminate,
+            901,
+            "every_done.csv",
+            0.901,
+            0.9,
+        ),
+    ] {
+        let mut list = args(&["run", "victim.fmu", "-o", file, "--quiet"]);
+        list.extend(args(&["--record-every", "2"]));
+        list.extend(act(action, at));
+        let output = run(dir.path(), &list);
+        assert_eq!(output.status.code(), Some(0), "{}", stderr(&output));
+        let rows = misbehaving::rows(&dir.path().join(file));
+        let times: Vec<f64> = rows.iter().map(|r| r[0]).collect();
+        assert_eq!(times.last(), Some(&last), "{file}");
+        assert_eq!(rows.last().map(|r| r[1]), Some(last), "{file}");
+        assert_eq!(
+            times[times.len() - 2],
+            before,
+            "{file}: every 2nd tick before the end"
+        );
+        let mut sorted = times.clone();
+        sorted.dedup();
+        assert_eq!(sorted, times, "{file}: no row twice");
+    }
+
     // A Discard that does not terminate is still an FMU failure.
     let mut list = args(&["run", "victim.fmu", "-o", "out2.csv", "--quiet"]);
     list.extend(act(Action::Discard, 900));

@@ -423,6 +423,14 @@ impl Recorder for RunRecorder {
         Ok(())
     }
 
+    fn end_early(&mut self, system: &mut System, tick: u64) -> Result<(), RecordError> {
+        // The metrics took every tick already.
+        match &mut self.series {
+            Some(series) => series.end_early(system, tick),
+            None => Ok(()),
+        }
+    }
+
     fn finish(&mut self) -> Result<(), RecordError> {
         match &mut self.series {
             Some(series) => series.finish(),
