@@ -543,15 +543,17 @@ impl OrchestratorError {
             Self::Fmu(_) | Self::Config(_) => ErrorKind::BadInput,
             Self::Build(BuildError::Instantiate { .. }) => ErrorKind::FmuFailure,
             Self::Build(_) => ErrorKind::BadInput,
-            // A start value the FMU refuses (Discard or Error: out of its range, not finite) is
-            // the user's to fix, as the README says; only fmi2Fatal stays the FMU's.
+            // A start value the FMU refuses (Discard or Error: out of its range, not finite), or
+            // the importer before it (out of the range of an FMI 3.0 variable's type), is the
+            // user's to fix, as the README says; only fmi2Fatal stays the FMU's.
             Self::Step(StepError::Parameter {
                 source:
                     FmiError::Status {
                         status:
                             fmi2_import::fmi2Status::fmi2Discard | fmi2_import::fmi2Status::fmi2Error,
                         ..
-                    },
+                    }
+                    | FmiError::Argument { .. },
                 ..
             }) => ErrorKind::BadInput,
             Self::Step(_) | Self::Record(RecordError::Step(_)) => ErrorKind::FmuFailure,

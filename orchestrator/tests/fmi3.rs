@@ -221,6 +221,37 @@ fn integer_values_are_range_checked_by_the_variables_type() {
     assert!(error.contains("outside the range"), "{error}");
     slave.set("small", &Value::Integer(255)).unwrap();
     assert_eq!(slave.get("small").unwrap(), Value::Integer(255));
+    // Float32: a finite value beyond its range is refused, not set as an infinity; one in range
+    // is rounded to the nearest Float32.
+    let error = slave.set("uf", &Value::Real(1e39)).unwrap_err().to_string();
+    assert!(
+        error.contains("outside the range of Float32 `uf`"),
+        "{error}"
+    );
+    slave.set("uf", &Value::Real(0.1)).unwrap();
+    assert_eq!(slave.get("uf").unwrap(), Value::Real(f64::from(0.1f32)));
+    // As a start value of a run, that refusal is bad input (exit 2), with the number short.
+    let system = SystemBuilder::new()
+        .component("m3", write_fmu3(dir.path()))
+        .parameter("m3.uf", Value::Real(1e39))
+        .build()
+        .expect("build");
+    let config = SimulationConfig {
+        stop_time: Some(1.0),
+        step_size: Some(0.1),
+        ..SimulationConfig::default()
+    };
+    let error = Simulation::new(system, &config)
+        .expect("simulation")
+        .run(&mut MemoryRecorder::new(RecordOptions::default()))
+        .expect_err("refused");
+    assert_eq!(error.exit_code(), 2, "{error}");
+    assert!(
+        error
+            .to_string()
+            .starts_with("start value m3.uf = 1e39 refused"),
+        "{error}"
+    );
     // Int64: any i32 goes in and comes out.
     slave.set("big", &Value::Integer(i32::MIN)).unwrap();
     assert_eq!(slave.get("big").unwrap(), Value::Integer(i32::MIN));

@@ -788,14 +788,12 @@ impl Fmi3Instance {
                     route,
                     *value,
                 )?,
-                // Rounded to the nearest Float32, as a Float32 variable holds it.
-                ValueKind::Float32 => self.set_value(
-                    f.get_float32,
-                    f.set_float32,
-                    "fmi3SetFloat32",
-                    route,
-                    *value as f32,
-                )?,
+                // Rounded to the nearest Float32, as a Float32 variable holds it; a finite value
+                // beyond its range is refused rather than set as an infinity.
+                ValueKind::Float32 => {
+                    let x = self.narrow_float(route, *value)?;
+                    self.set_value(f.get_float32, f.set_float32, "fmi3SetFloat32", route, x)?
+                }
                 _ => return Err(self.wrong_kind("fmi3SetFloat64", route, "Real")),
             }
         }
@@ -879,6 +877,22 @@ impl Fmi3Instance {
             function,
             format!("`{}` does not fit the instance's array buffer", route.name),
         ))
+    }
+
+    /// `value` rounded to Float32; `Err` when a finite value rounds to an infinity.
+    fn narrow_float(&self, route: &Route, value: f64) -> Result<f32, FmiError> {
+        let x = value as f32;
+        if x.is_infinite() && value.is_finite() {
+            return Err(self.argument_error(
+                "fmi3SetFloat32",
+                format!(
+                    "{value:e} is outside the range of Float32 `{}` (|x| <= {:e})",
+                    route.name,
+                    f32::MAX
+                ),
+            ));
+        }
+        Ok(x)
     }
 
     fn narrow<T: TryFrom<i32>>(&self, route: &Route, value: i32) -> Result<T, FmiError> {

@@ -559,7 +559,7 @@ impl System {
         StepError::Parameter {
             reference: parameter.reference.clone(),
             value: match &parameter.value {
-                Value::Real(x) => x.to_string(),
+                Value::Real(x) => crate::error::Num(*x).to_string(),
                 Value::Integer(i) => i.to_string(),
                 Value::Boolean(b) => b.to_string(),
                 Value::String(text) => format!("{text:?}"),
