@@ -5,6 +5,7 @@ use std::collections::HashMap;
 use std::fs;
 use std::io::Write;
 use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::{Arc, OnceLock};
 
 use fmi2_import::fmi3::{Fmi3Library, Route, Routes, ValueKind};
@@ -48,6 +49,21 @@ pub struct Fmu {
     /// scalar view and `library` stays empty).
     fmi3: Option<Fmi3Parts>,
     extracted: ExtractedFmu,
+    /// For an FMU that declares `canBeInstantiatedOnlyOncePerProcess`: whether an instance in
+    /// this process holds its library (see [`Fmu::claim`]).
+    claimed: AtomicBool,
+}
+
+/// The one in-process instance an FMU that declares `canBeInstantiatedOnlyOncePerProcess`
+/// allows its library, held by the component that runs it; released when dropped (after the
+/// instance is freed: it is declared after the slave in `Component`).
+#[derive(Debug)]
+pub(crate) struct InstanceClaim(Arc<Fmu>);
+
+impl Drop for InstanceClaim {
+    fn drop(&mut self) {
+        self.0.claimed.store(false, Ordering::Release);
+    }
 }
 
 /// What an FMI 3.0 FMU has beyond its scalar view.
@@ -246,7 +262,28 @@ impl Fmu {
             library: OnceLock::new(),
             fmi3,
             extracted,
+            claimed: AtomicBool::new(false),
         }))
+    }
+
+    /// Whether the FMU declares `canBeInstantiatedOnlyOncePerProcess`: its library holds the
+    /// state of one instance, so a second in-process instance needs a copy of its own.
+    pub fn once_per_process(&self) -> bool {
+        self.description
+            .co_simulation
+            .as_ref()
+            .is_some_and(|cs| cs.can_be_instantiated_only_once_per_process)
+    }
+
+    /// Claims the one in-process instance of an FMU that [`once_per_process`]; `None` while
+    /// another instance in this process (of any system or thread) holds it.
+    ///
+    /// [`once_per_process`]: Self::once_per_process
+    pub(crate) fn claim(self: &Arc<Self>) -> Option<InstanceClaim> {
+        self.claimed
+            .compare_exchange(false, true, Ordering::AcqRel, Ordering::Acquire)
+            .ok()
+            .map(|_| InstanceClaim(Arc::clone(self)))
     }
 
     /// The `.fmu` file.

@@ -29,6 +29,17 @@ fn library() -> &'static Path {
     })
 }
 
+/// The values model built with `-DONCE_PER_PROCESS`: its library refuses a second live instance.
+fn once_library() -> &'static Path {
+    static LIBRARY: OnceLock<PathBuf> = OnceLock::new();
+    LIBRARY.get_or_init(|| {
+        let source = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/c_fmu/values_model.c");
+        let out_dir = Path::new(env!("CARGO_TARGET_TMPDIR")).join("orchestrator-values-once");
+        let flags = ["-O2", "-shared", "-fPIC", "-Wall", "-DONCE_PER_PROCESS"];
+        fixture::compile_c_library(&source, &out_dir, "values", &flags, &["-lm"])
+    })
+}
+
 const UNITS: &str = r#"  <UnitDefinitions>
     <Unit name="Pa"><BaseUnit kg="1" m="-1" s="-2"/><DisplayUnit name="mbar" factor="0.01"/></Unit>
     <Unit name="kPa"><BaseUnit kg="1" m="-1" s="-2" factor="1000"/></Unit>
@@ -45,11 +56,22 @@ fn unit(unit: Option<&str>) -> String {
 
 /// `<stem>.fmu` in `dir`: the values model with output `p` in `p_unit` and input `u` in `u_unit`.
 fn write_fmu(dir: &Path, stem: &str, p_unit: Option<&str>, u_unit: Option<&str>) -> PathBuf {
+    write_fmu_of(dir, stem, p_unit, u_unit, false)
+}
+
+/// [`write_fmu`], of the library that can be instantiated only once per process if `once`.
+fn write_fmu_of(
+    dir: &Path,
+    stem: &str,
+    p_unit: Option<&str>,
+    u_unit: Option<&str>,
+    once: bool,
+) -> PathBuf {
     let (p, u) = (unit(p_unit), unit(u_unit));
     let description = format!(
         r#"<?xml version="1.0" encoding="UTF-8"?>
 <fmiModelDescription fmiVersion="2.0" modelName="values" guid="{GUID}" generationTool="orchestrator tests">
-  <CoSimulation modelIdentifier="values" canHandleVariableCommunicationStepSize="true"/>
+  <CoSimulation modelIdentifier="values" canHandleVariableCommunicationStepSize="true" canBeInstantiatedOnlyOncePerProcess="{once}"/>
 {UNITS}  <DefaultExperiment startTime="0" stopTime="1" stepSize="0.1"/>
   <ModelVariables>
     <ScalarVariable name="p" valueReference="0" causality="output" variability="continuous"><Real{p}/></ScalarVariable>
@@ -75,7 +97,7 @@ fn write_fmu(dir: &Path, stem: &str, p_unit: Option<&str>, u_unit: Option<&str>)
 </fmiModelDescription>
 "#
     );
-    let binary = fs::read(library()).expect("read compiled model");
+    let binary = fs::read(if once { once_library() } else { library() }).expect("read model");
     let path = dir.join(format!("{stem}.fmu"));
     fixture::write_zip(
         &path,
@@ -354,6 +376,51 @@ fn ssp_parameter_values_are_converted_from_their_unit() {
         error.contains("units.ssd:13") && error.contains("non-zero"),
         "{error}"
     );
+}
+
+/// FMI 2.0 sec. 4.3.1: an FMU that can be instantiated only once per process needs one process
+/// per instance. Two components of it in one system (and two systems at once) each get a copy
+/// of the FMU, whose library has its own global state, and run; the FMU itself refuses a second
+/// instance of one library.
+#[test]
+fn an_fmu_instantiable_once_per_process_runs_twice_from_copies() {
+    let dir = tempfile::tempdir().expect("dir");
+    let fmu = write_fmu_of(dir.path(), "once", Some("Pa"), Some("Pa"), true);
+    let log = Arc::new(Captured::default());
+    let build = || {
+        SystemBuilder::new()
+            .log(Arc::clone(&log) as Arc<dyn LogSink>)
+            .component("a", fmu.clone())
+            .component("b", fmu.clone())
+            .parameter("a.k", Value::Real(2.0))
+            .connect("a.p", "b.u")
+            .build()
+            .expect("build")
+    };
+    let first = build();
+    // While `first` holds both instances, a second system gets copies too.
+    let second = build();
+    for system in [first, second] {
+        let mut recorder = record(&["b.y"]);
+        Simulation::new(system, &config())
+            .expect("simulation")
+            .run(&mut recorder)
+            .expect("run");
+        let y = recorder.series("b.y").expect("y");
+        assert!((y[10] - 2.0 * 0.9).abs() < 1e-12, "{y:?}");
+    }
+    assert!(
+        log.messages()
+            .iter()
+            .any(|m| m.contains("only once per process") && m.contains("copy of its own")),
+        "{:?}",
+        log.messages()
+    );
+    // The copies are needed: the library itself refuses a second instance.
+    let opened = orchestrator::Fmu::open(&fmu).expect("open");
+    let _held = orchestrator::Slave::instantiate(&opened, "x", log.clone(), false).expect("one");
+    let again = orchestrator::Slave::instantiate(&opened, "y", log.clone(), false);
+    assert!(again.is_err(), "the model refuses a second instance itself");
 }
 
 fn nan_system(dir: &Path, mode: NonFinite) -> Simulation {

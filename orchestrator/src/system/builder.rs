@@ -402,6 +402,40 @@ impl SystemBuilder {
                 }
             };
             let placement = self.placement_of(&decl.name);
+            let mut claim = None;
+            let fmu = if placement == Placement::InProcess && fmu.once_per_process() {
+                match fmu.claim() {
+                    Some(held) => {
+                        claim = Some(held);
+                        fmu
+                    }
+                    None => {
+                        // Another instance in this process holds the library: this one runs
+                        // from a copy of the FMU (a library loaded from another file has global
+                        // state of its own), as FMI 2.0 sec. 4.3.1 asks for such FMUs.
+                        let copy =
+                            Fmu::open_unloaded(fmu.path()).map_err(|source| BuildError::Fmu {
+                                component: decl.name.clone(),
+                                origin: decl.origin.clone(),
+                                source,
+                            })?;
+                        self.log.log(
+                            &decl.name,
+                            fmi2Status::fmi2OK,
+                            "once per process",
+                            &format!(
+                                "{} can be instantiated only once per process and another \
+                                 instance has it; this one runs from a copy of its own",
+                                fmu.path().display()
+                            ),
+                        );
+                        claim = copy.claim();
+                        copy
+                    }
+                }
+            } else {
+                fmu
+            };
             if placement == Placement::InProcess {
                 fmu.load().map_err(|source| BuildError::Fmu {
                     component: decl.name.clone(),
@@ -429,7 +463,7 @@ impl SystemBuilder {
                     source,
                 },
             })?;
-            components.push(Component::new(slave, decl.decimation));
+            components.push(Component::new(slave, claim, decl.decimation));
         }
 
         let resolver = Resolver {

@@ -97,6 +97,9 @@ pub(crate) struct Ports {
 #[derive(Debug)]
 pub(crate) struct Component {
     pub(crate) slave: Slave,
+    /// The claim of the FMU's library for an FMU that can be instantiated only once per
+    /// process; after `slave`, so that it is released once the instance is freed.
+    _claim: Option<crate::fmu::InstanceClaim>,
     pub(crate) decimation: u32,
     pub(crate) ports: Ports,
     /// The tick the FMU's own time corresponds to (the end of its last step); maintained only
@@ -105,9 +108,14 @@ pub(crate) struct Component {
 }
 
 impl Component {
-    pub(crate) fn new(slave: Slave, decimation: u32) -> Self {
+    pub(crate) fn new(
+        slave: Slave,
+        claim: Option<crate::fmu::InstanceClaim>,
+        decimation: u32,
+    ) -> Self {
         Self {
             slave,
+            _claim: claim,
             decimation,
             ports: Ports::default(),
             local_tick: 0,

@@ -53,11 +53,25 @@ static void copy_text(char *to, const char *from) {
     to[TEXT - 1] = '\0';
 }
 
+#ifdef ONCE_PER_PROCESS
+/* Built so, the model declares canBeInstantiatedOnlyOncePerProcess and means it: its library
+   holds one instance at a time. */
+static int live;
+#endif
+
 fmi2Component fmi2Instantiate(fmi2String name, fmi2Type type, fmi2String guid, fmi2String resources,
                               const fmi2CallbackFunctions *f, fmi2Boolean visible, fmi2Boolean loggingOn) {
     Model *m;
     (void)resources; (void)visible; (void)loggingOn;
     if (f == NULL || f->logger == NULL || f->allocateMemory == NULL) return NULL;
+#ifdef ONCE_PER_PROCESS
+    if (live > 0) {
+        f->logger(f->componentEnvironment, name, fmi2Error, "logStatusError",
+                  "this library already has an instance");
+        return NULL;
+    }
+    live++;
+#endif
     if (type != fmi2CoSimulation || guid == NULL || strcmp(guid, GUID) != 0) return NULL;
     m = f->allocateMemory(1, sizeof(Model));
     if (!m) return NULL;
@@ -69,7 +83,13 @@ fmi2Component fmi2Instantiate(fmi2String name, fmi2Type type, fmi2String guid, f
     return m;
 }
 
-void fmi2FreeInstance(fmi2Component c) { if (c) M->cb.freeMemory(c); }
+void fmi2FreeInstance(fmi2Component c) {
+    if (!c) return;
+#ifdef ONCE_PER_PROCESS
+    live--;
+#endif
+    M->cb.freeMemory(c);
+}
 
 fmi2Status fmi2EnterInitializationMode(fmi2Component c) { (void)c; return fmi2OK; }
 fmi2Status fmi2Reset(fmi2Component c) { (void)c; return fmi2Error; }
