@@ -250,6 +250,18 @@ pub enum BuildError {
     },
 }
 
+/// An FMU's reported last successful time, as messages show it.
+struct LastTime(Option<f64>);
+
+impl std::fmt::Display for LastTime {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self.0 {
+            Some(t) => write!(f, "last successful time {}", Num(t)),
+            None => f.write_str("no last successful time reported"),
+        }
+    }
+}
+
 /// A number as messages show it: positional where that is short (`0.002`, `2.6`, `-1`), in
 /// exponent form outside 1e-5..1e16 (`1e308`, `1e-300`), where `{}` of an `f64` writes
 /// hundreds of digits. Both are the shortest text that parses back to the value.
@@ -377,13 +389,22 @@ pub enum StepError {
         /// The last relative change of the inputs.
         residual: f64,
     },
-    /// `fmi2DoStep` returned `fmi2Discard`; a fixed-step master without rollback cannot go on.
+    /// `fmi2DoStep` returned `fmi2Discard` (FMI 3.0: `fmi3Discard`, or an early return); a
+    /// fixed-step master without rollback cannot go on.
     #[error(
-        "t = {time}: fmi2DoStep of instance `{component}` returned fmi2Discard (last successful time {last_successful_time:?}); fixed-step masters cannot repeat a step"
+        "t = {time}: {} of instance `{component}` ({}) {} ({}); fixed-step masters cannot repeat a step",
+        if *.fmi3 { "fmi3DoStep" } else { "fmi2DoStep" },
+        .fmu.display(),
+        if *.fmi3 { "returned fmi3Discard or returned early" } else { "returned fmi2Discard" },
+        LastTime(*.last_successful_time)
     )]
     Discard {
         /// The component.
         component: String,
+        /// Its FMU file.
+        fmu: std::path::PathBuf,
+        /// Whether it is an FMI 3.0 FMU.
+        fmi3: bool,
         /// Communication point at which the step started.
         time: f64,
         /// What the FMU reported.
@@ -397,8 +418,9 @@ pub enum StepError {
     /// finished and recorded first). Only a caller of
     /// [`Simulation::step`](crate::Simulation::step) sees this error.
     #[error(
-        "t = {time}: component `{component}` terminated the simulation (fmi2DoStep returned \
-         fmi2Discard with fmi2Terminated = true; last successful time {last_successful_time:?})"
+        "t = {time}: component `{component}` terminated the simulation (its step asked to end \
+         it: fmi2Terminated, or FMI 3.0 terminateSimulation; {})",
+        LastTime(*.last_successful_time)
     )]
     Terminated {
         /// The component.

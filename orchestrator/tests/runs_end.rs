@@ -316,10 +316,14 @@ fn an_fmu_that_terminates_the_simulation_ends_the_run_normally() {
     list.extend(act(Action::Discard, 900));
     let output = run(dir.path(), &list);
     assert_eq!(output.status.code(), Some(3), "{}", stderr(&output));
+    let message = stderr(&output);
     assert!(
-        stderr(&output).contains("fmi2Discard"),
-        "{}",
-        stderr(&output)
+        message.contains("fmi2DoStep of instance `victim` (victim.fmu) returned fmi2Discard"),
+        "{message}"
+    );
+    assert!(
+        message.contains("last successful time") && !message.contains("Some("),
+        "the time reads as a number: {message}"
     );
 }
 

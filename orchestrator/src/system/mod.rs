@@ -540,11 +540,16 @@ impl System {
             Ok(StepOutcome::Discard {
                 last_successful_time,
                 ..
-            }) => StepError::Discard {
-                component: self.components[c].slave.name().to_owned(),
-                time: self.clock.time(tick),
-                last_successful_time,
-            },
+            }) => {
+                let fmu = self.components[c].slave.fmu();
+                StepError::Discard {
+                    component: self.components[c].slave.name().to_owned(),
+                    fmu: fmu.path().to_path_buf(),
+                    fmi3: fmu.is_fmi3(),
+                    time: self.clock.time(tick),
+                    last_successful_time,
+                }
+            }
             Err(source) => self.fmi_error(c, tick, source),
             // Not reached: the executor handles `Ok`; kept total rather than panicking.
             Ok(StepOutcome::Ok) => self.fmi_error(
