@@ -567,6 +567,17 @@ impl Slave {
     }
 }
 
+/// The refusal of `fmi2SetRealInputDerivatives` by an FMI 3.0 instance, in the master's process
+/// or in a host (so that both give the same error).
+pub(crate) fn no_input_derivatives(instance: &str) -> FmiError {
+    FmiError::Argument {
+        instance: instance.to_owned(),
+        function: "fmi2SetRealInputDerivatives",
+        detail: "an FMI 3.0 instance has no input derivatives (FMI 3.0 Co-Simulation defines none)"
+            .to_owned(),
+    }
+}
+
 /// `"Real"`, `"Integer"`, `"Boolean"` or `"String"`.
 pub(crate) fn value_type_name(value: &Value) -> &'static str {
     match value {

@@ -140,6 +140,20 @@ impl HostInstance {
     fn set_real(&mut self, vrs: &[u32], values: &[f64]) -> Served {
         both!(self, i => i.set_real(vrs, values))
     }
+    /// An FMI 3.0 instance refuses, as it does in the master's process: its master never asks
+    /// (it cannot interpolate), so a request here is a master's mistake, answered with the same
+    /// error an in-process call gives.
+    fn set_real_input_derivatives(
+        &mut self,
+        vrs: &[u32],
+        orders: &[i32],
+        values: &[f64],
+    ) -> Served {
+        match self {
+            HostInstance::V2(i) => i.set_real_input_derivatives(vrs, orders, values),
+            HostInstance::V3(i) => Err(crate::slave::no_input_derivatives(i.name())),
+        }
+    }
     fn get_integer(&mut self, vrs: &[u32], out: &mut [i32]) -> Served {
         both!(self, i => i.get_integer(vrs, out))
     }
@@ -456,6 +470,21 @@ impl Host {
                     .as_mut()
                     .ok_or_else(|| no_instance("fmi2SetReal"))?;
                 instance.set_real(&self.vrs, &self.reals)?;
+                self.ok();
+                Ok(())
+            }
+            Request::SetRealInputDerivatives(refs, orders, values) => {
+                self.vrs.resize(refs.len(), 0);
+                refs.copy_to(&mut self.vrs);
+                self.integers.resize(refs.len(), 0);
+                orders.copy_to(&mut self.integers);
+                self.reals.resize(refs.len(), 0.0);
+                values.copy_to(&mut self.reals);
+                let instance = self
+                    .instance
+                    .as_mut()
+                    .ok_or_else(|| no_instance("fmi2SetRealInputDerivatives"))?;
+                instance.set_real_input_derivatives(&self.vrs, &self.integers, &self.reals)?;
                 self.ok();
                 Ok(())
             }

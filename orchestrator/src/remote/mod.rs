@@ -15,9 +15,9 @@
 //! an FMU failure after keeping every completed row. Isolation does not protect against an FMU
 //! that computes wrong numbers, nor against one that exhausts the machine's memory or disk.
 //!
-//! Per step, a hosted component costs one round trip: staged input values travel with the
-//! `fmi2DoStep` request, and the outputs the master reads after every step (learned from the
-//! first steps) come back with its reply.
+//! Per step, a hosted component costs one round trip: staged input values (and input
+//! derivatives) travel with the `fmi2DoStep` request, and the outputs the master reads after
+//! every step (learned from the first steps) come back with its reply.
 
 pub mod client;
 pub mod host;
@@ -328,6 +328,7 @@ pub(crate) fn function_name(name: &str) -> &'static str {
         "fmi2GetBoolean",
         "fmi2GetString",
         "fmi2SetReal",
+        "fmi2SetRealInputDerivatives",
         "fmi2SetInteger",
         "fmi2SetBoolean",
         "fmi2SetString",

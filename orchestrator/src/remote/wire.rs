@@ -18,8 +18,10 @@
 
 use std::io::{self, Read, Write};
 
-/// The protocol version; a host refuses a Hello of another version.
-pub const VERSION: u16 = 1;
+/// The protocol version; a host refuses a Hello of another version. 2: input derivatives
+/// ([`Request::SetRealInputDerivatives`]), which a version 1 host would refuse as an unknown
+/// kind in the middle of a run rather than at the Hello.
+pub const VERSION: u16 = 2;
 /// The first bytes of a Hello, so that a stray connection is refused at once.
 pub const MAGIC: &[u8; 8] = b"HYDROFMI";
 /// The default cap on a frame (an FMU archive travels in one [`Request::Load`]).
@@ -60,6 +62,7 @@ pub mod kind {
     pub const PREFETCH: u8 = 25;
     /// The master is done: free the instance and end.
     pub const GOODBYE: u8 = 26;
+    pub const SET_REAL_INPUT_DERIVATIVES: u8 = 27;
     /// Reply kinds (host to master).
     pub const OK: u8 = 100;
     pub const FAILURE: u8 = 101;
@@ -164,6 +167,9 @@ pub enum Request<'a> {
     Get(u8, Refs<'a>),
     /// `fmi2SetReal`.
     SetReal(Refs<'a>, Reals<'a>),
+    /// `fmi2SetRealInputDerivatives`: value references, orders, values (one of each per
+    /// derivative; the FMU judges the orders, as it does in-process).
+    SetRealInputDerivatives(Refs<'a>, Integers<'a>, Reals<'a>),
     /// `fmi2SetInteger`.
     SetInteger(Refs<'a>, Integers<'a>),
     /// `fmi2SetBoolean`.
@@ -465,6 +471,20 @@ pub fn decode_request(kind: u8, payload: &[u8]) -> Result<Request<'_>, WireError
             let values = c.reals("values")?;
             same_length(refs.len(), values.0.len() / 8)?;
             Request::SetReal(refs, values)
+        }
+        kind::SET_REAL_INPUT_DERIVATIVES => {
+            let refs = c.refs("value references")?;
+            let orders = c.integers("orders")?;
+            if orders.len() != refs.len() {
+                return Err(malformed(format!(
+                    "{} value references but {} orders",
+                    refs.len(),
+                    orders.len()
+                )));
+            }
+            let values = c.reals("values")?;
+            same_length(refs.len(), values.0.len() / 8)?;
+            Request::SetRealInputDerivatives(refs, orders, values)
         }
         kind::SET_INTEGER => {
             let refs = c.refs("value references")?;
@@ -895,6 +915,27 @@ mod tests {
         values.copy_to(&mut out);
         assert!(out[0].is_nan());
         assert_eq!(out[1], 1.5);
+        let derivatives = frame(|w| {
+            w.begin(kind::SET_REAL_INPUT_DERIVATIVES | QUIET)
+                .refs(&[4, 4, 9])
+                .integers(&[1, 2, -1])
+                .reals(&[-0.0, f64::MIN_POSITIVE / 2.0, 1e300]);
+        });
+        let Request::SetRealInputDerivatives(refs, orders, values) = request(&derivatives).unwrap()
+        else {
+            panic!("not a SetRealInputDerivatives");
+        };
+        assert_eq!(refs.iter().collect::<Vec<_>>(), [4, 4, 9]);
+        let mut got_orders = [0; 3];
+        orders.copy_to(&mut got_orders);
+        // Orders pass as they are: the FMU refuses a bad one, as it would in-process.
+        assert_eq!(got_orders, [1, 2, -1]);
+        let mut got = [0.0; 3];
+        values.copy_to(&mut got);
+        assert_eq!(
+            got.map(f64::to_bits),
+            [-0.0, f64::MIN_POSITIVE / 2.0, 1e300].map(f64::to_bits)
+        );
         let strings = frame(|w| {
             w.begin(kind::SET_STRING)
                 .refs(&[1, 2])
@@ -934,6 +975,51 @@ mod tests {
                     w.begin(kind::SET_REAL).refs(&[1, 2]).reals(&[1.0]);
                 }),
                 "2 value references but 1 values",
+            ),
+            (
+                frame(|w| {
+                    w.begin(kind::SET_REAL_INPUT_DERIVATIVES)
+                        .refs(&[1, 2])
+                        .integers(&[1])
+                        .reals(&[1.0, 2.0]);
+                }),
+                "2 value references but 1 orders",
+            ),
+            (
+                frame(|w| {
+                    w.begin(kind::SET_REAL_INPUT_DERIVATIVES)
+                        .refs(&[1, 2])
+                        .integers(&[1, 2])
+                        .reals(&[1.0]);
+                }),
+                "2 value references but 1 values",
+            ),
+            (
+                frame(|w| {
+                    w.begin(kind::SET_REAL_INPUT_DERIVATIVES)
+                        .refs(&[1])
+                        .integers(&[1]);
+                }),
+                "values: needs 4 bytes, 0 left",
+            ),
+            (
+                frame(|w| {
+                    w.begin(kind::SET_REAL_INPUT_DERIVATIVES)
+                        .refs(&[1])
+                        .integers(&[1])
+                        .u32(u32::MAX);
+                }),
+                "values: needs",
+            ),
+            (
+                frame(|w| {
+                    w.begin(kind::SET_REAL_INPUT_DERIVATIVES)
+                        .refs(&[1])
+                        .integers(&[1])
+                        .reals(&[1.0])
+                        .u8(0);
+                }),
+                "1 trailing bytes",
             ),
             (
                 frame(|w| {
@@ -1043,12 +1129,19 @@ mod tests {
                 .str("a")
                 .str("b");
         });
+        let derivatives = frame(|w| {
+            w.begin(kind::SET_REAL_INPUT_DERIVATIVES | QUIET)
+                .refs(&[1, 1, 2])
+                .integers(&[1, 2, 1])
+                .reals(&[0.5, -3.0, 7.0]);
+        });
         let mut reader = FrameReader::new(1 << 12);
         for round in 0..20_000 {
-            let mut bytes = match round % 4 {
+            let mut bytes = match round % 5 {
                 0 => step.clone(),
                 1 => prefetch.clone(),
                 2 => strings.clone(),
+                3 => derivatives.clone(),
                 _ => (0..rng.random_range(0..64)).map(|_| rng.random()).collect(),
             };
             for _ in 0..rng.random_range(0..4) {
