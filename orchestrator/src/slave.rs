@@ -318,20 +318,26 @@ impl Slave {
         dispatch!(self, b => b.set_real(vrs, values))
     }
 
-    /// Whether [`Slave::set_real_input_derivatives`] reaches the FMU: it declares
-    /// `canInterpolateInputs` and runs in this process as FMI 2.0 (FMI 3.0 Co-Simulation has no
-    /// input derivatives; the host protocol does not carry them).
+    /// Whether [`Slave::set_real_input_derivatives`] reaches the FMU: it is FMI 2.0 and declares
+    /// `canInterpolateInputs`, wherever it runs (the host protocol carries the derivatives, so a
+    /// hosted FMU is stepped with the same inputs as an in-process one). FMI 3.0 Co-Simulation
+    /// has no input derivatives.
     pub fn can_interpolate_inputs(&self) -> bool {
-        matches!(self.backend, Backend::Local(_))
-            && self
-                .fmu
-                .description()
-                .co_simulation
-                .as_ref()
-                .is_some_and(|cs| cs.can_interpolate_inputs)
+        let fmi2 = match self.part_ref() {
+            PartRef::Local(_) => true,
+            PartRef::Local3(_) => false,
+            // The host runs the FMU the master opened, of the same FMI version.
+            PartRef::Hosted(_) => !self.fmu.is_fmi3(),
+        };
+        fmi2 && self
+            .fmu
+            .description()
+            .co_simulation
+            .as_ref()
+            .is_some_and(|cs| cs.can_interpolate_inputs)
     }
 
-    /// `fmi2SetRealInputDerivatives` (see [`Slave::can_interpolate_inputs`]).
+    /// `fmi2SetRealInputDerivatives` (see [`Slave::can_interpolate_inputs`]), answered now.
     pub fn set_real_input_derivatives(
         &mut self,
         vrs: &[u32],
@@ -340,12 +346,8 @@ impl Slave {
     ) -> Result<(), FmiError> {
         match self.part() {
             Part::Local(instance) => instance.set_real_input_derivatives(vrs, orders, values),
-            Part::Local3(_) | Part::Hosted(_) => Err(FmiError::Argument {
-                instance: self.name().to_owned(),
-                function: "fmi2SetRealInputDerivatives",
-                detail: "input derivatives reach only an FMI 2.0 FMU in the master's process"
-                    .to_owned(),
-            }),
+            Part::Local3(instance) => Err(no_input_derivatives(instance.name())),
+            Part::Hosted(hosted) => hosted.set_real_input_derivatives(vrs, orders, values, false),
         }
     }
 

@@ -1,13 +1,13 @@
 //! The master's side: [`HostedInstance`] offers an in-process [`Instance`]'s calls and makes
 //! them in a host process.
 //!
-//! Two things keep a step to one round trip. Input values set on the stepping path are *staged*
-//! ([`HostedInstance::stage_real`] and friends): they are sent as quiet requests in front of the
-//! next request that needs an answer (its failure, if any, is that request's answer, naming the
-//! set function). And the Real outputs read right after each `fmi2DoStep` are learned from the
-//! first steps: the host reads them after every later step and sends them with the step's
-//! reply, so the master's reads are served from that copy until the next set, step or other
-//! call. Values are the FMU's own, bit for bit.
+//! Two things keep a step to one round trip. Input values (and input derivatives) set on the
+//! stepping path are *staged* ([`HostedInstance::stage_real`] and friends): they are sent as
+//! quiet requests in front of the next request that needs an answer (its failure, if any, is
+//! that request's answer, naming the set function). And the Real outputs read right after each
+//! `fmi2DoStep` are learned from the first steps: the host reads them after every later step
+//! and sends them with the step's reply, so the master's reads are served from that copy until
+//! the next set, step or other call. Values are the FMU's own, bit for bit.
 //!
 //! [`Instance`]: fmi2_import::Instance
 
@@ -833,6 +833,35 @@ impl HostedInstance {
             .reals(values)
             .end();
         Ok(())
+    }
+
+    /// `fmi2SetRealInputDerivatives`, answered now (`staged`: sent with the next call, as the
+    /// coupling loop does before each step). The host's FMU judges the orders, as an in-process
+    /// one would.
+    pub fn set_real_input_derivatives(
+        &mut self,
+        vrs: &[u32],
+        orders: &[i32],
+        values: &[f64],
+        staged: bool,
+    ) -> Result<(), FmiError> {
+        const FUNCTION: &str = "fmi2SetRealInputDerivatives";
+        length_check(&self.conn.name, FUNCTION, vrs.len(), values.len())?;
+        length_check(&self.conn.name, FUNCTION, vrs.len(), orders.len())?;
+        let request = if staged {
+            kind::SET_REAL_INPUT_DERIVATIVES | QUIET
+        } else {
+            kind::SET_REAL_INPUT_DERIVATIVES
+        };
+        self.set_frame(request)
+            .refs(vrs)
+            .integers(orders)
+            .reals(values)
+            .end();
+        if staged {
+            return Ok(());
+        }
+        self.conn.call(FUNCTION)
     }
 
     /// `fmi2SetInteger`, answered now (`staged`: sent with the next call).
