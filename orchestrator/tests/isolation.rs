@@ -293,12 +293,17 @@ fn a_system_of_foreign_fmus_gives_the_same_bits_on_a_remote_host() {
 /// A copy of the paper system (`target/fmu/paper.ssp`, packaged if missing) in `dir`, taken
 /// under the packaging lock that every reader of it holds.
 fn paper_ssp(dir: &Path) -> PathBuf {
+    packaged(dir, "paper.ssp")
+}
+
+/// A copy of `target/fmu/<name>`, a packaged system or FMU, in `dir` (see [`paper_ssp`]).
+fn packaged(dir: &Path, name: &str) -> PathBuf {
     let root = Path::new(env!("CARGO_MANIFEST_DIR")).parent().unwrap();
     let target = root.join("target");
     fs::create_dir_all(&target).unwrap();
     let lock = fs::File::create(target.join("fmu-package.lock")).unwrap();
     lock.lock().unwrap();
-    let ssp = target.join("fmu/paper.ssp");
+    let ssp = target.join("fmu").join(name);
     if !ssp.exists() {
         let cargo = std::env::var_os("CARGO").unwrap_or_else(|| "cargo".into());
         let status = Command::new(cargo)
@@ -308,9 +313,151 @@ fn paper_ssp(dir: &Path) -> PathBuf {
             .unwrap();
         assert!(status.success(), "cargo xtask fmu: {status}");
     }
-    let copy = dir.join("paper.ssp");
+    let copy = dir.join(name);
     fs::copy(&ssp, &copy).unwrap();
     copy
+}
+
+/// The split plant under the coupling loop its system file declares (quadratic extrapolation
+/// handed to HydraulicDrive and Arm as `fmi2SetRealInputDerivatives`, error-controlled step with
+/// rollback): hosted in processes or on a remote host, the FMUs get the same derivatives and
+/// give the same CSV, byte for byte, as in the master's process. Without the derivatives the
+/// CSV differs, so the comparison would see a hosted FMU that was given only the mean.
+#[test]
+fn the_split_plant_under_its_coupling_loop_gives_the_same_csv_in_process_isolated_and_remote() {
+    let dir = tempfile::tempdir().expect("dir");
+    packaged(dir.path(), "split.ssp");
+    let (mut server, address) = serve(3, &[]);
+    let variants: [(&str, Vec<String>); 6] = [
+        ("local.csv", vec![]),
+        ("isolated.csv", args(&["--isolate", "all"])),
+        ("drive.csv", args(&["--isolate", "drive"])),
+        (
+            "socket.csv",
+            args(&["--isolate", "all", "--local-link", "socket"]),
+        ),
+        (
+            "remote.csv",
+            ["source", "drive", "arm"]
+                .iter()
+                .flat_map(|c| ["--remote".to_owned(), format!("{c}={address}")])
+                .collect(),
+        ),
+        // The declared loop without the derivatives: only to show that they matter.
+        ("held.csv", args(&["--no-input-derivatives"])),
+    ];
+    for (output, extra) in &variants {
+        let mut list = args(&[
+            "run",
+            "split.ssp",
+            "--stop-time",
+            "0.5",
+            "--quiet",
+            "-o",
+            output,
+        ]);
+        list.extend(extra.iter().cloned());
+        let result = run(dir.path(), &list);
+        assert_eq!(
+            result.status.code(),
+            Some(0),
+            "{output}: {}",
+            stderr(&result)
+        );
+    }
+    let reference = fs::read(dir.path().join("local.csv")).unwrap();
+    assert!(reference.len() > 10_000, "{} bytes", reference.len());
+    for (output, _) in &variants[1..5] {
+        assert!(
+            fs::read(dir.path().join(output)).unwrap() == reference,
+            "{output} differs from the in-process run"
+        );
+    }
+    assert!(
+        fs::read(dir.path().join("held.csv")).unwrap() != reference,
+        "the run without input derivatives gave the same CSV: the comparison shows nothing"
+    );
+    assert!(server.wait().expect("serve ends").success());
+}
+
+/// `Slave::set_real_input_derivatives` reaches a hosted FMU as it reaches an in-process one:
+/// the same acceptance of good derivatives and the same error, naming the function and the
+/// FMU's message, for an order the FMU refuses.
+#[test]
+fn a_hosted_fmu_takes_and_refuses_input_derivatives_as_in_process() {
+    use orchestrator::{Fmu, Slave};
+    let dir = tempfile::tempdir().expect("dir");
+    let fmu = Fmu::open(&packaged(dir.path(), "HydraulicDrive.fmu")).expect("open");
+    let log = Arc::new(orchestrator::StderrLog {
+        level: orchestrator::LogLevel::Off,
+    });
+    let refusals: Vec<String> = [Placement::InProcess, Placement::Process]
+        .iter()
+        .map(|placement| {
+            let mut slave = Slave::instantiate_at(
+                &fmu,
+                "drive",
+                log.clone(),
+                false,
+                placement,
+                &HostOptions::default(),
+            )
+            .expect("instantiate");
+            assert!(slave.can_interpolate_inputs(), "{placement}");
+            slave.setup_experiment(None, 0.0, None).expect("setup");
+            slave.enter_initialization_mode().expect("enter");
+            slave.exit_initialization_mode().expect("exit");
+            let u = slave.variable("valve[1].u").expect("valve[1].u").vr;
+            let q = slave.variable("joint[1].q").expect("joint[1].q").vr;
+            slave
+                .set_real_input_derivatives(&[u, u], &[1, 2], &[50.0, 1e3])
+                .unwrap_or_else(|e| panic!("{placement}: {e}"));
+            slave.do_step(0.0, 1e-4).expect("step");
+            let refusal = slave
+                .set_real_input_derivatives(&[q], &[3], &[1.0])
+                .expect_err("order 3");
+            assert_eq!(
+                refusal.logged_message(),
+                Some("fmi2SetRealInputDerivatives: derivative order 3 for joint[1].q is outside 1..=2"),
+                "{placement}: {refusal}"
+            );
+            refusal.to_string()
+        })
+        .collect();
+    assert_eq!(refusals[0], refusals[1]);
+}
+
+/// A master of another protocol version is refused at its Hello, with both versions named (a
+/// host of version 1 would otherwise meet `fmi2SetRealInputDerivatives` as an unknown request
+/// in the middle of a run).
+#[test]
+fn a_master_of_another_protocol_version_is_refused_at_the_hello() {
+    use orchestrator::remote::wire::{self, FrameReader, FrameWriter, Reply, kind};
+    use std::io::Write;
+    let (mut server, address) = serve(1, &[]);
+    let mut stream = std::net::TcpStream::connect(&address).expect("connect");
+    let old = wire::VERSION - 1;
+    let mut hello = FrameWriter::default();
+    hello
+        .begin(kind::HELLO)
+        .raw(wire::MAGIC)
+        .u16(old)
+        .bytes(b"")
+        .u64(0);
+    hello.end();
+    stream.write_all(hello.as_bytes()).expect("write");
+    let mut reader = FrameReader::new(1 << 16);
+    let (frame_kind, payload) = reader.read(&mut stream).expect("a reply").expect("a frame");
+    let Ok(Reply::Failure(failure)) = wire::decode_reply(frame_kind, payload) else {
+        panic!("not a failure: kind {frame_kind}");
+    };
+    let expected = format!(
+        "protocol version {old} is not this host's version {}",
+        wire::VERSION
+    );
+    assert!(failure.text.contains(&expected), "{:?}", failure.text);
+    assert_eq!(failure.function, "hello");
+    assert!(server.wait().expect("serve ends").success());
 }
 
 #[test]
