@@ -351,6 +351,22 @@ impl Slave {
         }
     }
 
+    /// `fmi2SetRealInputDerivatives` of connected inputs (see [`stage_real`](Self::stage_real)):
+    /// a hosted instance's travel with its step, which stays one round trip.
+    #[inline(always)]
+    pub(crate) fn stage_real_input_derivatives(
+        &mut self,
+        vrs: &[u32],
+        orders: &[i32],
+        values: &[f64],
+    ) -> Result<(), FmiError> {
+        match self.part() {
+            Part::Local(instance) => instance.set_real_input_derivatives(vrs, orders, values),
+            Part::Local3(instance) => Err(no_input_derivatives(instance.name())),
+            Part::Hosted(hosted) => hosted.set_real_input_derivatives(vrs, orders, values, true),
+        }
+    }
+
     /// `fmi2SetReal` of connected inputs: made now in-process; for a hosted instance sent with
     /// its next call that needs an answer (the step), whose error it then is.
     #[inline(always)]

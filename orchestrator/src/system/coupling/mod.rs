@@ -829,15 +829,17 @@ impl System {
                 values[j] = input.conversion.apply(coupling.mean(p, h));
             }
         }
+        // Staged: made now in-process; a hosted consumer's travel with its step (one round
+        // trip), and a failure is that step's.
         let slave = &mut self.components[c].slave;
         let mut result = Ok(());
         if !consumer.vrs.is_empty() {
             coupling.report.calls += 1;
-            result = slave.set_real(&consumer.vrs, &values);
+            result = slave.stage_real(&consumer.vrs, &values);
         }
         if result.is_ok() && consumer.interpolate && !consumer.der_vrs.is_empty() {
             coupling.report.calls += 1;
-            result = slave.set_real_input_derivatives(
+            result = slave.stage_real_input_derivatives(
                 &consumer.der_vrs,
                 &consumer.der_orders,
                 &der_values,
