@@ -313,71 +313,107 @@ fn packaged(dir: &Path, name: &str) -> PathBuf {
             .unwrap();
         assert!(status.success(), "cargo xtask fmu: {status}");
     }
-    let copy = dir.join(name);
+    let copy = dir.join(Path::new(name).file_name().unwrap());
     fs::copy(&ssp, &copy).unwrap();
     copy
 }
 
-/// The split plant under the coupling loop its system file declares (quadratic extrapolation
-/// handed to HydraulicDrive and Arm as `fmi2SetRealInputDerivatives`, error-controlled step with
-/// rollback): hosted in processes or on a remote host, the FMUs get the same derivatives and
-/// give the same CSV, byte for byte, as in the master's process. Without the derivatives the
-/// CSV differs, so the comparison would see a hosted FMU that was given only the mean.
-#[test]
-fn the_split_plant_under_its_coupling_loop_gives_the_same_csv_in_process_isolated_and_remote() {
+/// Runs the packaged system `target/fmu/<name>` (components `components`) to `stop` seconds in the master's
+/// process, with every component and with `components[1]` alone in host processes, over a
+/// socket and on a loopback `serve`, and checks that every CSV has the in-process one's bytes.
+/// With `derivatives`, the system declares a coupling loop that hands its FMUs input
+/// derivatives, and a run without them must differ: the comparison would then see a hosted FMU
+/// that was given only the polynomial's mean.
+fn same_csv_in_every_placement(name: &str, components: &[&str], stop: &str, derivatives: bool) {
     let dir = tempfile::tempdir().expect("dir");
-    packaged(dir.path(), "split.ssp");
-    let (mut server, address) = serve(3, &[]);
-    let variants: [(&str, Vec<String>); 6] = [
+    let system = packaged(dir.path(), name);
+    let file = system.file_name().unwrap().to_str().unwrap();
+    let (mut server, address) = serve(components.len(), &[]);
+    let mut variants: Vec<(&str, Vec<String>)> = vec![
         ("local.csv", vec![]),
         ("isolated.csv", args(&["--isolate", "all"])),
-        ("drive.csv", args(&["--isolate", "drive"])),
+        ("one.csv", args(&["--isolate", components[1]])),
         (
             "socket.csv",
             args(&["--isolate", "all", "--local-link", "socket"]),
         ),
         (
             "remote.csv",
-            ["source", "drive", "arm"]
+            components
                 .iter()
                 .flat_map(|c| ["--remote".to_owned(), format!("{c}={address}")])
                 .collect(),
         ),
-        // The declared loop without the derivatives: only to show that they matter.
-        ("held.csv", args(&["--no-input-derivatives"])),
     ];
+    let compared = variants.len();
+    if derivatives {
+        // The declared loop without the derivatives.
+        variants.push(("held.csv", args(&["--no-input-derivatives"])));
+    }
     for (output, extra) in &variants {
-        let mut list = args(&[
-            "run",
-            "split.ssp",
-            "--stop-time",
-            "0.5",
-            "--quiet",
-            "-o",
-            output,
-        ]);
+        let mut list = args(&["run", file, "--stop-time", stop, "--quiet", "-o", output]);
         list.extend(extra.iter().cloned());
         let result = run(dir.path(), &list);
         assert_eq!(
             result.status.code(),
             Some(0),
-            "{output}: {}",
+            "{name} {output}: {}",
             stderr(&result)
         );
     }
     let reference = fs::read(dir.path().join("local.csv")).unwrap();
-    assert!(reference.len() > 10_000, "{} bytes", reference.len());
-    for (output, _) in &variants[1..5] {
+    assert!(
+        reference.len() > 10_000,
+        "{name}: {} bytes",
+        reference.len()
+    );
+    for (output, _) in &variants[1..compared] {
         assert!(
             fs::read(dir.path().join(output)).unwrap() == reference,
-            "{output} differs from the in-process run"
+            "{name}: {output} differs from the in-process run"
         );
     }
-    assert!(
-        fs::read(dir.path().join("held.csv")).unwrap() != reference,
-        "the run without input derivatives gave the same CSV: the comparison shows nothing"
-    );
+    if derivatives {
+        assert!(
+            fs::read(dir.path().join("held.csv")).unwrap() != reference,
+            "{name}: the run without input derivatives gave the same CSV: the comparison shows \
+             nothing"
+        );
+    }
     assert!(server.wait().expect("serve ends").success());
+}
+
+/// The split plant under the coupling loop its system file declares (quadratic extrapolation
+/// handed to HydraulicDrive and Arm as `fmi2SetRealInputDerivatives`, error-controlled step with
+/// rollback): hosted in processes or on a remote host, the FMUs get the same derivatives and
+/// give the same CSV, byte for byte, as in the master's process.
+#[test]
+fn the_split_plant_under_its_coupling_loop_gives_the_same_csv_in_process_isolated_and_remote() {
+    same_csv_in_every_placement("split.ssp", &["source", "drive", "arm"], "0.5", true);
+}
+
+/// The paper's closed loop over the split plant (the same coupling loop, a sampled controller).
+#[test]
+fn the_split_paper_system_gives_the_same_csv_in_process_isolated_and_remote() {
+    same_csv_in_every_placement(
+        "split_paper.ssp",
+        &["controller", "drive", "arm"],
+        "0.5",
+        true,
+    );
+}
+
+/// The split plant's monolithic reference.
+#[test]
+fn the_open_loop_system_gives_the_same_csv_in_process_isolated_and_remote() {
+    same_csv_in_every_placement("openloop.ssp", &["source", "plant"], "0.5", false);
+}
+
+/// The FMI 3.0 builds of the paper system and of the open loop.
+#[test]
+fn the_fmi3_systems_give_the_same_csv_in_process_isolated_and_remote() {
+    same_csv_in_every_placement("fmi3/paper.ssp", &["plant", "controller"], "0.5", false);
+    same_csv_in_every_placement("fmi3/openloop.ssp", &["source", "plant"], "0.5", false);
 }
 
 /// `Slave::set_real_input_derivatives` reaches a hosted FMU as it reaches an in-process one:
@@ -419,6 +455,43 @@ fn a_hosted_fmu_takes_and_refuses_input_derivatives_as_in_process() {
             assert_eq!(
                 refusal.logged_message(),
                 Some("fmi2SetRealInputDerivatives: derivative order 3 for joint[1].q is outside 1..=2"),
+                "{placement}: {refusal}"
+            );
+            refusal.to_string()
+        })
+        .collect();
+    assert_eq!(refusals[0], refusals[1]);
+}
+
+/// An FMI 3.0 instance cannot interpolate its inputs, in-process or hosted, and a host refuses
+/// input derivatives for it with the error the master's process gives.
+#[test]
+fn an_fmi3_instance_refuses_input_derivatives_alike_in_process_and_hosted() {
+    use orchestrator::{Fmu, Slave};
+    let dir = tempfile::tempdir().expect("dir");
+    let fmu = Fmu::open(&packaged(dir.path(), "fmi3/VoltageSource.fmu")).expect("open");
+    assert!(fmu.is_fmi3());
+    let log = Arc::new(orchestrator::StderrLog {
+        level: orchestrator::LogLevel::Off,
+    });
+    let refusals: Vec<String> = [Placement::InProcess, Placement::Process]
+        .iter()
+        .map(|placement| {
+            let mut slave = Slave::instantiate_at(
+                &fmu,
+                "source",
+                log.clone(),
+                false,
+                placement,
+                &HostOptions::default(),
+            )
+            .expect("instantiate");
+            assert!(!slave.can_interpolate_inputs(), "{placement}");
+            let refusal = slave
+                .set_real_input_derivatives(&[0], &[1], &[1.0])
+                .expect_err("FMI 3.0");
+            assert!(
+                refusal.to_string().contains("FMI 3.0"),
                 "{placement}: {refusal}"
             );
             refusal.to_string()
