@@ -182,6 +182,52 @@ pub fn single_fmu_system(path: &Path) -> Result<SystemSpec, FmuError> {
     })
 }
 
+/// Why `binary`, the library of `model_identifier` for `platform`, cannot be loaded: missing
+/// (with what the platform directory holds instead, e.g. the same name in another case), or
+/// not a file.
+fn missing_binary(
+    extracted: &ExtractedFmu,
+    binary: &Path,
+    platform: &str,
+    model_identifier: &str,
+) -> String {
+    let wanted = format!("binaries/{platform}/{model_identifier}.so");
+    if binary.exists() {
+        return format!("{wanted} is not a regular file (a directory?), so it cannot be loaded");
+    }
+    let dir = binary.parent().map(Path::to_path_buf).unwrap_or_default();
+    let mut files: Vec<String> = fs::read_dir(&dir)
+        .into_iter()
+        .flatten()
+        .flatten()
+        .map(|entry| entry.file_name().to_string_lossy().into_owned())
+        .collect();
+    files.sort();
+    if !files.is_empty() {
+        let expected = format!("{model_identifier}.so");
+        if let Some(other_case) = files.iter().find(|f| f.eq_ignore_ascii_case(&expected)) {
+            return format!(
+                "{wanted} is missing: binaries/{platform} has {other_case}, but file names are \
+                 case-sensitive and the modelIdentifier `{model_identifier}` needs {expected}"
+            );
+        }
+        const SHOWN: usize = 8;
+        let more = files.len().saturating_sub(SHOWN);
+        let mut listed = files.into_iter().take(SHOWN).collect::<Vec<_>>().join(", ");
+        if more > 0 {
+            listed.push_str(&format!(" and {more} more"));
+        }
+        return format!("{wanted} is missing (binaries/{platform} holds {listed})");
+    }
+    let present = platforms(extracted);
+    let has = if present.is_empty() {
+        "no binaries at all".to_owned()
+    } else {
+        format!("binaries only for {}", present.join(", "))
+    };
+    format!("no binary for this platform: {wanted} is missing (the FMU has {has})")
+}
+
 /// The platform directories under `binaries/` of an unpacked FMU, sorted.
 pub fn platforms(extracted: &ExtractedFmu) -> Vec<String> {
     let mut found: Vec<String> = fs::read_dir(extracted.dir().join("binaries"))
@@ -234,15 +280,11 @@ impl Fmu {
             None => (extracted.binary_path(&model_identifier), "linux64"),
         };
         if !binary.is_file() {
-            let present = platforms(&extracted);
-            let has = if present.is_empty() {
-                "no binaries at all".to_owned()
-            } else {
-                format!("binaries only for {}", present.join(", "))
-            };
-            return Err(unsupported(format!(
-                "no binary for this platform: binaries/{platform}/{model_identifier}.so is \
-                 missing (the FMU has {has})"
+            return Err(unsupported(missing_binary(
+                &extracted,
+                &binary,
+                platform,
+                &model_identifier,
             )));
         }
         let by_name = index_variables(&description);

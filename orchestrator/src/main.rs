@@ -440,17 +440,19 @@ fn run(args: &RunArgs) -> Result<(), Failure> {
 }
 
 fn info(path: &Path) -> Result<(), Failure> {
-    if is_fmu(path) {
-        print!(
-            "{}",
-            describe_fmu_file(path).map_err(OrchestratorError::from)?
-        );
+    // A termination signal while an archive is unpacked would leave its directory behind: it
+    // is noted, the work finishes and cleans up, and then the command stops.
+    let interrupt = Interrupt::on_termination_signals()
+        .map_err(|e| bad_input(format!("cannot install the signal handlers: {e}")))?;
+    let text = if is_fmu(path) {
+        describe_fmu_file(path).map_err(OrchestratorError::from)?
     } else {
-        let (spec, _archive) = ssp::read_system(path).map_err(|e| bad_input(e.to_string()))?;
-        print!(
-            "{}",
-            describe_system(&spec).map_err(|e| bad_input(e.to_string()))?
-        );
-    }
+        let (spec, archive) = ssp::read_system(path).map_err(|e| bad_input(e.to_string()))?;
+        let text = describe_system(&spec).map_err(|e| bad_input(e.to_string()))?;
+        drop(archive);
+        text
+    };
+    cli_common::started_uninterrupted(&interrupt, "reading the file")?;
+    print!("{text}");
     Ok(())
 }

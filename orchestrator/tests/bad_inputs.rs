@@ -91,6 +91,38 @@ fn binary_for_another_platform_only() {
     );
 }
 
+/// A binary under another case, or a directory in its place, is named for what it is (both
+/// were reported as missing, "the FMU has binaries only for linux64").
+#[test]
+fn binary_in_another_case_or_a_directory_says_so() {
+    let dir = tempfile::tempdir().expect("dir");
+    let md = model_description(Model::Gain);
+    let binary = fs::read(library(Model::Gain)).expect("binary");
+    let path = fmu_with(
+        dir.path(),
+        "case.fmu",
+        &[
+            ("modelDescription.xml", md.as_bytes()),
+            ("binaries/linux64/Gain.so", &binary),
+        ],
+    );
+    let message = open_error(&path);
+    assert!(
+        message.contains("binaries/linux64 has Gain.so") && message.contains("needs gain.so"),
+        "{message}"
+    );
+    let path = fmu_with(
+        dir.path(),
+        "dir.fmu",
+        &[
+            ("modelDescription.xml", md.as_bytes()),
+            ("binaries/linux64/gain.so/inner", b"x"),
+        ],
+    );
+    let message = open_error(&path);
+    assert!(message.contains("is not a regular file"), "{message}");
+}
+
 #[test]
 fn malformed_xml() {
     let dir = tempfile::tempdir().expect("dir");
