@@ -1,7 +1,7 @@
 //! Typed errors: [`ImportError`] for unpacking an FMU, [`FmiError`] for loading and calling it.
 
 use std::io;
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 
 use fmi2_sys::fmi2Status;
 
@@ -89,16 +89,18 @@ pub enum FmiError {
         /// `dlerror()` text.
         reason: String,
     },
-    /// `fmi2Instantiate` returned NULL.
+    /// `fmi2Instantiate` returned NULL. The text names the instance, the model identifier (the
+    /// library's file stem) and the library; a caller that knows the `.fmu` file adds it.
     #[error(
-        "fmi2Instantiate of instance `{instance}` from {} returned NULL{}",
-        library.display(),
+        "fmi2Instantiate of instance `{instance}` {} returned NULL{}",
+        instantiated_from(library),
         logged_suffix(message)
     )]
     Instantiate {
         /// The requested instance name.
         instance: String,
-        /// The shared library.
+        /// The shared library (`binaries/<platform>/<modelIdentifier>.so`, or a description such
+        /// as `(in the host process)` when it was loaded elsewhere).
         library: PathBuf,
         /// The last error-level message the FMU logged during the call.
         message: Option<String>,
@@ -162,6 +164,21 @@ fn status_name(function: &str, status: fmi2Status) -> String {
     match function.strip_prefix("fmi3") {
         Some(_) => name.replacen("fmi2", "fmi3", 1),
         None => name.to_owned(),
+    }
+}
+
+/// `(model identifier `m`, library /…/m.so)` for a library file, `from …` for a description.
+fn instantiated_from(library: &Path) -> String {
+    let stem = library
+        .file_stem()
+        .filter(|_| library.extension().is_some_and(|e| e == "so"));
+    match stem {
+        Some(stem) => format!(
+            "(model identifier `{}`, library {})",
+            stem.to_string_lossy(),
+            library.display()
+        ),
+        None => format!("from {}", library.display()),
     }
 }
 

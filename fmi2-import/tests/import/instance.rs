@@ -219,6 +219,26 @@ fn guid_mismatch_reports_the_fmu_message() {
 }
 
 #[test]
+fn instantiate_failure_names_the_model_identifier_and_the_library() {
+    let fixture = fixture();
+    let error = Instance::instantiate(
+        Arc::clone(&fixture.lib),
+        "wrong",
+        "{not-the-guid}",
+        &fixture.fmu.resources_uri(),
+        false,
+        false,
+        fixture.sink.clone(),
+    )
+    .expect_err("GUID mismatch");
+    let text = error.to_string();
+    let library = fixture.lib.path().display().to_string();
+    for part in ["`wrong`", "model identifier `feedthrough`", &library] {
+        assert!(text.contains(part), "{part:?} missing in {text:?}");
+    }
+}
+
+#[test]
 fn nul_in_arguments_is_refused_before_the_call() {
     let fixture = fixture();
     let error = Instance::instantiate(
