@@ -99,6 +99,62 @@ impl ExtractedFmu {
             .join(format!("{model_identifier}.so"))
     }
 
+    /// Why `binaries/<platform>/<model_identifier>.so` cannot be loaded, or `None` if it is a
+    /// regular file. The text says what is there instead: no `binaries/` directory or no
+    /// platform directory (with the platforms present), a directory or another non-regular file
+    /// in the binary's place, a file whose name differs only in case (`binaries/linux64 has
+    /// Hostile.so; the modelIdentifier `hostile` needs hostile.so`), or the files the platform
+    /// directory has (at most 8 named).
+    pub fn binary_problem(&self, platform: &str, model_identifier: &str) -> Option<String> {
+        const SHOWN: usize = 8;
+        let wanted = format!("{model_identifier}.so");
+        let relative = format!("binaries/{platform}/{wanted}");
+        let binaries = self.root.join("binaries");
+        let directory = binaries.join(platform);
+        match fs::metadata(directory.join(&wanted)) {
+            Ok(meta) if meta.is_file() => return None,
+            Ok(meta) if meta.is_dir() => {
+                return Some(format!("{relative} is a directory, not a shared library"));
+            }
+            Ok(_) => return Some(format!("{relative} is not a regular file")),
+            Err(_) => {}
+        }
+        let Some(present) = sorted_names(&directory) else {
+            let platforms: Vec<String> = sorted_names(&binaries)
+                .unwrap_or_default()
+                .into_iter()
+                .filter(|name| binaries.join(name).is_dir())
+                .collect();
+            return Some(if !binaries.is_dir() {
+                format!("{relative} is missing: the FMU has no binaries/ directory")
+            } else if platforms.is_empty() {
+                format!("{relative} is missing: binaries/ has no platform directory")
+            } else {
+                format!(
+                    "{relative} is missing: binaries/ has no {platform}/ directory, only {}",
+                    bounded_list(&platforms, SHOWN)
+                )
+            });
+        };
+        if let Some(other) = present
+            .iter()
+            .find(|name| name.eq_ignore_ascii_case(&wanted))
+        {
+            return Some(format!(
+                "binaries/{platform} has {other}; the modelIdentifier `{model_identifier}` needs \
+                 {wanted} (file names are case-sensitive)"
+            ));
+        }
+        Some(if present.is_empty() {
+            format!("{relative} is missing: binaries/{platform}/ is empty")
+        } else {
+            format!(
+                "{relative} is missing: binaries/{platform}/ has {}",
+                bounded_list(&present, SHOWN)
+            )
+        })
+    }
+
     /// Where the FMI 3.0 binary of `model_identifier` for 64-bit Linux lies
     /// (`binaries/x86_64-linux/<model_identifier>.so`; it may not exist).
     pub fn fmi3_binary_path(&self, model_identifier: &str) -> PathBuf {
@@ -143,6 +199,32 @@ impl ExtractedFmu {
             .close()
             .map_err(|source| ImportError::Open { fmu, source })
     }
+}
+
+/// The entry names of `directory`, sorted (lossy UTF-8), or `None` if it is not a readable
+/// directory.
+fn sorted_names(directory: &Path) -> Option<Vec<String>> {
+    let mut names: Vec<String> = fs::read_dir(directory)
+        .ok()?
+        .filter_map(Result::ok)
+        .map(|entry| entry.file_name().to_string_lossy().into_owned())
+        .collect();
+    names.sort();
+    Some(names)
+}
+
+/// `a, b, c` with at most `shown` names, then `and N more`.
+fn bounded_list(names: &[String], shown: usize) -> String {
+    let mut text = names
+        .iter()
+        .take(shown)
+        .map(String::as_str)
+        .collect::<Vec<_>>()
+        .join(", ");
+    if names.len() > shown {
+        text += &format!(" and {} more", names.len() - shown);
+    }
+    text
 }
 
 /// Unpacks the zip archive at `archive` into the existing directory `dest`, with the same checks

@@ -143,6 +143,8 @@ impl Fmi2Library {
     }
 
     /// Loads `binaries/linux64/<model_identifier>.so` of an unpacked FMU; errors name the `.fmu`.
+    /// Without that file the error says what is there instead
+    /// ([`ExtractedFmu::binary_problem`]).
     pub fn load_from_fmu(fmu: &ExtractedFmu, model_identifier: &str) -> Result<Self, FmiError> {
         Self::load_from_fmu_with_libpython(fmu, model_identifier, None)
     }
@@ -166,11 +168,11 @@ impl Fmi2Library {
                 reason: format!("model identifier `{model_identifier}` is not a C identifier"),
             });
         }
-        if !path.is_file() {
+        if let Some(problem) = fmu.binary_problem("linux64", model_identifier) {
             return Err(FmiError::Load {
                 library: path,
                 origin,
-                reason: format!("the FMU has no binaries/linux64/{model_identifier}.so"),
+                reason: problem,
             });
         }
         Self::load_with_origin(&path, origin, libpython)

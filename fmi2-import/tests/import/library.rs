@@ -29,6 +29,71 @@ fn missing_binary_names_the_fmu_and_the_expected_path() {
     let text = error.to_string();
     assert!(text.contains(&path.display().to_string()), "{text}");
     assert!(text.contains("binaries/linux64/feedthrough.so"), "{text}");
+    assert!(text.contains("no binaries/ directory"), "{text}");
+}
+
+/// The load error for an FMU with `entries` besides its model description.
+fn load_error(file: &str, entries: &[(&str, &[u8])]) -> (String, String) {
+    let work = tempfile::tempdir().expect("work dir");
+    let path = work.path().join(file);
+    let description = model_description();
+    let mut all = vec![("modelDescription.xml", description.as_bytes())];
+    all.extend_from_slice(entries);
+    write_zip(&path, &all);
+    let fmu = ExtractedFmu::extract(&path, &ExtractLimits::default()).expect("extract");
+    let error = Fmi2Library::load_from_fmu(&fmu, MODEL_IDENTIFIER).expect_err("no binary");
+    assert!(matches!(error, FmiError::Load { .. }), "{error:?}");
+    (error.to_string(), path.display().to_string())
+}
+
+#[test]
+fn a_binary_named_in_another_case_is_named_as_such() {
+    let (text, fmu) = load_error(
+        "wrongcase.fmu",
+        &[("binaries/linux64/Feedthrough.so", b"\x7fELF")],
+    );
+    assert!(text.contains(&fmu), "{text}");
+    assert!(
+        text.contains(
+            "binaries/linux64 has Feedthrough.so; the modelIdentifier `feedthrough` needs \
+             feedthrough.so"
+        ),
+        "{text}"
+    );
+}
+
+#[test]
+fn a_directory_in_place_of_the_binary_is_named_as_such() {
+    let (text, _) = load_error(
+        "bindir.fmu",
+        &[("binaries/linux64/feedthrough.so/inner.txt", b"x")],
+    );
+    assert!(
+        text.contains("binaries/linux64/feedthrough.so is a directory"),
+        "{text}"
+    );
+    assert!(!text.contains("missing"), "{text}");
+}
+
+#[test]
+fn a_missing_binary_lists_what_the_platform_directory_has_bounded() {
+    let names: Vec<String> = (0..12)
+        .map(|n| format!("binaries/linux64/m{n:02}.so"))
+        .collect();
+    let entries: Vec<(&str, &[u8])> = names.iter().map(|n| (n.as_str(), &b"x"[..])).collect();
+    let (text, _) = load_error("others.fmu", &entries);
+    assert!(
+        text.contains(
+            "binaries/linux64/feedthrough.so is missing: binaries/linux64/ has m00.so, m01.so, \
+             m02.so, m03.so, m04.so, m05.so, m06.so, m07.so and 4 more"
+        ),
+        "{text}"
+    );
+    let (text, _) = load_error("win.fmu", &[("binaries/win64/feedthrough.dll", b"MZ")]);
+    assert!(
+        text.contains("binaries/ has no linux64/ directory, only win64"),
+        "{text}"
+    );
 }
 
 #[test]
