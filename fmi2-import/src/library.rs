@@ -131,7 +131,9 @@ impl std::fmt::Debug for Fmi2Library {
 
 impl Fmi2Library {
     /// Loads the shared library at `path` (`RTLD_NOW | RTLD_LOCAL`) and resolves all 34 symbols.
-    /// A library that needs the Python C API gets a libpython first (see the module docs).
+    /// A library that needs the Python C API gets a libpython first (see the module docs). A
+    /// library whose `fmi2GetTypesPlatform()` is not `"default"` (FMI 2.0 §2.1.4: it uses other C
+    /// types) is refused with [`FmiError::Load`].
     pub fn load(path: &Path) -> Result<Self, FmiError> {
         Self::load_with_origin(path, String::new(), None)
     }
@@ -184,7 +186,11 @@ impl Fmi2Library {
         libpython: Option<&Path>,
     ) -> Result<Self, FmiError> {
         let (handle, provided) = open_library(path, &origin, libpython)?;
-        match Fmi2Functions::resolve(handle, path, &origin) {
+        let checked = Fmi2Functions::resolve(handle, path, &origin).and_then(|functions| {
+            check_types_platform(&functions, path, &origin)?;
+            Ok(functions)
+        });
+        match checked {
             Ok(functions) => Ok(Self {
                 handle,
                 functions,
@@ -254,6 +260,37 @@ impl Drop for Fmi2Library {
         // no function pointer of the table survives this value.
         unsafe { libc::dlclose(self.handle) };
     }
+}
+
+/// FMI 2.0 §2.1.4: `fmi2GetTypesPlatform()` must return `"default"`, the platform of the
+/// standard's `fmi2TypesPlatform.h`. Any other answer means the binary was compiled with other C
+/// types for `fmi2Real`, `fmi2Integer`, … than the ones every call of this importer passes, so
+/// the library is refused at load rather than called with mismatched arguments.
+fn check_types_platform(
+    functions: &Fmi2Functions,
+    library: &Path,
+    origin: &str,
+) -> Result<(), FmiError> {
+    // SAFETY: the function takes no arguments and returns a pointer to a static string or NULL.
+    let platform = unsafe { (functions.get_types_platform)() };
+    let answer = if platform.is_null() {
+        "NULL".to_owned()
+    } else {
+        let text = static_str(platform);
+        if text == "default" {
+            return Ok(());
+        }
+        format!("\"{}\"", text.escape_debug())
+    };
+    Err(FmiError::Load {
+        library: library.to_path_buf(),
+        origin: origin.to_owned(),
+        reason: format!(
+            "fmi2GetTypesPlatform() returned {answer}, but FMI 2.0 (section 2.1.4) requires \
+             \"default\": the binary was built with other C types than fmi2TypesPlatform.h, \
+             which this importer uses"
+        ),
+    })
 }
 
 /// `dlopen`s `path`, providing a libpython first if the binary needs the Python C API (see the

@@ -523,3 +523,23 @@ fn a_second_signal_ends_a_stuck_run_at_once_with_whole_rows() {
     assert!(rows.len() <= 50, "{}", rows.len());
     assert!(!dir.path().join("out.csv").exists());
 }
+
+#[test]
+fn a_types_platform_other_than_default_is_refused_as_bad_input() {
+    for placement in [&[][..], &["--isolate", "all"][..]] {
+        let dir = tempfile::tempdir().expect("dir");
+        write_weird_platform_victim(dir.path());
+        let mut list = args(&["run", "victim.fmu", "-o", "out.csv", "--quiet"]);
+        list.extend(args(placement));
+        let output = run(dir.path(), &list);
+        let message = stderr(&output);
+        assert_eq!(output.status.code(), Some(2), "{placement:?}: {message}");
+        assert!(
+            message.contains("fmi2GetTypesPlatform() returned \"x86_64-weird\"")
+                && message.contains("misbehave.so"),
+            "{placement:?}: {message}"
+        );
+        assert!(!dir.path().join("out.csv").exists());
+        assert!(!dir.path().join("out.csv.partial").exists());
+    }
+}

@@ -11,7 +11,8 @@
  *   9 label (String, parameter)  setting it logs "label set to <value>" (any length)
  *   fmi2GetInteger of value reference 1000 fails without logging anything.
  *
- * Build with -DOMIT_GET_STRING_STATUS to get a library that lacks one of the 34 symbols.
+ * Build with -DOMIT_GET_STRING_STATUS to get a library that lacks one of the 34 symbols, and with
+ * -DTYPES_PLATFORM='"x86_64-weird"' for one whose fmi2GetTypesPlatform is not "default".
  */
 #include <stddef.h>
 #include <stdio.h>

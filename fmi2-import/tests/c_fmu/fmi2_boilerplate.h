@@ -7,7 +7,8 @@
  *   Data   the model's plain-data state, with a `double time` member;
  *   Model  the instance, with members `Data d`, `fmi2CallbackFunctions cb` and a string `name`;
  *   M      the macro `((Model *)c)`.
- * Define OMIT_GET_STRING_STATUS to leave out fmi2GetStringStatus.
+ * Define OMIT_GET_STRING_STATUS to leave out fmi2GetStringStatus, and TYPES_PLATFORM (a string
+ * literal) for an fmi2GetTypesPlatform that does not return "default".
  */
 #ifndef HYDROARM_TEST_FMI2_BOILERPLATE_H
 #define HYDROARM_TEST_FMI2_BOILERPLATE_H
@@ -21,7 +22,10 @@ static fmi2Status bad_vr(fmi2Component c, const char *what, fmi2ValueReference v
     return fmi2Error;
 }
 
-const char *fmi2GetTypesPlatform(void) { return "default"; }
+#ifndef TYPES_PLATFORM
+#define TYPES_PLATFORM "default"
+#endif
+const char *fmi2GetTypesPlatform(void) { return TYPES_PLATFORM; }
 const char *fmi2GetVersion(void) { return "2.0"; }
 
 fmi2Status fmi2SetDebugLogging(fmi2Component c, fmi2Boolean on, size_t n, const fmi2String cats[]) {

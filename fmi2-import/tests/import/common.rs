@@ -32,18 +32,26 @@ pub const RESOURCE_GAIN: i32 = 3;
 pub enum Variant {
     Complete,
     WithoutGetStringStatus,
+    /// `fmi2GetTypesPlatform` returns `"x86_64-weird"`.
+    WeirdTypesPlatform,
 }
 
 /// Compiles tests/c_fmu/feedthrough.c once per test process and variant.
 pub fn compiled_library(variant: Variant) -> &'static Path {
     static COMPLETE: OnceLock<PathBuf> = OnceLock::new();
     static INCOMPLETE: OnceLock<PathBuf> = OnceLock::new();
+    static WEIRD: OnceLock<PathBuf> = OnceLock::new();
     let (cell, stem, defines): (_, _, &[&str]) = match variant {
         Variant::Complete => (&COMPLETE, "feedthrough", &[]),
         Variant::WithoutGetStringStatus => (
             &INCOMPLETE,
             "feedthrough-no-getstringstatus",
             &["-DOMIT_GET_STRING_STATUS"],
+        ),
+        Variant::WeirdTypesPlatform => (
+            &WEIRD,
+            "feedthrough-weird-types-platform",
+            &["-DTYPES_PLATFORM=\"x86_64-weird\""],
         ),
     };
     cell.get_or_init(|| {

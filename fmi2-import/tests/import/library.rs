@@ -97,6 +97,24 @@ fn a_missing_binary_lists_what_the_platform_directory_has_bounded() {
 }
 
 #[test]
+fn a_types_platform_other_than_default_is_refused_at_load() {
+    let work = tempfile::tempdir().expect("work dir");
+    let path = write_fmu(work.path(), Variant::WeirdTypesPlatform);
+    let fmu = ExtractedFmu::extract(&path, &ExtractLimits::default()).expect("extract");
+    let error = Fmi2Library::load_from_fmu(&fmu, MODEL_IDENTIFIER).expect_err("other C types");
+    assert!(matches!(error, FmiError::Load { .. }), "{error:?}");
+    let text = error.to_string();
+    for part in [
+        path.display().to_string().as_str(),
+        "feedthrough.so",
+        "fmi2GetTypesPlatform() returned \"x86_64-weird\"",
+        "\"default\"",
+    ] {
+        assert!(text.contains(part), "{part:?} missing in {text:?}");
+    }
+}
+
+#[test]
 fn missing_symbol_is_named() {
     let work = tempfile::tempdir().expect("work dir");
     let path = write_fmu(work.path(), Variant::WithoutGetStringStatus);

@@ -16,6 +16,8 @@
  *
  * Value references: 0 y (Real output, the time), 1 steps (Integer output, completed steps),
  * 2 action, 3 act_at, 4 sleep_us (Integer parameters).
+ *
+ * Built with -DTYPES_PLATFORM='"x86_64-weird"' its fmi2GetTypesPlatform is not "default".
  */
 #define _POSIX_C_SOURCE 200809L
 #include <stddef.h>

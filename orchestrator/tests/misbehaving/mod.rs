@@ -31,17 +31,25 @@ pub enum Action {
 
 fn library() -> &'static Path {
     static LIBRARY: OnceLock<PathBuf> = OnceLock::new();
+    LIBRARY.get_or_init(|| compile("misbehave", &[]))
+}
+
+/// The misbehaving FMU built so that `fmi2GetTypesPlatform` returns `"x86_64-weird"`.
+fn weird_platform_library() -> &'static Path {
+    static LIBRARY: OnceLock<PathBuf> = OnceLock::new();
     LIBRARY.get_or_init(|| {
-        let source = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/c_fmu/misbehave.c");
-        let out_dir = Path::new(env!("CARGO_TARGET_TMPDIR")).join("orchestrator-misbehave");
-        fixture::compile_c_library(
-            &source,
-            &out_dir,
-            "misbehave",
-            &["-O2", "-shared", "-fPIC", "-Wall", "-Wextra"],
-            &[],
+        compile(
+            "misbehave-weird-platform",
+            &["-DTYPES_PLATFORM=\"x86_64-weird\""],
         )
     })
+}
+
+fn compile(stem: &str, defines: &[&str]) -> PathBuf {
+    let source = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/c_fmu/misbehave.c");
+    let out_dir = Path::new(env!("CARGO_TARGET_TMPDIR")).join("orchestrator-misbehave");
+    let flags = [&["-O2", "-shared", "-fPIC", "-Wall", "-Wextra"], defines].concat();
+    fixture::compile_c_library(&source, &out_dir, stem, &flags, &[])
 }
 
 const MODEL_DESCRIPTION: &str = r#"<?xml version="1.0" encoding="UTF-8"?>
@@ -66,7 +74,16 @@ const MODEL_DESCRIPTION: &str = r#"<?xml version="1.0" encoding="UTF-8"?>
 
 /// `<dir>/victim.fmu`: the misbehaving FMU (default experiment 0..1 s, step 1 ms).
 pub fn write_victim(dir: &Path) -> PathBuf {
-    let binary = fs::read(library()).expect("read compiled misbehave.so");
+    write_victim_from(dir, library())
+}
+
+/// `<dir>/victim.fmu` whose `fmi2GetTypesPlatform` returns `"x86_64-weird"`.
+pub fn write_weird_platform_victim(dir: &Path) -> PathBuf {
+    write_victim_from(dir, weird_platform_library())
+}
+
+fn write_victim_from(dir: &Path, library: &Path) -> PathBuf {
+    let binary = fs::read(library).expect("read compiled misbehave.so");
     let path = dir.join("victim.fmu");
     fixture::write_zip(
         &path,
