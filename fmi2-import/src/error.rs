@@ -1,5 +1,6 @@
 //! Typed errors: [`ImportError`] for unpacking an FMU, [`FmiError`] for loading and calling it.
 
+use std::ffi::c_int;
 use std::io;
 use std::path::{Path, PathBuf};
 
@@ -106,7 +107,8 @@ pub enum FmiError {
         message: Option<String>,
     },
     /// An FMI function returned a status that ends the operation (Discard outside `fmi2DoStep`,
-    /// Error, Fatal, or Pending from a synchronous call).
+    /// Error, Fatal, or Pending from a synchronous call). A code that is not an `fmi2Status` at
+    /// all is a [`FmiError::BadResult`] instead.
     #[error(
         "{function} of instance `{instance}` returned {}{}",
         status_name(function, *status),
@@ -145,7 +147,8 @@ pub enum FmiError {
         /// What happened.
         detail: String,
     },
-    /// The FMU returned OK but broke the ABI contract (for example a NULL string).
+    /// The FMU broke the ABI contract: a NULL string with `fmi2OK`, or a status code that FMI 2.0
+    /// does not define (`the invalid status 42`, which counts as `fmi2Error`).
     #[error("{function} of instance `{instance}` returned an invalid result: {detail}")]
     BadResult {
         /// The instance name.
@@ -182,7 +185,23 @@ fn instantiated_from(library: &Path) -> String {
     }
 }
 
-fn logged_suffix(message: &Option<String>) -> String {
+/// The [`fmi2Status`] of a status code, or `None` for a code FMI 2.0 does not define (an FMU may
+/// return anything; `fmi2Status::from_raw` would call it `fmi2Fatal`).
+pub(crate) fn known_status(raw: c_int) -> Option<fmi2Status> {
+    (0..=fmi2Status::fmi2Pending as c_int)
+        .contains(&raw)
+        .then(|| fmi2Status::from_raw(raw))
+}
+
+/// How a status code is named in messages: `fmi2Error`, or `the invalid status 42`.
+pub(crate) fn status_text(raw: c_int) -> String {
+    match known_status(raw) {
+        Some(status) => status.name().to_owned(),
+        None => format!("the invalid status {raw}"),
+    }
+}
+
+pub(crate) fn logged_suffix(message: &Option<String>) -> String {
     match message {
         Some(text) => format!("; the FMU logged: {text}"),
         None => String::new(),

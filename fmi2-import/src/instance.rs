@@ -18,9 +18,17 @@ use fmi2_sys::{
     fmi2Boolean, fmi2Component, fmi2FMUstate, fmi2Real, fmi2Status, fmi2String,
 };
 
-use crate::error::FmiError;
+use crate::error::{FmiError, logged_suffix, status_text};
 use crate::library::{FATAL, Fmi2Functions, Fmi2Library};
 use crate::logger::{LogSink, LoggerContext};
+
+/// The status codes as returned by the FMU (a `c_int`: it may return anything).
+const OK: c_int = fmi2Status::fmi2OK as c_int;
+const WARNING: c_int = fmi2Status::fmi2Warning as c_int;
+const DISCARD: c_int = fmi2Status::fmi2Discard as c_int;
+const ERROR: c_int = fmi2Status::fmi2Error as c_int;
+const FATAL_STATUS: c_int = fmi2Status::fmi2Fatal as c_int;
+const PENDING: c_int = fmi2Status::fmi2Pending as c_int;
 
 /// Values converted on the stack per foreign call for booleans and strings, so that these
 /// getters and setters need no temporary heap buffer either.
@@ -518,7 +526,8 @@ impl Instance {
 
     /// `fmi2DoStep` from `t` to `t + h`. `fmi2Warning` counts as success (its message went to the
     /// sink); `fmi2Discard` is reported as [`StepOutcome::Discard`]; Error, Fatal and Pending
-    /// (this importer never asks for asynchronous steps) are errors.
+    /// (this importer never asks for asynchronous steps) are errors, and so is a code that is not
+    /// an `fmi2Status` ([`FmiError::BadResult`], taken as `fmi2Error`).
     #[inline]
     pub fn do_step(&mut self, t: f64, h: f64, no_set_prior: bool) -> Result<StepOutcome, FmiError> {
         const FUNCTION: &str = "fmi2DoStep";
@@ -535,13 +544,17 @@ impl Instance {
     #[cold]
     #[inline(never)]
     fn step_other(&mut self, raw: c_int, mark: u64) -> Result<StepOutcome, FmiError> {
-        match fmi2Status::from_raw(raw) {
-            fmi2Status::fmi2OK | fmi2Status::fmi2Warning => Ok(StepOutcome::Ok),
-            fmi2Status::fmi2Discard => Ok(StepOutcome::Discard {
+        const FUNCTION: &str = "fmi2DoStep";
+        match raw {
+            OK | WARNING => Ok(StepOutcome::Ok),
+            DISCARD => Ok(StepOutcome::Discard {
                 last_successful_time: self.real_status(FMI2_LAST_SUCCESSFUL_TIME).ok(),
                 terminated: self.boolean_status(FMI2_TERMINATED).unwrap_or(false),
             }),
-            status => Err(self.status_error("fmi2DoStep", status, mark)),
+            ERROR | FATAL_STATUS | PENDING => {
+                Err(self.status_error(FUNCTION, fmi2Status::from_raw(raw), mark))
+            }
+            _ => Err(self.invalid_status(FUNCTION, raw, mark)),
         }
     }
 
@@ -777,10 +790,28 @@ impl Instance {
     #[cold]
     #[inline(never)]
     fn finish_other(&self, function: &'static str, raw: c_int, mark: u64) -> Result<(), FmiError> {
-        match fmi2Status::from_raw(raw) {
-            fmi2Status::fmi2OK | fmi2Status::fmi2Warning => Ok(()),
-            status => Err(self.status_error(function, status, mark)),
+        match raw {
+            OK | WARNING => Ok(()),
+            DISCARD | ERROR | FATAL_STATUS | PENDING => {
+                Err(self.status_error(function, fmi2Status::from_raw(raw), mark))
+            }
+            _ => Err(self.invalid_status(function, raw, mark)),
         }
+    }
+
+    /// A status code FMI 2.0 does not define: reported as what it is, and taken as `fmi2Error`
+    /// (the call failed; the instance may still be freed), not as `fmi2Fatal`.
+    #[cold]
+    fn invalid_status(&self, function: &'static str, raw: c_int, mark: u64) -> FmiError {
+        let message = self.context().error_since(mark);
+        self.bad_result(
+            function,
+            format!(
+                "{} (FMI 2.0 defines 0 to 5), taken as fmi2Error{}",
+                status_text(raw),
+                logged_suffix(&message)
+            ),
+        )
     }
 
     #[inline(always)]

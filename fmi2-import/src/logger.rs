@@ -17,12 +17,27 @@ use std::sync::{Arc, Mutex};
 
 use fmi2_sys::{fmi2CallbackFunctions, fmi2Status};
 
+use crate::error::known_status;
 use crate::library::FATAL;
 
 /// Receives every message an instance logs, already formatted.
 pub trait LogSink: Send + Sync {
     /// One message. `category` is empty when the FMU passed NULL.
     fn log(&self, instance: &str, status: fmi2Status, category: &str, message: &str);
+
+    /// One message logged with `status`, a code that is not an [`fmi2Status`] (FMI 2.0 defines
+    /// 0 to 5). It counts as an error-level message (it is remembered as the reason of a failing
+    /// call). The default passes it to [`Self::log`] as `fmi2Error`, the message prefixed with
+    /// `[status N] `, so that it is neither hidden nor mistaken for `fmi2Fatal`; a sink that
+    /// prints the status overrides this to print `[status N]` in its place.
+    fn log_invalid_status(&self, instance: &str, status: c_int, category: &str, message: &str) {
+        self.log(
+            instance,
+            fmi2Status::fmi2Error,
+            category,
+            &format!("[status {status}] {message}"),
+        );
+    }
 }
 
 /// Writes each message as one line to standard error.
@@ -36,6 +51,14 @@ impl LogSink for StderrSink {
             std::io::stderr().lock(),
             "[{}] {instance} ({category}): {message}",
             status.name()
+        );
+    }
+
+    fn log_invalid_status(&self, instance: &str, status: c_int, category: &str, message: &str) {
+        // A failed write to stderr has nowhere better to be reported.
+        let _ = writeln!(
+            std::io::stderr().lock(),
+            "[status {status}] {instance} ({category}): {message}"
         );
     }
 }
@@ -125,17 +148,29 @@ impl LoggerContext {
         // Discard included: an FMU that refuses a value with fmi2Discard logs its reason at that
         // level, and the caller's error must carry it whatever the sink shows.
         if status >= fmi2Status::fmi2Discard {
-            let mut guard = self
-                .last_error
-                .lock()
-                .unwrap_or_else(|poisoned| poisoned.into_inner());
-            // Shared with the other instances of the library: numbers are unique and increasing,
-            // so that a message of this instance is newer than a marker exactly if it was logged
-            // after the marker was taken.
-            let sequence = (self.errors_seen.fetch_add(1, Ordering::AcqRel) + 1) & !FATAL;
-            *guard = Some((sequence, message.to_owned()));
+            self.remember_error(message);
         }
         self.sink.log(instance, status, category, message);
+    }
+
+    /// A message logged with a code that is not an `fmi2Status`: an error-level message, passed
+    /// on as what it is ([`LogSink::log_invalid_status`]).
+    fn record_invalid(&self, instance: &str, status: c_int, category: &str, message: &str) {
+        self.remember_error(message);
+        self.sink
+            .log_invalid_status(instance, status, category, message);
+    }
+
+    fn remember_error(&self, message: &str) {
+        let mut guard = self
+            .last_error
+            .lock()
+            .unwrap_or_else(|poisoned| poisoned.into_inner());
+        // Shared with the other instances of the library: numbers are unique and increasing, so
+        // that a message of this instance is newer than a marker exactly if it was logged after
+        // the marker was taken.
+        let sequence = (self.errors_seen.fetch_add(1, Ordering::AcqRel) + 1) & !FATAL;
+        *guard = Some((sequence, message.to_owned()));
     }
 }
 
@@ -173,14 +208,17 @@ unsafe extern "C" fn deliver(
     // to a live `LoggerContext` (freed only after fmi2FreeInstance returned); only shared access
     // is taken, and all its mutable state is behind atomics or a mutex.
     let context = unsafe { &*env.cast::<LoggerContext>() };
-    let status = fmi2Status::from_raw(status);
     // A panicking sink must not unwind into the FMU's C frames (that would abort the process).
     let _ = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
         // SAFETY: logger.c passes NULL or NUL-terminated strings that live for this callback,
         // and the texts are used only within it.
         let (name, category, message) =
             unsafe { (text(instance_name), text(category), text(message)) };
-        context.record(&name, status, &category, &message);
+        // `fmi2Status::from_raw` would call an undefined code fmi2Fatal.
+        match known_status(status) {
+            Some(known) => context.record(&name, known, &category, &message),
+            None => context.record_invalid(&name, status, &category, &message),
+        }
     }));
 }
 

@@ -525,6 +525,42 @@ fn a_second_signal_ends_a_stuck_run_at_once_with_whole_rows() {
 }
 
 #[test]
+fn a_step_returning_an_invalid_status_fails_the_run_as_such_not_as_fatal() {
+    for placement in [&[][..], &["--isolate", "all"][..]] {
+        let dir = tempfile::tempdir().expect("dir");
+        write_victim(dir.path());
+        let mut list = args(&["run", "victim.fmu", "-o", "out.csv", "--quiet"]);
+        list.extend(args(placement));
+        list.extend(act(Action::ReturnInvalidStatus, 5));
+        let output = run(dir.path(), &list);
+        let message = stderr(&output);
+        assert_eq!(output.status.code(), Some(3), "{placement:?}: {message}");
+        assert!(
+            message.contains("fmi2DoStep") && message.contains("the invalid status 42"),
+            "{placement:?}: {message}"
+        );
+        assert!(!message.contains("fmi2Fatal"), "{placement:?}: {message}");
+        assert_eq!(rows(&dir.path().join("out.csv.partial")).len(), 5);
+    }
+}
+
+#[test]
+fn a_message_logged_with_an_invalid_status_is_shown_with_it_not_as_fatal() {
+    let dir = tempfile::tempdir().expect("dir");
+    write_victim(dir.path());
+    let mut list = args(&["run", "victim.fmu", "-o", "out.csv"]);
+    list.extend(act(Action::LogInvalidStatus, 3));
+    let output = run(dir.path(), &list);
+    let message = stderr(&output);
+    assert_eq!(output.status.code(), Some(0), "{message}");
+    assert!(
+        message.contains("[status 9]") && message.contains("logged with status 9"),
+        "{message}"
+    );
+    assert!(!message.contains("fmi2Fatal"), "{message}");
+}
+
+#[test]
 fn a_types_platform_other_than_default_is_refused_as_bad_input() {
     for placement in [&[][..], &["--isolate", "all"][..]] {
         let dir = tempfile::tempdir().expect("dir");

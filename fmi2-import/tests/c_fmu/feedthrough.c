@@ -9,6 +9,9 @@
  *   6 steps (Integer, output)    7 gain (Integer, parameter; start read from resources/gain.txt)
  *   8 flag (Boolean, input)      y is not integrated while flag is true
  *   9 label (String, parameter)  setting it logs "label set to <value>" (any length)
+ *  10 quirk (Integer, param.)    how fmi2DoStep misbehaves (0: not at all):
+ *        4 logs an error, then returns 42, which is not an fmi2Status
+ *        5 logs a message with the status 9 (not an fmi2Status), then steps normally
  *   fmi2GetInteger of value reference 1000 fails without logging anything.
  *
  * Build with -DOMIT_GET_STRING_STATUS to get a library that lacks one of the 34 symbols, and with
@@ -27,6 +30,7 @@
 typedef struct {
     double time, u, y, fail_at, discard_at, fatal_at;
     int steps, gain, flag;
+    int quirk;
     char label[LABEL_MAX];
 } Data;
 
@@ -175,6 +179,7 @@ fmi2Status fmi2GetInteger(fmi2Component c, const fmi2ValueReference vr[], size_t
     for (i = 0; i < n; ++i) {
         if (vr[i] == 6) v[i] = M->d.steps;
         else if (vr[i] == 7) v[i] = M->d.gain;
+        else if (vr[i] == 10) v[i] = M->d.quirk;
         else if (vr[i] == 1000) return fmi2Error; /* fails without logging, for the tests */
         else return bad_vr(c, "Integer", vr[i]);
     }
@@ -185,6 +190,7 @@ fmi2Status fmi2SetInteger(fmi2Component c, const fmi2ValueReference vr[], size_t
     size_t i;
     for (i = 0; i < n; ++i) {
         if (vr[i] == 7) M->d.gain = v[i];
+        else if (vr[i] == 10) M->d.quirk = v[i];
         else return bad_vr(c, "settable Integer", vr[i]);
     }
     return fmi2OK;
@@ -282,6 +288,18 @@ fmi2Status fmi2DoStep(fmi2Component c, fmi2Real t, fmi2Real h, fmi2Boolean noSet
         M->last_successful_time = t;
         M->terminated = 1;
         return fmi2Discard;
+    }
+    switch (M->d.quirk) {
+    case 4:
+        M->cb.logger(M->cb.componentEnvironment, M->name, fmi2Error, "logStatusError",
+                     "returning 42 at t=%g", t);
+        return (fmi2Status)42;
+    case 5:
+        M->cb.logger(M->cb.componentEnvironment, M->name, (fmi2Status)9, "logAll",
+                     "logged with status 9 at t=%g", t);
+        break;
+    default:
+        break;
     }
     if (!M->d.flag) M->d.y += M->d.gain * M->d.u * h;
     M->d.time = t + h;

@@ -24,6 +24,11 @@ pub const VR_STEPS: u32 = 6;
 pub const VR_GAIN: u32 = 7;
 pub const VR_FLAG: u32 = 8;
 pub const VR_LABEL: u32 = 9;
+pub const VR_QUIRK: u32 = 10;
+
+/// The `quirk` values of tests/c_fmu/feedthrough.c.
+pub const QUIRK_RETURN_42: i32 = 4;
+pub const QUIRK_LOG_STATUS_9: i32 = 5;
 
 /// Gain written to `resources/gain.txt`; the FMU reads it through the resource URI.
 pub const RESOURCE_GAIN: i32 = 3;

@@ -238,6 +238,44 @@ fn instantiate_failure_names_the_model_identifier_and_the_library() {
     }
 }
 
+/// An initialised instance whose DoStep misbehaves as `quirk` says (see feedthrough.c).
+fn quirky(fixture: &Fixture, quirk: i32) -> Instance {
+    let mut fmu = fixture.initialised("quirky");
+    fmu.set_integer(&[VR_QUIRK], &[quirk]).expect("set quirk");
+    fmu
+}
+
+#[test]
+fn an_invalid_status_is_named_as_such_and_taken_as_an_error_not_fatal() {
+    let fixture = fixture();
+    let mut fmu = quirky(&fixture, QUIRK_RETURN_42);
+    let error = fmu.do_step(0.0, 0.5, true).expect_err("42 is no success");
+    assert!(matches!(error, FmiError::BadResult { .. }), "{error:?}");
+    let text = error.to_string();
+    for part in ["fmi2DoStep", "the invalid status 42", "returning 42 at t=0"] {
+        assert!(text.contains(part), "{part:?} missing in {text:?}");
+    }
+    assert!(!text.contains("fmi2Fatal"), "{text}");
+    // Not fatal: the instance can still be asked for its values (and is freed on drop).
+    let mut time = [1.0];
+    fmu.get_real(&[VR_TIME], &mut time)
+        .expect("get after an error");
+}
+
+#[test]
+fn a_message_with_an_invalid_status_is_not_shown_as_fatal() {
+    let fixture = fixture();
+    let mut fmu = quirky(&fixture, QUIRK_LOG_STATUS_9);
+    assert_eq!(fmu.do_step(0.0, 0.5, true).expect("step"), StepOutcome::Ok);
+    let logged = fixture.sink.all();
+    let entry = logged
+        .iter()
+        .find(|m| m.message.contains("logged with status 9"))
+        .expect("the message reached the sink");
+    assert_eq!(entry.status, fmi2Status::fmi2Error, "{entry:?}");
+    assert!(entry.message.starts_with("[status 9] "), "{entry:?}");
+}
+
 #[test]
 fn nul_in_arguments_is_refused_before_the_call() {
     let fixture = fixture();

@@ -12,6 +12,8 @@
  *  10 completes the step, then returns fmi2Discard with fmi2Terminated = true and the last
  *     successful time t + h (the step's results are valid: FMI 3.0's terminateSimulation after
  *     a completed step, which the Reference FMU Stair does, in FMI 2.0 terms)
+ *  12 returns 42, which is not an fmi2Status
+ *  13 logs a message with the status 9 (not an fmi2Status), then steps normally
  * and every fmi2DoStep first sleeps `sleep_us` microseconds (a slow FMU, for interrupts).
  *
  * Value references: 0 y (Real output, the time), 1 steps (Integer output, completed steps),
@@ -180,6 +182,12 @@ fmi2Status fmi2DoStep(fmi2Component c, fmi2Real t, fmi2Real h, fmi2Boolean noSet
             M->d.steps += 1;
             M->d.terminated = 1;
             return fmi2Discard;
+        case 12:
+            return (fmi2Status)42;
+        case 13:
+            M->cb.logger(M->cb.componentEnvironment, M->name, (fmi2Status)9, "logAll",
+                         "logged with status 9");
+            break;
         case 8:
             /* Deliberately broken: the format asks for arguments that are not there. */
             M->cb.logger(M->cb.componentEnvironment, M->name, fmi2Warning, "logStatusWarning",

@@ -27,6 +27,8 @@ pub enum Action {
     BadFormat = 8,
     HangInInitialization = 9,
     CompleteThenTerminate = 10,
+    ReturnInvalidStatus = 12,
+    LogInvalidStatus = 13,
 }
 
 fn library() -> &'static Path {
