@@ -107,8 +107,8 @@ pub enum FmiError {
         message: Option<String>,
     },
     /// An FMI function returned a status that ends the operation (Discard outside `fmi2DoStep`,
-    /// Error, Fatal, or Pending from a synchronous call). A code that is not an `fmi2Status` at
-    /// all is a [`FmiError::BadResult`] instead.
+    /// Error, Fatal, or Pending from a call other than `fmi2DoStep`). A code that is not an
+    /// `fmi2Status` at all is a [`FmiError::BadResult`] instead.
     #[error(
         "{function} of instance `{instance}` returned {}{}",
         status_name(function, *status),
@@ -147,8 +147,9 @@ pub enum FmiError {
         /// What happened.
         detail: String,
     },
-    /// The FMU broke the ABI contract: a NULL string with `fmi2OK`, or a status code that FMI 2.0
-    /// does not define (`the invalid status 42`, which counts as `fmi2Error`).
+    /// The FMU broke the ABI contract: a NULL string with `fmi2OK`, a status code that FMI 2.0
+    /// does not define (`the invalid status 42`, which counts as `fmi2Error`), or an
+    /// asynchronous `fmi2DoStep` (`fmi2Pending`) whose final status `fmi2GetStatus` cannot tell.
     #[error("{function} of instance `{instance}` returned an invalid result: {detail}")]
     BadResult {
         /// The instance name.

@@ -14,8 +14,9 @@ use std::sync::atomic::{AtomicU64, Ordering};
 use std::sync::{Arc, Mutex};
 
 use fmi2_sys::{
-    FMI2_CO_SIMULATION, FMI2_FALSE, FMI2_LAST_SUCCESSFUL_TIME, FMI2_TERMINATED, FMI2_TRUE,
-    fmi2Boolean, fmi2Component, fmi2FMUstate, fmi2Real, fmi2Status, fmi2String,
+    FMI2_CO_SIMULATION, FMI2_DO_STEP_STATUS, FMI2_FALSE, FMI2_LAST_SUCCESSFUL_TIME,
+    FMI2_TERMINATED, FMI2_TRUE, fmi2Boolean, fmi2Component, fmi2FMUstate, fmi2Real, fmi2Status,
+    fmi2String,
 };
 
 use crate::error::{FmiError, logged_suffix, status_text};
@@ -525,9 +526,18 @@ impl Instance {
     }
 
     /// `fmi2DoStep` from `t` to `t + h`. `fmi2Warning` counts as success (its message went to the
-    /// sink); `fmi2Discard` is reported as [`StepOutcome::Discard`]; Error, Fatal and Pending
-    /// (this importer never asks for asynchronous steps) are errors, and so is a code that is not
-    /// an `fmi2Status` ([`FmiError::BadResult`], taken as `fmi2Error`).
+    /// sink); `fmi2Discard` is reported as [`StepOutcome::Discard`]; Error and Fatal are errors,
+    /// and so is a code that is not an `fmi2Status` ([`FmiError::BadResult`], taken as
+    /// `fmi2Error`).
+    ///
+    /// `fmi2Pending` (an FMU that runs the step asynchronously, FMI 2.0 §4.2.3; accepted whether
+    /// or not it declares `canRunAsynchronuously`) is never the step's result: the call waits,
+    /// polling `fmi2GetStatus(fmi2DoStepStatus)` with a short back-off (spinning, yielding, then
+    /// sleeps growing to 1 ms) until the status is no longer `fmi2Pending`, and that final status
+    /// is handled as if `fmi2DoStep` had returned it (`fmi2Discard` included). If
+    /// `fmi2GetStatus` does not answer with `fmi2OK` or `fmi2Warning` the step is an error
+    /// ([`FmiError::BadResult`]) saying so. The wait is part of the call: a master's call
+    /// timeout sees one `fmi2DoStep` in flight. `fmi2CancelStep` is not called.
     #[inline]
     pub fn do_step(&mut self, t: f64, h: f64, no_set_prior: bool) -> Result<StepOutcome, FmiError> {
         const FUNCTION: &str = "fmi2DoStep";
@@ -545,6 +555,11 @@ impl Instance {
     #[inline(never)]
     fn step_other(&mut self, raw: c_int, mark: u64) -> Result<StepOutcome, FmiError> {
         const FUNCTION: &str = "fmi2DoStep";
+        let raw = if raw == PENDING {
+            self.await_step(mark)?
+        } else {
+            raw
+        };
         match raw {
             OK | WARNING => Ok(StepOutcome::Ok),
             DISCARD => Ok(StepOutcome::Discard {
@@ -556,6 +571,51 @@ impl Instance {
             }
             _ => Err(self.invalid_status(FUNCTION, raw, mark)),
         }
+    }
+
+    /// Waits for the asynchronous step that `fmi2DoStep` started when it returned `fmi2Pending`
+    /// and returns its final status (FMI 2.0 §4.2.3: `fmi2GetStatus(fmi2DoStepStatus)` is
+    /// `fmi2Pending` while the step runs).
+    #[cold]
+    #[inline(never)]
+    fn await_step(&mut self, mark: u64) -> Result<c_int, FmiError> {
+        let get_status = self.functions.get_status;
+        let mut polls: u32 = 0;
+        loop {
+            if self.state.load(Ordering::Acquire) & FATAL != 0 {
+                return Err(self.fatal_before("fmi2GetStatus"));
+            }
+            let mut status = PENDING;
+            // SAFETY: the component is live; `status` is a writable `fmi2Status` (a C int) and
+            // `FMI2_DO_STEP_STATUS` is a valid fmi2StatusKind.
+            let raw = unsafe { get_status(self.component, FMI2_DO_STEP_STATUS, &mut status) };
+            if raw != OK && raw != WARNING {
+                return Err(self.pending_unresolved(raw, mark));
+            }
+            if status != PENDING {
+                return Ok(status);
+            }
+            back_off(polls);
+            polls = polls.saturating_add(1);
+        }
+    }
+
+    /// The error of an asynchronous step whose final status `fmi2GetStatus` did not report.
+    #[cold]
+    fn pending_unresolved(&self, raw: c_int, mark: u64) -> FmiError {
+        if raw == FATAL_STATUS {
+            self.library.mark_fatal();
+        }
+        let message = self.context().error_since(mark);
+        self.bad_result(
+            "fmi2DoStep",
+            format!(
+                "fmi2Pending (an asynchronous step), and fmi2GetStatus(fmi2DoStepStatus), polled \
+                 for the step's final status, returned {}: the outcome of the step is unknown{}",
+                status_text(raw),
+                logged_suffix(&message)
+            ),
+        )
     }
 
     /// `fmi2GetRealStatus(fmi2LastSuccessfulTime)`.
@@ -875,6 +935,18 @@ impl Instance {
             function,
             detail,
         }
+    }
+}
+
+/// One pause between two polls of an asynchronous step: spin, then yield, then sleep for a
+/// time growing by 50 us per poll up to 1 ms.
+fn back_off(polls: u32) {
+    match polls {
+        0..16 => std::hint::spin_loop(),
+        16..64 => std::thread::yield_now(),
+        _ => std::thread::sleep(std::time::Duration::from_micros(
+            u64::from(polls - 63).saturating_mul(50).min(1000),
+        )),
     }
 }
 

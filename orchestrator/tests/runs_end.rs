@@ -525,6 +525,68 @@ fn a_second_signal_ends_a_stuck_run_at_once_with_whole_rows() {
 }
 
 #[test]
+fn an_fmu_whose_steps_return_pending_is_awaited_and_the_run_completes() {
+    for placement in [&[][..], &["--isolate", "all"][..]] {
+        let dir = tempfile::tempdir().expect("dir");
+        write_victim(dir.path());
+        let mut list = args(&["run", "victim.fmu", "-o", "out.csv", "--quiet"]);
+        list.extend(args(placement));
+        list.extend(act(Action::Pending, 1));
+        let output = run(dir.path(), &list);
+        let message = stderr(&output);
+        assert_eq!(output.status.code(), Some(0), "{placement:?}: {message}");
+        assert!(!message.contains("fmi2Pending"), "{message}");
+        let rows = rows(&dir.path().join("out.csv"));
+        assert_eq!(rows.len(), 1001, "{placement:?}");
+        assert_eq!(rows[1000][0], 1.0);
+    }
+}
+
+#[test]
+fn an_asynchronous_step_that_never_ends_is_caught_by_the_call_timeout() {
+    let dir = tempfile::tempdir().expect("dir");
+    write_victim(dir.path());
+    let mut list = args(&[
+        "run",
+        "victim.fmu",
+        "-o",
+        "out.csv",
+        "--quiet",
+        "--call-timeout",
+        "0.5",
+    ]);
+    list.extend(act(Action::PendingForEver, 10));
+    let started = Instant::now();
+    let mut child = command(dir.path(), &list)
+        .stderr(Stdio::piped())
+        .spawn()
+        .expect("spawn");
+    let status = loop {
+        if let Some(status) = child.try_wait().expect("wait") {
+            break Some(status);
+        }
+        if started.elapsed() > Duration::from_secs(20) {
+            child.kill().expect("kill");
+            break None;
+        }
+        std::thread::sleep(Duration::from_millis(20));
+    };
+    let output = child.wait_with_output().expect("output");
+    let message = stderr(&output);
+    let status = status.expect("the polling of fmi2GetStatus escaped the call timeout");
+    assert_eq!(status.code(), Some(3), "{message}");
+    for part in [
+        "fmi2DoStep",
+        "`victim`",
+        "t = 0.009",
+        "(--call-timeout 0.5)",
+    ] {
+        assert!(message.contains(part), "`{part}` missing: {message}");
+    }
+    assert_eq!(rows(&dir.path().join("out.csv.partial")).len(), 10);
+}
+
+#[test]
 fn a_step_returning_an_invalid_status_fails_the_run_as_such_not_as_fatal() {
     for placement in [&[][..], &["--isolate", "all"][..]] {
         let dir = tempfile::tempdir().expect("dir");

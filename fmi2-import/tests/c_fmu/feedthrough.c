@@ -10,8 +10,14 @@
  *   8 flag (Boolean, input)      y is not integrated while flag is true
  *   9 label (String, parameter)  setting it logs "label set to <value>" (any length)
  *  10 quirk (Integer, param.)    how fmi2DoStep misbehaves (0: not at all):
+ *        1 completes the step but returns fmi2Pending (an asynchronous step); fmi2GetStatus
+ *          (fmi2DoStepStatus) reports fmi2Pending `polls` times, then fmi2OK
+ *        2 as 1, but the final status is fmi2Discard with fmi2Terminated (last successful time t)
+ *        3 returns fmi2Pending, and fmi2GetStatus fails with fmi2Error (after logging why)
  *        4 logs an error, then returns 42, which is not an fmi2Status
  *        5 logs a message with the status 9 (not an fmi2Status), then steps normally
+ *  11 polls (Integer, param.)    see quirk 1
+ *  12 status_calls (Integer, output) how often fmi2GetStatus was called
  *   fmi2GetInteger of value reference 1000 fails without logging anything.
  *
  * Build with -DOMIT_GET_STRING_STATUS to get a library that lacks one of the 34 symbols, and with
@@ -30,7 +36,7 @@
 typedef struct {
     double time, u, y, fail_at, discard_at, fatal_at;
     int steps, gain, flag;
-    int quirk;
+    int quirk, polls, status_calls, pending, final_status;
     char label[LABEL_MAX];
 } Data;
 
@@ -44,6 +50,7 @@ typedef struct {
 
 #define M ((Model *)c)
 
+#define HAVE_GET_STATUS
 #include "fmi2_boilerplate.h"
 
 static char *copy_string(const char *s) {
@@ -180,6 +187,8 @@ fmi2Status fmi2GetInteger(fmi2Component c, const fmi2ValueReference vr[], size_t
         if (vr[i] == 6) v[i] = M->d.steps;
         else if (vr[i] == 7) v[i] = M->d.gain;
         else if (vr[i] == 10) v[i] = M->d.quirk;
+        else if (vr[i] == 11) v[i] = M->d.polls;
+        else if (vr[i] == 12) v[i] = M->d.status_calls;
         else if (vr[i] == 1000) return fmi2Error; /* fails without logging, for the tests */
         else return bad_vr(c, "Integer", vr[i]);
     }
@@ -191,6 +200,7 @@ fmi2Status fmi2SetInteger(fmi2Component c, const fmi2ValueReference vr[], size_t
     for (i = 0; i < n; ++i) {
         if (vr[i] == 7) M->d.gain = v[i];
         else if (vr[i] == 10) M->d.quirk = v[i];
+        else if (vr[i] == 11) M->d.polls = v[i];
         else return bad_vr(c, "settable Integer", vr[i]);
     }
     return fmi2OK;
@@ -290,6 +300,15 @@ fmi2Status fmi2DoStep(fmi2Component c, fmi2Real t, fmi2Real h, fmi2Boolean noSet
         return fmi2Discard;
     }
     switch (M->d.quirk) {
+    case 2:
+        M->last_successful_time = t;
+        M->terminated = 1;
+        M->d.pending = M->d.polls;
+        M->d.final_status = fmi2Discard;
+        return fmi2Pending;
+    case 3:
+        M->d.pending = -1;
+        return fmi2Pending;
     case 4:
         M->cb.logger(M->cb.componentEnvironment, M->name, fmi2Error, "logStatusError",
                      "returning 42 at t=%g", t);
@@ -305,6 +324,28 @@ fmi2Status fmi2DoStep(fmi2Component c, fmi2Real t, fmi2Real h, fmi2Boolean noSet
     M->d.time = t + h;
     M->d.steps += 1;
     M->last_successful_time = M->d.time;
+    if (M->d.quirk == 1) {
+        M->d.pending = M->d.polls;
+        M->d.final_status = fmi2OK;
+        return fmi2Pending;
+    }
+    return fmi2OK;
+}
+
+fmi2Status fmi2GetStatus(fmi2Component c, const fmi2StatusKind s, fmi2Status *v) {
+    M->d.status_calls += 1;
+    if (s != fmi2DoStepStatus) return fmi2Discard;
+    if (M->d.pending < 0) {
+        M->cb.logger(M->cb.componentEnvironment, M->name, fmi2Error, "logStatusError",
+                     "the step's status is lost");
+        return fmi2Error;
+    }
+    if (M->d.pending > 0) {
+        M->d.pending -= 1;
+        *v = fmi2Pending;
+    } else {
+        *v = (fmi2Status)M->d.final_status;
+    }
     return fmi2OK;
 }
 

@@ -7,8 +7,9 @@
  *   Data   the model's plain-data state, with a `double time` member;
  *   Model  the instance, with members `Data d`, `fmi2CallbackFunctions cb` and a string `name`;
  *   M      the macro `((Model *)c)`.
- * Define OMIT_GET_STRING_STATUS to leave out fmi2GetStringStatus, and TYPES_PLATFORM (a string
- * literal) for an fmi2GetTypesPlatform that does not return "default".
+ * Define OMIT_GET_STRING_STATUS to leave out fmi2GetStringStatus, HAVE_GET_STATUS when the
+ * including file defines its own fmi2GetStatus, and TYPES_PLATFORM (a string literal) for an
+ * fmi2GetTypesPlatform that does not return "default".
  */
 #ifndef HYDROARM_TEST_FMI2_BOILERPLATE_H
 #define HYDROARM_TEST_FMI2_BOILERPLATE_H
@@ -84,10 +85,12 @@ fmi2Status fmi2GetRealOutputDerivatives(fmi2Component c, const fmi2ValueReferenc
 
 fmi2Status fmi2CancelStep(fmi2Component c) { (void)c; return fmi2Error; }
 
+#ifndef HAVE_GET_STATUS
 fmi2Status fmi2GetStatus(fmi2Component c, const fmi2StatusKind s, fmi2Status *v) {
     (void)c; (void)s; (void)v;
     return fmi2Discard;
 }
+#endif
 
 fmi2Status fmi2GetIntegerStatus(fmi2Component c, const fmi2StatusKind s, fmi2Integer *v) {
     (void)c; (void)s; (void)v;

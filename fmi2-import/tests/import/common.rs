@@ -25,8 +25,13 @@ pub const VR_GAIN: u32 = 7;
 pub const VR_FLAG: u32 = 8;
 pub const VR_LABEL: u32 = 9;
 pub const VR_QUIRK: u32 = 10;
+pub const VR_POLLS: u32 = 11;
+pub const VR_STATUS_CALLS: u32 = 12;
 
 /// The `quirk` values of tests/c_fmu/feedthrough.c.
+pub const QUIRK_PENDING: i32 = 1;
+pub const QUIRK_PENDING_DISCARD: i32 = 2;
+pub const QUIRK_PENDING_STATUS_FAILS: i32 = 3;
 pub const QUIRK_RETURN_42: i32 = 4;
 pub const QUIRK_LOG_STATUS_9: i32 = 5;
 

@@ -239,16 +239,74 @@ fn instantiate_failure_names_the_model_identifier_and_the_library() {
 }
 
 /// An initialised instance whose DoStep misbehaves as `quirk` says (see feedthrough.c).
-fn quirky(fixture: &Fixture, quirk: i32) -> Instance {
-    let mut fmu = fixture.initialised("quirky");
-    fmu.set_integer(&[VR_QUIRK], &[quirk]).expect("set quirk");
+fn quirky(fixture: &Fixture, quirk: i32, polls: i32) -> Instance {
+    let mut fmu = fixture.initialised("async");
+    fmu.set_integer(&[VR_QUIRK, VR_POLLS], &[quirk, polls])
+        .expect("set quirk");
     fmu
+}
+
+fn status_calls(fmu: &mut Instance) -> i32 {
+    let mut calls = [0];
+    fmu.get_integer(&[VR_STATUS_CALLS], &mut calls)
+        .expect("status calls");
+    calls[0]
+}
+
+#[test]
+fn a_pending_step_is_awaited_until_fmi2_get_status_reports_its_end() {
+    let fixture = fixture();
+    let mut fmu = quirky(&fixture, QUIRK_PENDING, 200);
+    fmu.set_real(&[VR_U], &[1.0]).expect("set u");
+    for n in 0..3 {
+        assert_eq!(
+            fmu.do_step(f64::from(n) * 0.5, 0.5, true)
+                .expect("an asynchronous step is not a failure"),
+            StepOutcome::Ok
+        );
+    }
+    // 200 polls that say fmi2Pending and the one that says fmi2OK, per step.
+    assert_eq!(status_calls(&mut fmu), 3 * 201);
+    let mut time = [0.0];
+    fmu.get_real(&[VR_TIME], &mut time).expect("time");
+    assert_eq!(time[0], 1.5);
+}
+
+#[test]
+fn a_pending_step_that_ends_in_discard_is_a_discard() {
+    let fixture = fixture();
+    let mut fmu = quirky(&fixture, QUIRK_PENDING_DISCARD, 5);
+    assert_eq!(
+        fmu.do_step(0.0, 0.5, true).expect("discard is no error"),
+        StepOutcome::Discard {
+            last_successful_time: Some(0.0),
+            terminated: true,
+        }
+    );
+}
+
+#[test]
+fn a_pending_step_whose_status_cannot_be_read_is_an_error_saying_so() {
+    let fixture = fixture();
+    let mut fmu = quirky(&fixture, QUIRK_PENDING_STATUS_FAILS, 0);
+    let error = fmu.do_step(0.0, 0.5, true).expect_err("unknown outcome");
+    assert!(matches!(error, FmiError::BadResult { .. }), "{error:?}");
+    let text = error.to_string();
+    for part in [
+        "fmi2DoStep",
+        "fmi2Pending",
+        "fmi2GetStatus(fmi2DoStepStatus)",
+        "returned fmi2Error",
+        "the step's status is lost",
+    ] {
+        assert!(text.contains(part), "{part:?} missing in {text:?}");
+    }
 }
 
 #[test]
 fn an_invalid_status_is_named_as_such_and_taken_as_an_error_not_fatal() {
     let fixture = fixture();
-    let mut fmu = quirky(&fixture, QUIRK_RETURN_42);
+    let mut fmu = quirky(&fixture, QUIRK_RETURN_42, 0);
     let error = fmu.do_step(0.0, 0.5, true).expect_err("42 is no success");
     assert!(matches!(error, FmiError::BadResult { .. }), "{error:?}");
     let text = error.to_string();
@@ -265,7 +323,7 @@ fn an_invalid_status_is_named_as_such_and_taken_as_an_error_not_fatal() {
 #[test]
 fn a_message_with_an_invalid_status_is_not_shown_as_fatal() {
     let fixture = fixture();
-    let mut fmu = quirky(&fixture, QUIRK_LOG_STATUS_9);
+    let mut fmu = quirky(&fixture, QUIRK_LOG_STATUS_9, 0);
     assert_eq!(fmu.do_step(0.0, 0.5, true).expect("step"), StepOutcome::Ok);
     let logged = fixture.sink.all();
     let entry = logged

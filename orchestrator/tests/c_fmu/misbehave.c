@@ -12,7 +12,11 @@
  *  10 completes the step, then returns fmi2Discard with fmi2Terminated = true and the last
  *     successful time t + h (the step's results are valid: FMI 3.0's terminateSimulation after
  *     a completed step, which the Reference FMU Stair does, in FMI 2.0 terms)
+ *  11 from this step on, every step runs "asynchronously": fmi2DoStep returns fmi2Pending and
+ *     fmi2GetStatus(fmi2DoStepStatus) reports fmi2Pending 20 times, then fmi2OK (the step done)
  *  12 returns 42, which is not an fmi2Status
+ *  14 returns fmi2Pending, and fmi2GetStatus(fmi2DoStepStatus) says fmi2Pending for ever (an
+ *     asynchronous step that never ends)
  *  13 logs a message with the status 9 (not an fmi2Status), then steps normally
  * and every fmi2DoStep first sleeps `sleep_us` microseconds (a slow FMU, for interrupts).
  *
@@ -33,7 +37,7 @@
 
 typedef struct {
     double time;
-    int steps, action, act_at, sleep_us, terminated;
+    int steps, action, act_at, sleep_us, terminated, pending;
 } Data;
 
 typedef struct {
@@ -44,6 +48,7 @@ typedef struct {
 
 #define M ((Model *)c)
 
+#define HAVE_GET_STATUS
 #include "../../../fmi2-import/tests/c_fmu/fmi2_boilerplate.h"
 
 fmi2Component fmi2Instantiate(fmi2String name, fmi2Type type, fmi2String guid, fmi2String resources,
@@ -152,6 +157,12 @@ fmi2Status fmi2DoStep(fmi2Component c, fmi2Real t, fmi2Real h, fmi2Boolean noSet
         struct timespec pause = {M->d.sleep_us / 1000000, (long)(M->d.sleep_us % 1000000) * 1000};
         nanosleep(&pause, NULL);
     }
+    if (M->d.action == 11 && M->d.act_at >= 1 && M->d.steps + 1 >= M->d.act_at) {
+        M->d.time = t + h;
+        M->d.steps += 1;
+        M->d.pending = 20;
+        return fmi2Pending;
+    }
     if (M->d.steps + 1 == M->d.act_at) {
         switch (M->d.action) {
         case 1:
@@ -184,6 +195,9 @@ fmi2Status fmi2DoStep(fmi2Component c, fmi2Real t, fmi2Real h, fmi2Boolean noSet
             return fmi2Discard;
         case 12:
             return (fmi2Status)42;
+        case 14:
+            M->d.pending = -1;
+            return fmi2Pending;
         case 13:
             M->cb.logger(M->cb.componentEnvironment, M->name, (fmi2Status)9, "logAll",
                          "logged with status 9");
@@ -211,5 +225,16 @@ fmi2Status fmi2GetRealStatus(fmi2Component c, const fmi2StatusKind s, fmi2Real *
 fmi2Status fmi2GetBooleanStatus(fmi2Component c, const fmi2StatusKind s, fmi2Boolean *v) {
     if (s != fmi2Terminated) return fmi2Discard;
     *v = M->d.terminated ? 1 : 0;
+    return fmi2OK;
+}
+
+fmi2Status fmi2GetStatus(fmi2Component c, const fmi2StatusKind s, fmi2Status *v) {
+    if (s != fmi2DoStepStatus) return fmi2Discard;
+    if (M->d.pending != 0) {
+        if (M->d.pending > 0) M->d.pending -= 1;
+        *v = fmi2Pending;
+    } else {
+        *v = fmi2OK;
+    }
     return fmi2OK;
 }

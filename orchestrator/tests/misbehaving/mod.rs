@@ -27,8 +27,10 @@ pub enum Action {
     BadFormat = 8,
     HangInInitialization = 9,
     CompleteThenTerminate = 10,
+    Pending = 11,
     ReturnInvalidStatus = 12,
     LogInvalidStatus = 13,
+    PendingForEver = 14,
 }
 
 fn library() -> &'static Path {
