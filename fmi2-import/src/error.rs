@@ -1,7 +1,8 @@
 //! Typed errors: [`ImportError`] for unpacking an FMU, [`FmiError`] for loading and calling it.
 
+use std::ffi::c_int;
 use std::io;
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 
 use fmi2_sys::fmi2Status;
 
@@ -89,22 +90,25 @@ pub enum FmiError {
         /// `dlerror()` text.
         reason: String,
     },
-    /// `fmi2Instantiate` returned NULL.
+    /// `fmi2Instantiate` returned NULL. The text names the instance, the model identifier (the
+    /// library's file stem) and the library; a caller that knows the `.fmu` file adds it.
     #[error(
-        "fmi2Instantiate of instance `{instance}` from {} returned NULL{}",
-        library.display(),
+        "fmi2Instantiate of instance `{instance}` {} returned NULL{}",
+        instantiated_from(library),
         logged_suffix(message)
     )]
     Instantiate {
         /// The requested instance name.
         instance: String,
-        /// The shared library.
+        /// The shared library (`binaries/<platform>/<modelIdentifier>.so`, or a description such
+        /// as `(in the host process)` when it was loaded elsewhere).
         library: PathBuf,
         /// The last error-level message the FMU logged during the call.
         message: Option<String>,
     },
     /// An FMI function returned a status that ends the operation (Discard outside `fmi2DoStep`,
-    /// Error, Fatal, or Pending from a synchronous call).
+    /// Error, Fatal, or Pending from a call other than `fmi2DoStep`). A code that is not an
+    /// `fmi2Status` at all is a [`FmiError::BadResult`] instead.
     #[error(
         "{function} of instance `{instance}` returned {}{}",
         status_name(function, *status),
@@ -143,7 +147,9 @@ pub enum FmiError {
         /// What happened.
         detail: String,
     },
-    /// The FMU returned OK but broke the ABI contract (for example a NULL string).
+    /// The FMU broke the ABI contract: a NULL string with `fmi2OK`, a status code that FMI 2.0
+    /// does not define (`the invalid status 42`, which counts as `fmi2Error`), or an
+    /// asynchronous `fmi2DoStep` (`fmi2Pending`) whose final status `fmi2GetStatus` cannot tell.
     #[error("{function} of instance `{instance}` returned an invalid result: {detail}")]
     BadResult {
         /// The instance name.
@@ -165,7 +171,38 @@ fn status_name(function: &str, status: fmi2Status) -> String {
     }
 }
 
-fn logged_suffix(message: &Option<String>) -> String {
+/// `(model identifier `m`, library /…/m.so)` for a library file, `from …` for a description.
+fn instantiated_from(library: &Path) -> String {
+    let stem = library
+        .file_stem()
+        .filter(|_| library.extension().is_some_and(|e| e == "so"));
+    match stem {
+        Some(stem) => format!(
+            "(model identifier `{}`, library {})",
+            stem.to_string_lossy(),
+            library.display()
+        ),
+        None => format!("from {}", library.display()),
+    }
+}
+
+/// The [`fmi2Status`] of a status code, or `None` for a code FMI 2.0 does not define (an FMU may
+/// return anything; `fmi2Status::from_raw` would call it `fmi2Fatal`).
+pub(crate) fn known_status(raw: c_int) -> Option<fmi2Status> {
+    (0..=fmi2Status::fmi2Pending as c_int)
+        .contains(&raw)
+        .then(|| fmi2Status::from_raw(raw))
+}
+
+/// How a status code is named in messages: `fmi2Error`, or `the invalid status 42`.
+pub(crate) fn status_text(raw: c_int) -> String {
+    match known_status(raw) {
+        Some(status) => status.name().to_owned(),
+        None => format!("the invalid status {raw}"),
+    }
+}
+
+pub(crate) fn logged_suffix(message: &Option<String>) -> String {
     match message {
         Some(text) => format!("; the FMU logged: {text}"),
         None => String::new(),

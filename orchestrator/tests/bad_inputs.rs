@@ -111,6 +111,7 @@ fn binary_in_another_case_or_a_directory_says_so() {
         message.contains("binaries/linux64 has Gain.so") && message.contains("needs gain.so"),
         "{message}"
     );
+    assert!(message.contains("case.fmu"), "{message}");
     let path = fmu_with(
         dir.path(),
         "dir.fmu",
@@ -120,7 +121,7 @@ fn binary_in_another_case_or_a_directory_says_so() {
         ],
     );
     let message = open_error(&path);
-    assert!(message.contains("is not a regular file"), "{message}");
+    assert!(message.contains("gain.so is a directory"), "{message}");
 }
 
 #[test]

@@ -24,6 +24,16 @@ pub const VR_STEPS: u32 = 6;
 pub const VR_GAIN: u32 = 7;
 pub const VR_FLAG: u32 = 8;
 pub const VR_LABEL: u32 = 9;
+pub const VR_QUIRK: u32 = 10;
+pub const VR_POLLS: u32 = 11;
+pub const VR_STATUS_CALLS: u32 = 12;
+
+/// The `quirk` values of tests/c_fmu/feedthrough.c.
+pub const QUIRK_PENDING: i32 = 1;
+pub const QUIRK_PENDING_DISCARD: i32 = 2;
+pub const QUIRK_PENDING_STATUS_FAILS: i32 = 3;
+pub const QUIRK_RETURN_42: i32 = 4;
+pub const QUIRK_LOG_STATUS_9: i32 = 5;
 
 /// Gain written to `resources/gain.txt`; the FMU reads it through the resource URI.
 pub const RESOURCE_GAIN: i32 = 3;
@@ -32,18 +42,26 @@ pub const RESOURCE_GAIN: i32 = 3;
 pub enum Variant {
     Complete,
     WithoutGetStringStatus,
+    /// `fmi2GetTypesPlatform` returns `"x86_64-weird"`.
+    WeirdTypesPlatform,
 }
 
 /// Compiles tests/c_fmu/feedthrough.c once per test process and variant.
 pub fn compiled_library(variant: Variant) -> &'static Path {
     static COMPLETE: OnceLock<PathBuf> = OnceLock::new();
     static INCOMPLETE: OnceLock<PathBuf> = OnceLock::new();
+    static WEIRD: OnceLock<PathBuf> = OnceLock::new();
     let (cell, stem, defines): (_, _, &[&str]) = match variant {
         Variant::Complete => (&COMPLETE, "feedthrough", &[]),
         Variant::WithoutGetStringStatus => (
             &INCOMPLETE,
             "feedthrough-no-getstringstatus",
             &["-DOMIT_GET_STRING_STATUS"],
+        ),
+        Variant::WeirdTypesPlatform => (
+            &WEIRD,
+            "feedthrough-weird-types-platform",
+            &["-DTYPES_PLATFORM=\"x86_64-weird\""],
         ),
     };
     cell.get_or_init(|| {
