@@ -182,6 +182,8 @@ fn instantiated_from(library: &Path) -> String {
             stem.to_string_lossy(),
             library.display()
         ),
+        // A description rather than a path, such as `(in the host process)`.
+        None if library.to_string_lossy().starts_with('(') => library.display().to_string(),
         None => format!("from {}", library.display()),
     }
 }

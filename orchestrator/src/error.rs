@@ -88,10 +88,14 @@ pub enum BuildError {
         source: FmuError,
     },
     /// `fmi2Instantiate` failed (for example a GUID mismatch).
-    #[error("component `{component}`: {source}")]
+    #[error("{}component `{component}` of {}: {source}", at(origin), .fmu.display())]
     Instantiate {
         /// The component.
         component: String,
+        /// Its FMU file.
+        fmu: PathBuf,
+        /// Where the component was declared.
+        origin: Option<Origin>,
         /// The importer's error.
         source: FmiError,
     },

@@ -173,7 +173,7 @@ pub fn serve(args: &ServeArgs) -> Result<(), Failure> {
         .local_addr()
         .map_err(|e| bad_input(format!("serve: {e}")))?;
     // Scripts (and the tests) read the port from this line when they asked for port 0.
-    eprintln!("serve: listening on {bound}");
+    note!("serve: listening on {bound}");
     host::listen(listener, &config).map_err(|e| Failure {
         code: 3,
         message: format!("serve: {e}"),

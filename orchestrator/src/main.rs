@@ -7,6 +7,16 @@
 //! (130 SIGINT, 143 SIGTERM, 129 SIGHUP). See the README's table of how runs end.
 #![forbid(unsafe_code)]
 
+/// `eprintln!` that cannot panic: with standard error closed (`2>&1 | head`), a finished run
+/// must not end as a crash (exit 101) on its closing line; the message is lost, the results are
+/// on disk.
+macro_rules! note {
+    ($($arg:tt)*) => {{
+        use std::io::Write as _;
+        let _ = writeln!(std::io::stderr(), $($arg)*);
+    }};
+}
+
 mod cli_common;
 mod coupling_cli;
 mod host_cli;
@@ -169,7 +179,7 @@ fn main() -> ExitCode {
     match result {
         Ok(()) => ExitCode::SUCCESS,
         Err(failure) => {
-            eprintln!("error: {}", failure.message);
+            note!("error: {}", failure.message);
             ExitCode::from(failure.code)
         }
     }
@@ -349,13 +359,13 @@ fn run(args: &RunArgs) -> Result<(), Failure> {
     simulation.set_abort_hook(Arc::new(move |_message: &str| {
         match (&where_rows, &flusher) {
             (Some(path), Some(flusher)) => match flusher.flush() {
-                Ok(rows) => eprintln!("every completed row ({rows}) is in {}", path.display()),
-                Err(e) => eprintln!(
+                Ok(rows) => note!("every completed row ({rows}) is in {}", path.display()),
+                Err(e) => note!(
                     "the last rows could not be written to {}: {e}",
                     path.display()
                 ),
             },
-            _ => eprintln!("no result file was written (--no-output)"),
+            _ => note!("no result file was written (--no-output)"),
         }
         for dir in &temporary {
             // Best effort: the process is ending.
@@ -414,7 +424,7 @@ fn run(args: &RunArgs) -> Result<(), Failure> {
     };
     if let Some(component) = &summary.terminated_by {
         // Said even with --quiet: the run ended before the stop time.
-        eprintln!(
+        note!(
             "component `{component}` terminated the simulation at t = {} (stop time {})",
             summary.stop_time,
             simulation.clock().stop
@@ -422,7 +432,7 @@ fn run(args: &RunArgs) -> Result<(), Failure> {
     }
     if !args.quiet {
         let elapsed = started.elapsed().as_secs_f64();
-        eprintln!(
+        note!(
             "{} steps to t = {} in {:.3} s ({:.3} us/step){}",
             summary.steps,
             summary.stop_time,
@@ -433,7 +443,7 @@ fn run(args: &RunArgs) -> Result<(), Failure> {
                 .unwrap_or_default()
         );
         if let Some(report) = simulation.coupling_report() {
-            eprintln!("{}", coupling_cli::report_text(&report));
+            note!("{}", coupling_cli::report_text(&report));
         }
     }
     Ok(())
@@ -453,6 +463,8 @@ fn info(path: &Path) -> Result<(), Failure> {
         text
     };
     cli_common::started_uninterrupted(&interrupt, "reading the file")?;
-    print!("{text}");
+    // A closed standard output (`| head`) took what it wanted; that is not an error.
+    use std::io::Write as _;
+    let _ = std::io::stdout().write_all(text.as_bytes());
     Ok(())
 }

@@ -235,7 +235,7 @@ fn check_resume(summary: &Path, settings: &serde_json::Value) -> Result<(), Fail
     let text = match std::fs::read_to_string(&path) {
         Ok(text) => text,
         Err(e) if e.kind() == std::io::ErrorKind::NotFound => {
-            eprintln!(
+            note!(
                 "warning: {} has no settings file {}: cannot check that it was written with \
                  these settings",
                 summary.display(),
@@ -320,7 +320,7 @@ pub(crate) fn sweep(args: &SweepArgs) -> Result<(), Failure> {
         check_resume(&output, &sweep_settings)?;
         match orchestrator::sweep::summary::drop_incomplete_line(&output) {
             Ok(None) => {}
-            Ok(Some(line)) => eprintln!(
+            Ok(Some(line)) => note!(
                 "{}: dropped its incomplete last line (the sweep writing it was killed while \
                  writing a row), `{line}`; that set is run again",
                 output.display()
@@ -413,7 +413,7 @@ pub(crate) fn sweep(args: &SweepArgs) -> Result<(), Failure> {
         } else {
             0.0
         };
-        eprintln!(
+        note!(
             "{} runs ({} skipped as already in the summary, {} failed, {} on reset instances) \
              in {:.3} s on {} workers; runs {:.3} s, overhead {:.1} %; summary in {}",
             report.executed,

@@ -124,6 +124,38 @@ fn binary_in_another_case_or_a_directory_says_so() {
     assert!(message.contains("gain.so is a directory"), "{message}");
 }
 
+/// An FMU that returns NULL from fmi2Instantiate (here: a GUID its binary does not know) is an
+/// FMU failure naming the component, its .fmu file, the model identifier and the library.
+#[test]
+fn a_failed_instantiation_names_the_fmu_file() {
+    let dir = tempfile::tempdir().expect("dir");
+    let md = model_description(Model::Gain).replace(&Model::Gain.guid(), "{not-this-binary}");
+    let binary = fs::read(library(Model::Gain)).expect("binary");
+    let path = fmu_with(
+        dir.path(),
+        "other.fmu",
+        &[
+            ("modelDescription.xml", md.as_bytes()),
+            ("binaries/linux64/gain.so", &binary),
+        ],
+    );
+    let error = SystemBuilder::new()
+        .component("g", &path)
+        .build()
+        .expect_err("NULL instance");
+    let message = error.to_string();
+    assert!(matches!(error, BuildError::Instantiate { .. }), "{error:?}");
+    for part in [
+        "component `g` of ",
+        "other.fmu",
+        "model identifier `gain`",
+        "returned NULL",
+    ] {
+        assert!(message.contains(part), "`{part}` missing: {message}");
+    }
+    assert_eq!(OrchestratorError::from(error).kind(), ErrorKind::FmuFailure);
+}
+
 #[test]
 fn malformed_xml() {
     let dir = tempfile::tempdir().expect("dir");

@@ -60,6 +60,62 @@ fn run_single_fmu_writes_csv() {
     assert_eq!(last[3], 1.0);
 }
 
+/// With standard error or output closed (`2>&1 | head -c 1`), a run that finished is a success
+/// with its results on disk, and `info` ends quietly: the closing lines cannot be written, which
+/// panicked (exit 101).
+#[test]
+fn closed_standard_streams_do_not_turn_success_into_a_crash() {
+    use std::process::Stdio;
+    let dir = tempfile::tempdir().expect("dir");
+    write_fmu(dir.path(), Model::Source);
+    let spawn = |args: &[&str], close_stdout: bool| {
+        let mut child = Command::new(env!("CARGO_BIN_EXE_orchestrator"))
+            .args(args)
+            .current_dir(dir.path())
+            .stdout(if close_stdout {
+                Stdio::piped()
+            } else {
+                Stdio::null()
+            })
+            .stderr(Stdio::piped())
+            .spawn()
+            .expect("spawn");
+        // Closed before the child writes anything: each write meets a broken pipe.
+        drop(child.stderr.take());
+        drop(child.stdout.take());
+        child.wait().expect("wait")
+    };
+    let status = spawn(
+        &[
+            "run",
+            "source.fmu",
+            "--stop-time",
+            "1",
+            "--step",
+            "0.1",
+            "-o",
+            "out.csv",
+        ],
+        false,
+    );
+    assert_eq!(status.code(), Some(0));
+    assert_eq!(
+        fs::read_to_string(dir.path().join("out.csv"))
+            .expect("csv")
+            .lines()
+            .count(),
+        12
+    );
+    // A failing run keeps its own exit code.
+    let status = spawn(
+        &["run", "source.fmu", "--stop-time", "1", "--step", "0"],
+        false,
+    );
+    assert_eq!(status.code(), Some(2));
+    let status = spawn(&["info", "source.fmu"], true);
+    assert_eq!(status.code(), Some(0));
+}
+
 #[test]
 fn run_uses_the_default_experiment_and_records_patterns() {
     let dir = tempfile::tempdir().expect("dir");

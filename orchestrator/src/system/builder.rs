@@ -460,6 +460,8 @@ impl SystemBuilder {
                 },
                 source => BuildError::Instantiate {
                     component: decl.name.clone(),
+                    fmu: fmu.path().to_path_buf(),
+                    origin: decl.origin.clone(),
                     source,
                 },
             })?;
