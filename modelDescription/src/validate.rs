@@ -2,6 +2,7 @@
 //! `fmpy validate` checks), plus a few XSD rules the typed model cannot rule out by itself
 //! (empty lists, non-finite doubles, xs:dateTime).
 
+use std::collections::hash_map::Entry;
 use std::collections::{HashMap, HashSet};
 use std::fmt;
 
@@ -376,7 +377,8 @@ impl ModelDescription {
         }
         let structured = self.variable_naming_convention.as_deref() == Some("structured");
         let mut names = HashMap::new();
-        let mut aliases: HashMap<(BaseType, u32), Vec<usize>> = HashMap::new();
+        let mut aliases: HashMap<(BaseType, u32), AliasSet> = HashMap::new();
+        let mut alias_report = AliasReport::default();
         let mut independent: Option<&str> = None;
         for (i, v) in self.model_variables.iter().enumerate() {
             let at = v.name.as_str();
@@ -402,12 +404,16 @@ impl ModelDescription {
                 p.push(at, problem);
             }
             p.at(Subject::Variable(i), rule::VARIABLES);
-            let set = aliases
-                .entry((v.value.base_type(), v.value_reference))
-                .or_default();
-            set.push(i);
-            if set.len() > 1 {
-                self.check_alias(p, set);
+            match aliases.entry((v.value.base_type(), v.value_reference)) {
+                Entry::Vacant(slot) => {
+                    slot.insert(AliasSet::new(i, v));
+                }
+                Entry::Occupied(mut set) => {
+                    let set = set.get_mut();
+                    let conflict = set.conflict(&self.model_variables, v);
+                    alias_report.add(p, &self.model_variables, i, set.first, conflict);
+                    set.add(&self.model_variables, i, v);
+                }
             }
             if v.causality == Causality::Independent {
                 if let Some(first) = independent {
@@ -423,67 +429,7 @@ impl ModelDescription {
             }
             self.check_variable(p, v);
         }
-    }
-
-    /// Alias variables share a value reference and a base type. The standard allows them only
-    /// where the FMU behaves exactly as if the two had distinct value references, so: at most one
-    /// of a set can be set with fmi2Set* (inputs, parameters, exact/approx start values), an
-    /// input never shares its storage with an output (setting the input would change the output
-    /// between communication points), at most one non-constant has a start value, and constants
-    /// alias only constants with the same start value. Reported once per newcomer `set.last()`
-    /// against the earlier members; a harmless alias is a warning, since this project's own
-    /// FMUs never alias.
-    fn check_alias(&self, p: &mut Problems, set: &[usize]) {
-        let Some((&newest, earlier)) = set.split_last() else {
-            return;
-        };
-        let v = &self.model_variables[newest];
-        let settable = |w: &ScalarVariable| {
-            w.variability != Variability::Constant
-                && (matches!(w.causality, Causality::Input | Causality::Parameter)
-                    || matches!(
-                        w.effective_initial(),
-                        Some(Initial::Exact | Initial::Approx)
-                    ))
-        };
-        let start_of_non_constant =
-            |w: &ScalarVariable| w.variability != Variability::Constant && w.value.has_start();
-        for &other_index in earlier {
-            let other = &self.model_variables[other_index];
-            let prefix = format!(
-                "valueReference {} is also used by {}",
-                v.value_reference, other.name
-            );
-            let pair = [v, other];
-            let is = |c: Causality| pair.iter().any(|w| w.causality == c);
-            let why = if is(Causality::Input) && is(Causality::Output) {
-                Some("an input must not alias an output".to_owned())
-            } else if settable(v) && settable(other) {
-                Some(
-                    "both can be set with fmi2Set* (inputs, parameters and exact/approx start \
-                     values), so they cannot be aliases"
-                        .to_owned(),
-                )
-            } else if (v.variability == Variability::Constant)
-                != (other.variability == Variability::Constant)
-            {
-                Some("a constant can only alias another constant".to_owned())
-            } else if v.variability == Variability::Constant && !same_start(&v.value, &other.value)
-            {
-                Some("aliased constants must have the same start value".to_owned())
-            } else if start_of_non_constant(v) && start_of_non_constant(other) {
-                Some(
-                    "at most one non-constant variable of an alias set may have a start value"
-                        .to_owned(),
-                )
-            } else {
-                None
-            };
-            match why {
-                Some(why) => p.error(&v.name, format!("{prefix}: {why}")),
-                None => p.push(&v.name, format!("{prefix} (same base type)")),
-            }
-        }
+        alias_report.finish(p, &self.model_variables);
     }
 
     fn check_variable(&self, p: &mut Problems, v: &ScalarVariable) {
@@ -800,6 +746,210 @@ fn check_unknown(p: &mut Problems, location: &str, u: &Unknown, n: usize, initia
                     u.index
                 ),
             );
+        }
+    }
+}
+
+/// Alias variables share a value reference and a base type. The standard allows them only where
+/// the FMU behaves exactly as if they had distinct value references, so: an input never shares its
+/// storage with an output (setting the input would change the output between communication
+/// points), at most one of a set can be set with fmi2Set* (inputs, parameters, exact/approx start
+/// values), constants alias only constants with the same start value, and at most one non-constant
+/// has a start value. A harmless alias is a warning, since this project's own FMUs never alias.
+///
+/// Each newcomer is checked against this summary of the earlier members of its set (the first
+/// member of each kind it can conflict with), not against every one of them: an FMU with 20 000
+/// variables on one value reference took gigabytes and seconds when every pair was compared and
+/// reported.
+struct AliasSet {
+    /// The first member.
+    first: usize,
+    input: Option<usize>,
+    output: Option<usize>,
+    settable: Option<usize>,
+    constant: Option<usize>,
+    /// The first constant whose start value differs from that of `constant`.
+    other_constant: Option<usize>,
+    non_constant: Option<usize>,
+    non_constant_with_start: Option<usize>,
+}
+
+/// Why a newcomer cannot alias its set: the earlier member it conflicts with, and the rule.
+type AliasConflict = Option<(usize, &'static str)>;
+
+fn is_settable(w: &ScalarVariable) -> bool {
+    w.variability != Variability::Constant
+        && (matches!(w.causality, Causality::Input | Causality::Parameter)
+            || matches!(
+                w.effective_initial(),
+                Some(Initial::Exact | Initial::Approx)
+            ))
+}
+
+impl AliasSet {
+    fn new(i: usize, v: &ScalarVariable) -> Self {
+        let mut set = Self {
+            first: i,
+            input: None,
+            output: None,
+            settable: None,
+            constant: None,
+            other_constant: None,
+            non_constant: None,
+            non_constant_with_start: None,
+        };
+        set.add(&[], i, v);
+        set
+    }
+
+    /// Records member `i` (`v`); `variables` gives the earlier members' start values.
+    fn add(&mut self, variables: &[ScalarVariable], i: usize, v: &ScalarVariable) {
+        let first = |slot: &mut Option<usize>, yes: bool| {
+            if yes && slot.is_none() {
+                *slot = Some(i);
+            }
+        };
+        first(&mut self.input, v.causality == Causality::Input);
+        first(&mut self.output, v.causality == Causality::Output);
+        first(&mut self.settable, is_settable(v));
+        if v.variability == Variability::Constant {
+            match self.constant {
+                None => self.constant = Some(i),
+                Some(c) => first(
+                    &mut self.other_constant,
+                    !same_start(&variables[c].value, &v.value),
+                ),
+            }
+        } else {
+            first(&mut self.non_constant, true);
+            first(&mut self.non_constant_with_start, v.value.has_start());
+        }
+    }
+
+    /// The first rule `v` breaks with an earlier member, in the order the rules are listed on
+    /// [`AliasSet`], with that member; `None` if `v` is a harmless alias of all of them.
+    fn conflict(&self, variables: &[ScalarVariable], v: &ScalarVariable) -> AliasConflict {
+        const INPUT_OUTPUT: &str = "an input must not alias an output";
+        const SETTABLE: &str = "both can be set with fmi2Set* (inputs, parameters and exact/approx \
+                                start values), so they cannot be aliases";
+        const CONSTANT: &str = "a constant can only alias another constant";
+        const CONSTANT_START: &str = "aliased constants must have the same start value";
+        const START: &str =
+            "at most one non-constant variable of an alias set may have a start value";
+        let with = |member: Option<usize>, why: &'static str| member.map(|m| (m, why));
+        let against_io = match v.causality {
+            Causality::Input => self.output,
+            Causality::Output => self.input,
+            _ => None,
+        };
+        if let Some(found) = with(against_io, INPUT_OUTPUT) {
+            return Some(found);
+        }
+        if is_settable(v)
+            && let Some(found) = with(self.settable, SETTABLE)
+        {
+            return Some(found);
+        }
+        if v.variability == Variability::Constant {
+            if let Some(found) = with(self.non_constant, CONSTANT) {
+                return Some(found);
+            }
+            // The constants of the set have one start value (`constant`'s) or two or more
+            // (`other_constant` is one that differs); `v` differs from one of them unless it
+            // has the only one.
+            let c = self.constant?;
+            if !same_start(&variables[c].value, &v.value) {
+                return Some((c, CONSTANT_START));
+            }
+            return with(self.other_constant, CONSTANT_START);
+        }
+        if let Some(found) = with(self.constant, CONSTANT) {
+            return Some(found);
+        }
+        if v.value.has_start() {
+            return with(self.non_constant_with_start, START);
+        }
+        None
+    }
+}
+
+/// How many alias problems of each severity are listed one by one; the rest are counted in one
+/// more problem at the first of them. The errors refuse the file just the same.
+const ALIAS_LISTED: usize = 10;
+
+/// One alias problem: newcomer `i` against the earlier member `other`, breaking rule `why`
+/// (`None`: a harmless alias, a warning).
+#[derive(Clone, Copy)]
+struct AliasFinding {
+    i: usize,
+    other: usize,
+    why: Option<&'static str>,
+}
+
+impl AliasFinding {
+    fn report(self, p: &mut Problems, variables: &[ScalarVariable], more: &str) {
+        let v = &variables[self.i];
+        let prefix = format!(
+            "valueReference {} is also used by {}",
+            v.value_reference, variables[self.other].name
+        );
+        match self.why {
+            Some(why) => p.error(&v.name, format!("{prefix}: {why}{more}")),
+            None => p.push(&v.name, format!("{prefix} (same base type){more}")),
+        }
+    }
+}
+
+/// The alias problems reported so far, per severity (errors, warnings).
+#[derive(Default)]
+struct AliasReport {
+    listed: [usize; 2],
+    /// The first problem not listed, and how many were not.
+    omitted: [Option<(AliasFinding, usize)>; 2],
+}
+
+impl AliasReport {
+    /// Reports newcomer `i`, whose set starts with `first`, or counts it once enough are listed.
+    fn add(
+        &mut self,
+        p: &mut Problems,
+        variables: &[ScalarVariable],
+        i: usize,
+        first: usize,
+        conflict: AliasConflict,
+    ) {
+        let finding = match conflict {
+            Some((other, why)) => AliasFinding {
+                i,
+                other,
+                why: Some(why),
+            },
+            None => AliasFinding {
+                i,
+                other: first,
+                why: None,
+            },
+        };
+        let kind = usize::from(finding.why.is_none());
+        if self.listed[kind] < ALIAS_LISTED {
+            self.listed[kind] += 1;
+            finding.report(p, variables, "");
+        } else {
+            self.omitted[kind].get_or_insert((finding, 0)).1 += 1;
+        }
+    }
+
+    /// Reports the problems not listed, one per severity, at the first of them.
+    fn finish(&self, p: &mut Problems, variables: &[ScalarVariable]) {
+        for (kind, what) in [(0, "errors"), (1, "warnings")] {
+            if let Some((finding, count)) = self.omitted[kind] {
+                let more = match count - 1 {
+                    0 => String::new(),
+                    rest => format!(" (and {rest} more alias {what}, not listed)"),
+                };
+                p.at(Subject::Variable(finding.i), rule::VARIABLES);
+                finding.report(p, variables, &more);
+            }
         }
     }
 }
