@@ -391,9 +391,11 @@ impl ModelDescription {
     /// causality/variability/initial, missing or forbidden start values, `min > max`,
     /// ModelStructure indices out of range, `fmiVersion` other than exactly `"2.0"`, ...). The
     /// error is [`ParseErrorKind::Invalid`] with the line and column of each offending element and
-    /// the FMI 2.0 section of each rule; warnings do not refuse the file.
+    /// the FMI 2.0 section of each rule; warnings do not refuse the file. A `DefaultExperiment`
+    /// `stepSize` that is not positive is only a warning and is left out of the result (it is a
+    /// default, so a master takes the step from elsewhere or reports that there is none).
     pub fn from_xml_checked(xml: &str) -> Result<Self, ParseError> {
-        let (md, map) = read(xml)?;
+        let (mut md, map) = read(xml)?;
         let mut errors: Vec<LocatedProblem> = md
             .findings()
             .into_iter()
@@ -408,6 +410,9 @@ impl ModelDescription {
             })
             .collect();
         errors.sort_by_key(|e| (e.line, e.column));
+        if let Some(d) = &mut md.default_experiment {
+            d.ignore_non_positive_step();
+        }
         match errors.first() {
             None => Ok(md),
             Some(first) => Err(ParseError {

@@ -263,6 +263,18 @@ pub struct DefaultExperiment {
     pub step_size: Option<f64>,
 }
 
+impl DefaultExperiment {
+    /// Drops a `stepSize` that is not positive (zero or negative; NaN and infinities are errors
+    /// of [`ModelDescription::validate`]). It is only a default, so the importer's checked readers
+    /// treat it as absent, with a warning from `validate`: a run then takes its step from
+    /// elsewhere or reports that there is none.
+    pub(crate) fn ignore_non_positive_step(&mut self) {
+        if self.step_size.is_some_and(|h| h <= 0.0) {
+            self.step_size = None;
+        }
+    }
+}
+
 /// `<ScalarVariable>`.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct ScalarVariable {

@@ -234,8 +234,13 @@ impl ModelDescription {
             if d.tolerance.is_some_and(|t| t <= 0.0) {
                 p.push(DE, "tolerance must be positive");
             }
-            if d.step_size.is_some_and(|h| h <= 0.0) {
-                p.error(DE, "stepSize must be positive");
+            // Only a default: the importer's readers drop it, so that a run takes its step from
+            // elsewhere (--step) or says that there is none.
+            if let Some(h) = d.step_size.filter(|h| *h <= 0.0) {
+                p.push(
+                    DE,
+                    format!("stepSize {h} is not positive and is ignored (treated as absent)"),
+                );
             }
         }
     }

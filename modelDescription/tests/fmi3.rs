@@ -187,6 +187,27 @@ fn fmi2_checks_run_on_the_view_with_fmi3_positions() {
     assert!(error.to_string().contains("u"), "{error}");
 }
 
+/// A `stepSize` that is not positive is left out of the view (and of the model as read by the
+/// checked reader), as by the FMI 2.0 reader, instead of refusing the FMU.
+#[test]
+fn a_non_positive_step_size_is_treated_as_absent() {
+    for step in ["0", "-1"] {
+        let xml = MODEL3.replace(r#"stepSize="0.1""#, &format!("stepSize=\"{step}\""));
+        let view = ScalarView::from_xml_checked(&xml).unwrap_or_else(|e| panic!("{step}: {e}"));
+        let d = view.description.default_experiment.unwrap();
+        assert_eq!(
+            (d.start_time, d.stop_time, d.step_size),
+            (Some(0.0), Some(1.0), None)
+        );
+        assert_eq!(view.model.default_experiment.unwrap().step_size, None);
+    }
+    let view = ScalarView::from_xml_checked(MODEL3).unwrap();
+    assert_eq!(
+        view.description.default_experiment.unwrap().step_size,
+        Some(0.1)
+    );
+}
+
 #[test]
 fn garbled_or_hostile_xml_is_an_error_with_a_line_never_a_panic() {
     let cases = [

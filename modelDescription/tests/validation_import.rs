@@ -271,3 +271,59 @@ fn the_committed_fixtures_pass_the_checked_reader() {
         ModelDescription::from_xml_checked(&xml).unwrap_or_else(|e| panic!("{name}: {e}"));
     }
 }
+
+/// A `stepSize` that is not positive is only a bad default: a warning, and the checked reader
+/// leaves it out (treated as absent), so that a run takes its step from `--step` or reports
+/// that there is none. It used to refuse the whole FMU, for `info` and for runs with `--step`.
+#[test]
+fn a_non_positive_step_size_is_ignored_with_a_warning() {
+    for step in ["0", "-0.1", "-0"] {
+        let xml = with(
+            "  <UnitDefinitions>",
+            &format!(
+                "  <DefaultExperiment startTime=\"0\" stopTime=\"2\" tolerance=\"1e-6\" stepSize=\"{step}\"/>\n  <UnitDefinitions>"
+            ),
+        );
+        let md = ModelDescription::from_xml_checked(&xml).unwrap_or_else(|e| panic!("{step}: {e}"));
+        assert_eq!(
+            md.default_experiment,
+            Some(DefaultExperiment {
+                start_time: Some(0.0),
+                stop_time: Some(2.0),
+                tolerance: Some(1e-6),
+                step_size: None,
+            }),
+            "{step}"
+        );
+        // The lenient reader keeps it as written, and validate() warns about it.
+        let as_written = ModelDescription::from_xml(&xml).unwrap();
+        assert_eq!(
+            as_written.default_experiment.and_then(|d| d.step_size),
+            Some(step.parse().unwrap())
+        );
+        let problems = as_written.validate();
+        assert!(
+            problems.iter().any(|p| p.location == "DefaultExperiment"
+                && p.severity == Severity::Warning
+                && p.message.contains("stepSize")
+                && p.message.contains("ignored")),
+            "{problems:#?}"
+        );
+        assert!(
+            problems.iter().all(|p| p.severity == Severity::Warning),
+            "{problems:#?}"
+        );
+    }
+    // A positive one is kept; a NaN is still refused (it is not a number at all).
+    let xml = with(
+        "  <UnitDefinitions>",
+        "  <DefaultExperiment stepSize=\"0.5\"/>\n  <UnitDefinitions>",
+    );
+    let md = ModelDescription::from_xml_checked(&xml).unwrap();
+    assert_eq!(md.default_experiment.and_then(|d| d.step_size), Some(0.5));
+    let xml = with(
+        "  <UnitDefinitions>",
+        "  <DefaultExperiment stepSize=\"NaN\"/>\n  <UnitDefinitions>",
+    );
+    assert_refused(&xml, 4, "stepSize is not finite", "FMI 2.0 §2.2.5");
+}

@@ -55,7 +55,9 @@ impl ScalarView {
     /// Reads FMI 3.0 text, refuses what this importer does not support (see the module
     /// documentation), builds the scalar view and runs the FMI 2.0 checks on it, refusing any
     /// error-severity problem (except the `fmiVersion` rule, which is FMI 2.0's). Every error
-    /// has the line and column of the FMI 3.0 element it is about.
+    /// has the line and column of the FMI 3.0 element it is about. A `DefaultExperiment`
+    /// `stepSize` that is not positive is left out, as by
+    /// [`ModelDescription::from_xml_checked`].
     pub fn from_xml_checked(xml: &str) -> Result<Self, ParseError> {
         let (model, positions) = read(xml)?;
         let view = build(&model, xml, &positions)?;
@@ -77,6 +79,16 @@ impl ScalarView {
             })
             .collect();
         errors.sort_by_key(|e| (e.line, e.column));
+        let mut view = view;
+        for d in [
+            &mut view.description.default_experiment,
+            &mut view.model.default_experiment,
+        ]
+        .into_iter()
+        .flatten()
+        {
+            d.ignore_non_positive_step();
+        }
         match errors.first() {
             None => Ok(view),
             Some(first) => Err(ParseError {
