@@ -112,17 +112,30 @@ impl ParseError {
     }
 }
 
-/// 1-based (line, column) of byte offset `pos`; the column counts characters, not bytes.
+/// The UTF-8 byte order mark, which may precede the XML declaration. It is no character of the
+/// document: it takes no column.
+pub(crate) const BOM: char = '\u{FEFF}';
+
+/// 1-based (line, column) of byte offset `pos`; the column counts characters, not bytes. Lines
+/// end as XML ends them (XML 1.0 §2.11): at `\n`, at `\r\n` and at a `\r` alone.
 pub(crate) fn line_column(text: &str, pos: usize) -> (usize, usize) {
     let bytes = text.as_bytes();
-    let before = &bytes[..pos.min(bytes.len())];
-    let line_start = before
-        .iter()
-        .rposition(|&b| b == b'\n')
-        .map_or(0, |i| i + 1);
-    let line = before.iter().filter(|&&b| b == b'\n').count() + 1;
+    let end = pos.min(bytes.len());
+    let mut line = 1;
+    let mut line_start = if text.starts_with(BOM) {
+        BOM.len_utf8().min(end)
+    } else {
+        0
+    };
+    for (i, &b) in bytes[..end].iter().enumerate() {
+        // The `\r` of `\r\n` does not end the line; its `\n` does.
+        if b == b'\n' || (b == b'\r' && bytes.get(i + 1) != Some(&b'\n')) {
+            line += 1;
+            line_start = i + 1;
+        }
+    }
     // Count UTF-8 lead bytes so that multi-byte characters count once.
-    let column = before[line_start..]
+    let column = bytes[line_start..end]
         .iter()
         .filter(|&&b| b & 0xC0 != 0x80)
         .count()
@@ -144,5 +157,29 @@ mod tests {
         assert_eq!(line_column(t, 7), (2, 4));
         assert_eq!(line_column(t, 8), (3, 1));
         assert_eq!(line_column(t, 100), (3, 2));
+    }
+
+    /// XML ends a line at CR LF and at a CR alone (the parser normalizes both to LF), so a file
+    /// with CR line ends has as many lines as one with LF; every error was on line 1.
+    #[test]
+    fn carriage_returns_end_lines() {
+        for t in ["a\rbc\rd", "a\r\nbc\r\nd", "a\nbc\nd", "a\r\nbc\rd"] {
+            assert_eq!(line_column(t, 0), (1, 1), "{t:?}");
+            let b = t.find('b').unwrap();
+            assert_eq!(line_column(t, b), (2, 1), "{t:?}");
+            assert_eq!(line_column(t, b + 1), (2, 2), "{t:?}");
+            assert_eq!(line_column(t, t.find('d').unwrap()), (3, 1), "{t:?}");
+        }
+        assert_eq!(line_column("\r\r\rx", 3), (4, 1));
+    }
+
+    /// A byte order mark takes no column; offsets are into the text with the mark.
+    #[test]
+    fn a_byte_order_mark_takes_no_column() {
+        let t = "\u{FEFF}<a>\n<b/>";
+        assert_eq!(line_column(t, 0), (1, 1));
+        assert_eq!(line_column(t, 3), (1, 1));
+        assert_eq!(line_column(t, 4), (1, 2));
+        assert_eq!(line_column(t, t.find("<b").unwrap()), (2, 1));
     }
 }

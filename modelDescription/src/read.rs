@@ -8,7 +8,7 @@ use std::str::FromStr;
 use quick_xml::events::{BytesStart, Event};
 use quick_xml::{Reader, XmlVersion};
 
-use crate::error::{LocatedProblem, ParseError, ParseErrorKind, line_column};
+use crate::error::{BOM, LocatedProblem, ParseError, ParseErrorKind, line_column};
 use crate::types::{
     BaseUnit, Category, CoSimulation, DefaultExperiment, DisplayUnit, EnumItem, ModelDescription,
     ModelExchange, ModelStructure, ScalarVariable, SimpleType, SimpleTypeKind, Unit, Unknown,
@@ -30,14 +30,23 @@ const MAX_STORED_DEPTH: usize = 5;
 
 /// Parses `xml` into an element tree and returns the root element.
 pub(crate) fn parse_tree(xml: &str) -> Result<Element, ParseError> {
-    let mut reader = Reader::from_str(xml);
+    // quick-xml skips a byte order mark without counting it in its positions, which put every
+    // position three bytes early (an element in columns 1-3 on the line before). So the mark is
+    // skipped here and its length added to each position: they are all offsets into `xml`.
+    let bom = if xml.starts_with(BOM) {
+        BOM.len_utf8()
+    } else {
+        0
+    };
+    let in_xml = |pos: u64| offset(pos).saturating_add(bom);
+    let mut reader = Reader::from_str(&xml[bom..]);
     // Whitespace text is delivered as separate events (and ignored), so the position before each
     // `read_event` is exactly where the next markup starts.
     reader.config_mut().check_end_names = true;
     let xml_error = |reader: &Reader<&[u8]>, e: quick_xml::Error| {
         ParseError::at(
             xml,
-            offset(reader.error_position()),
+            in_xml(reader.error_position()),
             ParseErrorKind::Xml(e.to_string()),
         )
     };
@@ -48,7 +57,7 @@ pub(crate) fn parse_tree(xml: &str) -> Result<Element, ParseError> {
     // of dropping the tree.
     let mut skipped_depth = 0usize;
     loop {
-        let pos = offset(reader.buffer_position());
+        let pos = in_xml(reader.buffer_position());
         let event = reader.read_event().map_err(|e| xml_error(&reader, e))?;
         let finished = match event {
             Event::Start(_) if stack.len() >= MAX_STORED_DEPTH => {
