@@ -117,30 +117,75 @@ impl ParseError {
 pub(crate) const BOM: char = '\u{FEFF}';
 
 /// 1-based (line, column) of byte offset `pos`; the column counts characters, not bytes. Lines
-/// end as XML ends them (XML 1.0 §2.11): at `\n`, at `\r\n` and at a `\r` alone.
+/// end as XML ends them (XML 1.0 §2.11): at `\n`, at `\r\n` and at a `\r` alone. For many
+/// positions in one text, build a [`LineIndex`] once.
 pub(crate) fn line_column(text: &str, pos: usize) -> (usize, usize) {
-    let bytes = text.as_bytes();
-    let end = pos.min(bytes.len());
-    let mut line = 1;
-    let mut line_start = if text.starts_with(BOM) {
-        BOM.len_utf8().min(end)
-    } else {
-        0
-    };
-    for (i, &b) in bytes[..end].iter().enumerate() {
-        // The `\r` of `\r\n` does not end the line; its `\n` does.
-        if b == b'\n' || (b == b'\r' && bytes.get(i + 1) != Some(&b'\n')) {
-            line += 1;
-            line_start = i + 1;
+    LineIndex::new(text).position(pos)
+}
+
+/// The line starts of a text and its character counts in blocks of [`BLOCK`] bytes, so that
+/// each position costs a binary search and at most two blocks of counting: the checked readers
+/// locate every problem they report, and there may be as many problems as variables.
+pub(crate) struct LineIndex<'t> {
+    text: &'t [u8],
+    /// Byte offset of the start of each line, in order (the first is after a BOM).
+    starts: Vec<usize>,
+    /// `chars[k]`: the characters in the first `k * BLOCK` bytes.
+    chars: Vec<usize>,
+}
+
+/// Bytes per entry of [`LineIndex::chars`].
+const BLOCK: usize = 4096;
+
+/// Characters in UTF-8 bytes: the lead bytes, so that multi-byte characters count once (a slice
+/// may start or end inside a character).
+fn count_chars(bytes: &[u8]) -> usize {
+    bytes.iter().filter(|&&b| b & 0xC0 != 0x80).count()
+}
+
+impl<'t> LineIndex<'t> {
+    pub(crate) fn new(text: &'t str) -> Self {
+        let bytes = text.as_bytes();
+        let first = if text.starts_with(BOM) {
+            BOM.len_utf8()
+        } else {
+            0
+        };
+        let mut starts = vec![first];
+        for (i, &b) in bytes.iter().enumerate() {
+            // The `\r` of `\r\n` does not end the line; its `\n` does.
+            if b == b'\n' || (b == b'\r' && bytes.get(i + 1) != Some(&b'\n')) {
+                starts.push(i + 1);
+            }
+        }
+        let mut chars = Vec::with_capacity(bytes.len() / BLOCK + 2);
+        chars.push(0);
+        let mut total = 0;
+        for block in bytes.chunks(BLOCK) {
+            total += count_chars(block);
+            chars.push(total);
+        }
+        Self {
+            text: bytes,
+            starts,
+            chars,
         }
     }
-    // Count UTF-8 lead bytes so that multi-byte characters count once.
-    let column = bytes[line_start..end]
-        .iter()
-        .filter(|&&b| b & 0xC0 != 0x80)
-        .count()
-        + 1;
-    (line, column)
+
+    /// Characters before byte offset `pos` (at most the text's length).
+    fn chars_before(&self, pos: usize) -> usize {
+        let block = pos / BLOCK;
+        self.chars[block] + count_chars(&self.text[block * BLOCK..pos])
+    }
+
+    /// 1-based (line, column) of byte offset `pos` (the end of the text if beyond it).
+    pub(crate) fn position(&self, pos: usize) -> (usize, usize) {
+        let pos = pos.min(self.text.len());
+        // The lines that start at or before `pos`; none if `pos` is inside a BOM.
+        let line = self.starts.partition_point(|&start| start <= pos).max(1);
+        let start = self.starts[line - 1].min(pos);
+        (line, self.chars_before(pos) - self.chars_before(start) + 1)
+    }
 }
 
 #[cfg(test)]
@@ -171,6 +216,33 @@ mod tests {
             assert_eq!(line_column(t, t.find('d').unwrap()), (3, 1), "{t:?}");
         }
         assert_eq!(line_column("\r\r\rx", 3), (4, 1));
+    }
+
+    /// The index agrees with counting from the start, across blocks and multi-byte characters.
+    #[test]
+    fn the_index_agrees_with_counting() {
+        fn counted(text: &str, pos: usize) -> (usize, usize) {
+            let (mut line, mut column) = (1, 1);
+            let bytes = text.as_bytes();
+            for (i, c) in text.char_indices() {
+                if i >= pos {
+                    break;
+                }
+                match c {
+                    '\u{FEFF}' if i == 0 => {}
+                    '\r' if bytes.get(i + 1) == Some(&b'\n') => column += 1,
+                    '\n' | '\r' => (line, column) = (line + 1, 1),
+                    _ => column += 1,
+                }
+            }
+            (line, column)
+        }
+        let long = "é".repeat(3000);
+        let text = format!("\u{FEFF}<a>\r{long}x\r\n{long}\ny\rz{}", "ab".repeat(5000));
+        let index = super::LineIndex::new(&text);
+        for pos in (0..=text.len() + 2).filter(|p| text.is_char_boundary(*p) || *p > text.len()) {
+            assert_eq!(index.position(pos), counted(&text, pos), "{pos}");
+        }
     }
 
     /// A byte order mark takes no column; offsets are into the text with the mark.

@@ -8,7 +8,7 @@ use std::str::FromStr;
 use quick_xml::events::{BytesStart, Event};
 use quick_xml::{Reader, XmlVersion};
 
-use crate::error::{BOM, LocatedProblem, ParseError, ParseErrorKind, line_column};
+use crate::error::{BOM, LineIndex, LocatedProblem, ParseError, ParseErrorKind};
 use crate::types::{
     BaseUnit, Category, CoSimulation, DefaultExperiment, DisplayUnit, EnumItem, ModelDescription,
     ModelExchange, ModelStructure, ScalarVariable, SimpleType, SimpleTypeKind, Unit, Unknown,
@@ -405,12 +405,13 @@ impl ModelDescription {
     /// default, so a master takes the step from elsewhere or reports that there is none).
     pub fn from_xml_checked(xml: &str) -> Result<Self, ParseError> {
         let (mut md, map) = read(xml)?;
+        let lines = LineIndex::new(xml);
         let mut errors: Vec<LocatedProblem> = md
             .findings()
             .into_iter()
             .filter(|(problem, _)| problem.severity == Severity::Error)
             .map(|(problem, subject)| {
-                let (line, column) = line_column(xml, map.position(subject));
+                let (line, column) = lines.position(map.position(subject));
                 LocatedProblem {
                     line,
                     column,

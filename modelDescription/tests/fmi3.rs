@@ -2,7 +2,9 @@
 //! descriptions it must refuse.
 
 use model_description::fmi3::{Fmi3ModelDescription, Fmi3Type, ScalarView, fmi_version_of};
-use model_description::{BaseType, Causality, ParseErrorKind, Variability, VariableValue};
+use model_description::{
+    BaseType, Causality, LocatedProblem, ParseError, ParseErrorKind, Variability, VariableValue,
+};
 
 const MODEL3: &str = include_str!("../../orchestrator/tests/c_fmu3/modelDescription.xml");
 
@@ -206,6 +208,72 @@ fn a_non_positive_step_size_is_treated_as_absent() {
         view.description.default_experiment.unwrap().step_size,
         Some(0.1)
     );
+}
+
+/// Value references are unique per variable in FMI 3.0 (no aliases): a second scalar or array on
+/// one is refused at load with its line and column and the other variable named. Two scalars on
+/// one got past `info` and failed `run` without a position; two arrays were accepted silently.
+#[test]
+fn shared_value_references_are_refused_at_load() {
+    let invalid = |xml: &str| -> (ParseError, Vec<LocatedProblem>) {
+        let error = ScalarView::from_xml_checked(xml).unwrap_err();
+        match &error.kind {
+            ParseErrorKind::Invalid(problems) => {
+                let problems = problems.clone();
+                (error, problems)
+            }
+            other => panic!("refused for another reason: {other}"),
+        }
+    };
+    // A scalar on the reference of the scalar `y` (line 28).
+    let (error, problems) = invalid(&with_variables(
+        r#"    <Float64 name="q" valueReference="2" causality="local"/>"#,
+    ));
+    assert_eq!(problems.len(), 1, "{problems:#?}");
+    assert_eq!((error.line, error.column), (52, 5), "{error}");
+    let text = error.to_string();
+    assert!(
+        text.starts_with(
+            "line 52, column 5: q: valueReference 2 is also that of `y` (line 28, column 5)"
+        ) && text.contains("FMI 3.0 §2.4.7"),
+        "{text}"
+    );
+    // An array on the reference of the array `v` (line 44), and a scalar on that of the array
+    // `w` (line 48).
+    let (error, problems) = invalid(&with_variables(
+        r#"    <Float64 name="v2" valueReference="16" causality="local"><Dimension start="2"/></Float64>
+    <Int32 name="i" valueReference="18" causality="local"/>"#,
+    ));
+    let found: Vec<(usize, &str)> = problems
+        .iter()
+        .map(|p| (p.line, p.problem.location.as_str()))
+        .collect();
+    assert_eq!(found, vec![(52, "v2"), (53, "i")], "{problems:#?}");
+    assert!(
+        problems[0]
+            .problem
+            .message
+            .contains("`v` (line 44, column 5)")
+            && problems[1]
+                .problem
+                .message
+                .contains("`w` (line 48, column 5)"),
+        "{problems:#?}"
+    );
+    assert_eq!(error.line, 52);
+
+    // Many variables on one reference: linear, and the message lists a bounded number.
+    let many: String = (0..20_000)
+        .map(|i| format!("<Float64 name=\"x{i}\" valueReference=\"7\"/>\n"))
+        .collect();
+    let xml = format!(
+        "<fmiModelDescription fmiVersion=\"3.0\" modelName=\"m\" instantiationToken=\"t\"><CoSimulation modelIdentifier=\"m\"/><ModelVariables>\n{many}</ModelVariables></fmiModelDescription>"
+    );
+    let started = std::time::Instant::now();
+    let (error, problems) = invalid(&xml);
+    assert_eq!(problems.len(), 19_999);
+    assert!(error.to_string().contains("and 19989 more"), "{error}");
+    assert!(started.elapsed() < std::time::Duration::from_secs(20));
 }
 
 #[test]

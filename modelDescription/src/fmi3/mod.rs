@@ -23,7 +23,9 @@
 //! Refused at load, each with its element's line and column ([`ParseErrorKind::Unsupported`]):
 //! no `<CoSimulation>`, `needsExecutionTool="true"`, any `Clock` variable, any `Binary` variable,
 //! a `<Dimension>` given by a structural parameter's `valueReference`, a start value that does
-//! not fit the view, or more scalars than value references.
+//! not fit the view, or more scalars than value references. Two variables with one value
+//! reference break FMI 3.0 itself (it has no aliases by value reference) and are refused as
+//! [`ParseErrorKind::Invalid`], also with line and column.
 
 mod read;
 mod view;

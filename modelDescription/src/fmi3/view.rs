@@ -6,12 +6,12 @@ use serde::{Deserialize, Serialize};
 
 use super::read::{Positions, read};
 use super::{Fmi3ModelDescription, Fmi3Type, Fmi3Unknown, Fmi3Value, Fmi3Variable};
-use crate::error::{LocatedProblem, ParseError, ParseErrorKind, line_column};
+use crate::error::{LineIndex, LocatedProblem, ParseError, ParseErrorKind};
 use crate::types::{
     CoSimulation, ModelDescription, ModelExchange, ModelStructure, ScalarVariable, SimpleType,
     SimpleTypeKind, Unknown, VariableValue,
 };
-use crate::validate::{Severity, Subject};
+use crate::validate::{Problem, Severity, Subject};
 
 /// The most scalars an array may flatten into (a bigger one is refused rather than expanded).
 pub const MAX_ARRAY_ELEMENTS: u64 = 1 << 20;
@@ -60,6 +60,8 @@ impl ScalarView {
     /// [`ModelDescription::from_xml_checked`].
     pub fn from_xml_checked(xml: &str) -> Result<Self, ParseError> {
         let (model, positions) = read(xml)?;
+        let lines = LineIndex::new(xml);
+        shared_value_references(&model, &lines, &positions)?;
         let view = build(&model, xml, &positions)?;
         let mut errors: Vec<LocatedProblem> = view
             .description
@@ -70,7 +72,7 @@ impl ScalarView {
             })
             .map(|(problem, subject)| {
                 let pos = position(&positions, &view, subject);
-                let (line, column) = line_column(xml, pos);
+                let (line, column) = lines.position(pos);
                 LocatedProblem {
                     line,
                     column,
@@ -120,6 +122,62 @@ fn position(positions: &Positions, view: &ScalarView, subject: Subject) -> usize
         Subject::List(_) | Subject::Unknown(..) => positions.child("ModelStructure"),
     };
     found.unwrap_or(positions.root)
+}
+
+/// The FMI 3.0 section that makes value references unique.
+const UNIQUE_VALUE_REFERENCES: &str = "FMI 3.0 §2.4.7";
+
+/// Refuses variables that share a value reference. FMI 3.0 has no aliases by value reference
+/// (an alias is an `<Alias>` child of its variable): each variable, scalar or array, has its
+/// own. Two scalars on one reference got past `info` and failed `run` without a position, and
+/// two arrays on one were accepted, their elements routed to the same FMU variable.
+fn shared_value_references(
+    model: &Fmi3ModelDescription,
+    lines: &LineIndex<'_>,
+    positions: &Positions,
+) -> Result<(), ParseError> {
+    let at = |i: usize| {
+        let pos = positions
+            .variables
+            .get(i)
+            .copied()
+            .unwrap_or(positions.root);
+        lines.position(pos)
+    };
+    let mut first_of: HashMap<u32, usize> = HashMap::new();
+    let mut problems = Vec::new();
+    for (i, v) in model.model_variables.iter().enumerate() {
+        let Some(&first) = first_of.get(&v.value_reference) else {
+            first_of.insert(v.value_reference, i);
+            continue;
+        };
+        let other = &model.model_variables[first];
+        let (other_line, other_column) = at(first);
+        let (line, column) = at(i);
+        problems.push(LocatedProblem {
+            line,
+            column,
+            problem: Problem {
+                location: v.name.clone(),
+                message: format!(
+                    "valueReference {} is also that of `{}` (line {other_line}, column \
+                     {other_column}): each FMI 3.0 variable has its own value reference \
+                     (FMI 3.0 has no aliases by value reference)",
+                    v.value_reference, other.name
+                ),
+                rule: UNIQUE_VALUE_REFERENCES,
+                severity: Severity::Error,
+            },
+        });
+    }
+    match problems.first() {
+        None => Ok(()),
+        Some(first) => Err(ParseError {
+            line: first.line,
+            column: first.column,
+            kind: ParseErrorKind::Invalid(problems),
+        }),
+    }
 }
 
 fn unsupported(xml: &str, pos: usize, text: String) -> ParseError {
