@@ -276,6 +276,54 @@ fn shared_value_references_are_refused_at_load() {
     assert!(started.elapsed() < std::time::Duration::from_secs(20));
 }
 
+/// An `EnumerationType` item whose value does not fit the 32-bit Integer of the view is refused
+/// at load with its line, column, value and the range; it used to be dropped silently (missing
+/// from `info`, and not a name `--param` takes).
+#[test]
+fn enumeration_items_beyond_i32_are_refused() {
+    for value in ["-3000000000", "2147483648", "9223372036854775807"] {
+        let xml = MODEL3.replace(
+            r#"<Item name="fast" value="2"/>"#,
+            &format!(r#"<Item name="fast" value="{value}"/>"#),
+        );
+        let error = ScalarView::from_xml_checked(&xml).unwrap_err();
+        assert!(
+            matches!(error.kind, ParseErrorKind::Unsupported(_)),
+            "{error}"
+        );
+        assert_eq!((error.line, error.column), (21, 7), "{error}");
+        let text = error.to_string();
+        assert!(
+            text.contains(&format!(
+                "EnumerationType `Mode`: item `fast` has the value {value}"
+            )) && text.contains("-2147483648 to 2147483647"),
+            "{text}"
+        );
+    }
+    // The ends of the range are kept, every item with its value.
+    let xml = MODEL3
+        .replace(
+            r#"<Item name="slow" value="1"/>"#,
+            r#"<Item name="slow" value="-2147483648"/>"#,
+        )
+        .replace(
+            r#"<Item name="fast" value="2"/>"#,
+            r#"<Item name="fast" value="2147483647"/>"#,
+        )
+        .replace(
+            r#"declaredType="Mode" causality="parameter" variability="fixed" start="1""#,
+            r#"declaredType="Mode" causality="parameter" variability="fixed" start="2147483647""#,
+        );
+    let view = ScalarView::from_xml_checked(&xml).unwrap_or_else(|e| panic!("{e}"));
+    let Some(model_description::SimpleTypeKind::Enumeration { items }) =
+        view.description.simple_type("Mode").map(|t| &t.kind)
+    else {
+        panic!("no Mode");
+    };
+    let values: Vec<(&str, i32)> = items.iter().map(|i| (i.name.as_str(), i.value)).collect();
+    assert_eq!(values, vec![("slow", i32::MIN), ("fast", i32::MAX)]);
+}
+
 #[test]
 fn garbled_or_hostile_xml_is_an_error_with_a_line_never_a_panic() {
     let cases = [

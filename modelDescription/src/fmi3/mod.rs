@@ -23,7 +23,8 @@
 //! Refused at load, each with its element's line and column ([`ParseErrorKind::Unsupported`]):
 //! no `<CoSimulation>`, `needsExecutionTool="true"`, any `Clock` variable, any `Binary` variable,
 //! a `<Dimension>` given by a structural parameter's `valueReference`, a start value that does
-//! not fit the view, or more scalars than value references. Two variables with one value
+//! not fit the view, an `EnumerationType` item whose value does not fit `i32`, or more scalars
+//! than value references. Two variables with one value
 //! reference break FMI 3.0 itself (it has no aliases by value reference) and are refused as
 //! [`ParseErrorKind::Invalid`], also with line and column.
 
@@ -297,6 +298,8 @@ pub struct Fmi3EnumItem {
 }
 
 impl Fmi3EnumItem {
+    /// The FMI 2.0 item; `None` if the value does not fit `i32` (the scalar view refuses such an
+    /// item before it converts any).
     fn to_fmi2(&self) -> Option<EnumItem> {
         Some(EnumItem {
             name: self.name.clone(),

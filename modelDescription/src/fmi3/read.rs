@@ -18,6 +18,8 @@ pub(crate) struct Positions {
     pub(crate) children: Vec<(String, usize)>,
     pub(crate) units: Vec<usize>,
     pub(crate) types: Vec<usize>,
+    /// The `<Item>`s of each element of `types` (empty but for an `EnumerationType`).
+    pub(crate) items: Vec<Vec<usize>>,
     pub(crate) variables: Vec<usize>,
 }
 
@@ -121,6 +123,14 @@ pub(crate) fn read(xml: &str) -> Result<(Fmi3ModelDescription, Positions), Parse
         .map(|l| l.children_named("Unit").map(|n| n.element.pos).collect())
         .unwrap_or_default();
     positions.types = all("TypeDefinitions");
+    positions.items = root
+        .child("TypeDefinitions")
+        .map(|l| {
+            l.children()
+                .map(|t| t.children_named("Item").map(|n| n.element.pos).collect())
+                .collect()
+        })
+        .unwrap_or_default();
     positions.variables = all("ModelVariables");
     Ok((md, positions))
 }

@@ -214,7 +214,28 @@ fn build(
             .copied()
             .unwrap_or(positions.root)
     };
-    // Refusals first, in declaration order.
+    // Refusals first, in declaration order. The view's enumerations are FMI 2.0's, with 32-bit
+    // values (the master exchanges Integer as i32); an item beyond that used to be dropped, so it
+    // was missing from `info` and no name for `--param`.
+    for (t, items) in model.type_definitions.iter().zip(&positions.items) {
+        for (item, pos) in t.items.iter().zip(items) {
+            if i32::try_from(item.value).is_err() {
+                return Err(unsupported(
+                    xml,
+                    *pos,
+                    format!(
+                        "EnumerationType `{}`: item `{}` has the value {}, outside the range of \
+                         the 32-bit Integer this importer exchanges enumerations as ({} to {})",
+                        t.name,
+                        item.name,
+                        item.value,
+                        i32::MIN,
+                        i32::MAX
+                    ),
+                ));
+            }
+        }
+    }
     for (i, v) in model.model_variables.iter().enumerate() {
         let refuse = |what: &str| {
             Err(unsupported(
