@@ -880,7 +880,7 @@ impl AliasSet {
 
 /// How many alias problems of each severity are listed one by one; the rest are counted in one
 /// more problem at the first of them. The errors refuse the file just the same.
-const ALIAS_LISTED: usize = 10;
+const ALIAS_LISTED: usize = 5;
 
 /// One alias problem: newcomer `i` against the earlier member `other`, breaking rule `why`
 /// (`None`: a harmless alias, a warning).

@@ -237,7 +237,7 @@ fn a_large_alias_set_is_checked_in_linear_time_with_bounded_output() {
         .into_iter()
         .filter(|p| p.message.contains("is also used by"))
         .collect();
-    assert!(warnings.len() <= 11, "{} alias warnings", warnings.len());
+    assert_eq!(warnings.len(), 6, "{} alias warnings", warnings.len());
     assert!(warnings.iter().all(|p| p.severity == Severity::Warning));
     assert!(
         warnings[0].location == "a1" && warnings[0].message.contains("also used by a0"),
@@ -247,7 +247,7 @@ fn a_large_alias_set_is_checked_in_linear_time_with_bounded_output() {
     let last = warnings.last().unwrap();
     assert!(
         last.message
-            .contains(&format!("and {} more alias warnings", N - 1 - 11)),
+            .contains(&format!("and {} more alias warnings", N - 1 - 6)),
         "{last:?}"
     );
 
@@ -263,7 +263,7 @@ fn a_large_alias_set_is_checked_in_linear_time_with_bounded_output() {
         .collect();
     let xml = description(&settable, &[]);
     let errors = alias_errors(&xml);
-    assert!(errors.len() <= 11, "{} alias errors", errors.len());
+    assert_eq!(errors.len(), 6, "{} alias errors", errors.len());
     assert_eq!(errors[0].line, 6);
     assert!(
         errors
@@ -271,9 +271,18 @@ fn a_large_alias_set_is_checked_in_linear_time_with_bounded_output() {
             .unwrap()
             .problem
             .message
-            .contains(&format!("and {} more alias errors", N - 1 - 11)),
+            .contains(&format!("and {} more alias errors", N - 1 - 6)),
         "{:?}",
         errors.last()
+    );
+    // The error's text shows them all, the count included.
+    let text = ModelDescription::from_xml_checked(&xml)
+        .unwrap_err()
+        .to_string();
+    assert!(
+        text.contains(&format!("and {} more alias errors, not listed", N - 1 - 6))
+            && !text.contains("; and "),
+        "{text}"
     );
     assert!(
         started.elapsed() < Duration::from_secs(20),
