@@ -8,7 +8,7 @@ use std::str::FromStr;
 use quick_xml::events::{BytesStart, Event};
 use quick_xml::{Reader, XmlVersion};
 
-use crate::error::{LocatedProblem, ParseError, ParseErrorKind, line_column};
+use crate::error::{BOM, LineIndex, LocatedProblem, ParseError, ParseErrorKind};
 use crate::types::{
     BaseUnit, Category, CoSimulation, DefaultExperiment, DisplayUnit, EnumItem, ModelDescription,
     ModelExchange, ModelStructure, ScalarVariable, SimpleType, SimpleTypeKind, Unit, Unknown,
@@ -30,14 +30,23 @@ const MAX_STORED_DEPTH: usize = 5;
 
 /// Parses `xml` into an element tree and returns the root element.
 pub(crate) fn parse_tree(xml: &str) -> Result<Element, ParseError> {
-    let mut reader = Reader::from_str(xml);
+    // quick-xml skips a byte order mark without counting it in its positions, which put every
+    // position three bytes early (an element in columns 1-3 on the line before). So the mark is
+    // skipped here and its length added to each position: they are all offsets into `xml`.
+    let bom = if xml.starts_with(BOM) {
+        BOM.len_utf8()
+    } else {
+        0
+    };
+    let in_xml = |pos: u64| offset(pos).saturating_add(bom);
+    let mut reader = Reader::from_str(&xml[bom..]);
     // Whitespace text is delivered as separate events (and ignored), so the position before each
     // `read_event` is exactly where the next markup starts.
     reader.config_mut().check_end_names = true;
     let xml_error = |reader: &Reader<&[u8]>, e: quick_xml::Error| {
         ParseError::at(
             xml,
-            offset(reader.error_position()),
+            in_xml(reader.error_position()),
             ParseErrorKind::Xml(e.to_string()),
         )
     };
@@ -48,7 +57,7 @@ pub(crate) fn parse_tree(xml: &str) -> Result<Element, ParseError> {
     // of dropping the tree.
     let mut skipped_depth = 0usize;
     loop {
-        let pos = offset(reader.buffer_position());
+        let pos = in_xml(reader.buffer_position());
         let event = reader.read_event().map_err(|e| xml_error(&reader, e))?;
         let finished = match event {
             Event::Start(_) if stack.len() >= MAX_STORED_DEPTH => {
@@ -391,15 +400,18 @@ impl ModelDescription {
     /// causality/variability/initial, missing or forbidden start values, `min > max`,
     /// ModelStructure indices out of range, `fmiVersion` other than exactly `"2.0"`, ...). The
     /// error is [`ParseErrorKind::Invalid`] with the line and column of each offending element and
-    /// the FMI 2.0 section of each rule; warnings do not refuse the file.
+    /// the FMI 2.0 section of each rule; warnings do not refuse the file. A `DefaultExperiment`
+    /// `stepSize` that is not positive is only a warning and is left out of the result (it is a
+    /// default, so a master takes the step from elsewhere or reports that there is none).
     pub fn from_xml_checked(xml: &str) -> Result<Self, ParseError> {
-        let (md, map) = read(xml)?;
+        let (mut md, map) = read(xml)?;
+        let lines = LineIndex::new(xml);
         let mut errors: Vec<LocatedProblem> = md
             .findings()
             .into_iter()
             .filter(|(problem, _)| problem.severity == Severity::Error)
             .map(|(problem, subject)| {
-                let (line, column) = line_column(xml, map.position(subject));
+                let (line, column) = lines.position(map.position(subject));
                 LocatedProblem {
                     line,
                     column,
@@ -408,6 +420,9 @@ impl ModelDescription {
             })
             .collect();
         errors.sort_by_key(|e| (e.line, e.column));
+        if let Some(d) = &mut md.default_experiment {
+            d.ignore_non_positive_step();
+        }
         match errors.first() {
             None => Ok(md),
             Some(first) => Err(ParseError {

@@ -2,7 +2,9 @@
 //! descriptions it must refuse.
 
 use model_description::fmi3::{Fmi3ModelDescription, Fmi3Type, ScalarView, fmi_version_of};
-use model_description::{BaseType, Causality, ParseErrorKind, Variability, VariableValue};
+use model_description::{
+    BaseType, Causality, LocatedProblem, ParseError, ParseErrorKind, Variability, VariableValue,
+};
 
 const MODEL3: &str = include_str!("../../orchestrator/tests/c_fmu3/modelDescription.xml");
 
@@ -185,6 +187,141 @@ fn fmi2_checks_run_on_the_view_with_fmi3_positions() {
     assert!(matches!(error.kind, ParseErrorKind::Invalid(_)), "{error}");
     assert_eq!(error.line, 27, "{error}");
     assert!(error.to_string().contains("u"), "{error}");
+}
+
+/// A `stepSize` that is not positive is left out of the view (and of the model as read by the
+/// checked reader), as by the FMI 2.0 reader, instead of refusing the FMU.
+#[test]
+fn a_non_positive_step_size_is_treated_as_absent() {
+    for step in ["0", "-1"] {
+        let xml = MODEL3.replace(r#"stepSize="0.1""#, &format!("stepSize=\"{step}\""));
+        let view = ScalarView::from_xml_checked(&xml).unwrap_or_else(|e| panic!("{step}: {e}"));
+        let d = view.description.default_experiment.unwrap();
+        assert_eq!(
+            (d.start_time, d.stop_time, d.step_size),
+            (Some(0.0), Some(1.0), None)
+        );
+        assert_eq!(view.model.default_experiment.unwrap().step_size, None);
+    }
+    let view = ScalarView::from_xml_checked(MODEL3).unwrap();
+    assert_eq!(
+        view.description.default_experiment.unwrap().step_size,
+        Some(0.1)
+    );
+}
+
+/// Value references are unique per variable in FMI 3.0 (no aliases): a second scalar or array on
+/// one is refused at load with its line and column and the other variable named. Two scalars on
+/// one got past `info` and failed `run` without a position; two arrays were accepted silently.
+#[test]
+fn shared_value_references_are_refused_at_load() {
+    let invalid = |xml: &str| -> (ParseError, Vec<LocatedProblem>) {
+        let error = ScalarView::from_xml_checked(xml).unwrap_err();
+        match &error.kind {
+            ParseErrorKind::Invalid(problems) => {
+                let problems = problems.clone();
+                (error, problems)
+            }
+            other => panic!("refused for another reason: {other}"),
+        }
+    };
+    // A scalar on the reference of the scalar `y` (line 28).
+    let (error, problems) = invalid(&with_variables(
+        r#"    <Float64 name="q" valueReference="2" causality="local"/>"#,
+    ));
+    assert_eq!(problems.len(), 1, "{problems:#?}");
+    assert_eq!((error.line, error.column), (52, 5), "{error}");
+    let text = error.to_string();
+    assert!(
+        text.starts_with(
+            "line 52, column 5: q: valueReference 2 is also that of `y` (line 28, column 5)"
+        ) && text.contains("FMI 3.0 §2.4.7"),
+        "{text}"
+    );
+    // An array on the reference of the array `v` (line 44), and a scalar on that of the array
+    // `w` (line 48).
+    let (error, problems) = invalid(&with_variables(
+        r#"    <Float64 name="v2" valueReference="16" causality="local"><Dimension start="2"/></Float64>
+    <Int32 name="i" valueReference="18" causality="local"/>"#,
+    ));
+    let found: Vec<(usize, &str)> = problems
+        .iter()
+        .map(|p| (p.line, p.problem.location.as_str()))
+        .collect();
+    assert_eq!(found, vec![(52, "v2"), (53, "i")], "{problems:#?}");
+    assert!(
+        problems[0]
+            .problem
+            .message
+            .contains("`v` (line 44, column 5)")
+            && problems[1]
+                .problem
+                .message
+                .contains("`w` (line 48, column 5)"),
+        "{problems:#?}"
+    );
+    assert_eq!(error.line, 52);
+
+    // Many variables on one reference: linear, and the message lists a bounded number.
+    let many: String = (0..20_000)
+        .map(|i| format!("<Float64 name=\"x{i}\" valueReference=\"7\"/>\n"))
+        .collect();
+    let xml = format!(
+        "<fmiModelDescription fmiVersion=\"3.0\" modelName=\"m\" instantiationToken=\"t\"><CoSimulation modelIdentifier=\"m\"/><ModelVariables>\n{many}</ModelVariables></fmiModelDescription>"
+    );
+    let started = std::time::Instant::now();
+    let (error, problems) = invalid(&xml);
+    assert_eq!(problems.len(), 19_999);
+    assert!(error.to_string().contains("and 19989 more"), "{error}");
+    assert!(started.elapsed() < std::time::Duration::from_secs(20));
+}
+
+/// An `EnumerationType` item whose value does not fit the 32-bit Integer of the view is refused
+/// at load with its line, column, value and the range; it used to be dropped silently (missing
+/// from `info`, and not a name `--param` takes).
+#[test]
+fn enumeration_items_beyond_i32_are_refused() {
+    for value in ["-3000000000", "2147483648", "9223372036854775807"] {
+        let xml = MODEL3.replace(
+            r#"<Item name="fast" value="2"/>"#,
+            &format!(r#"<Item name="fast" value="{value}"/>"#),
+        );
+        let error = ScalarView::from_xml_checked(&xml).unwrap_err();
+        assert!(
+            matches!(error.kind, ParseErrorKind::Unsupported(_)),
+            "{error}"
+        );
+        assert_eq!((error.line, error.column), (21, 7), "{error}");
+        let text = error.to_string();
+        assert!(
+            text.contains(&format!(
+                "EnumerationType `Mode`: item `fast` has the value {value}"
+            )) && text.contains("-2147483648 to 2147483647"),
+            "{text}"
+        );
+    }
+    // The ends of the range are kept, every item with its value.
+    let xml = MODEL3
+        .replace(
+            r#"<Item name="slow" value="1"/>"#,
+            r#"<Item name="slow" value="-2147483648"/>"#,
+        )
+        .replace(
+            r#"<Item name="fast" value="2"/>"#,
+            r#"<Item name="fast" value="2147483647"/>"#,
+        )
+        .replace(
+            r#"declaredType="Mode" causality="parameter" variability="fixed" start="1""#,
+            r#"declaredType="Mode" causality="parameter" variability="fixed" start="2147483647""#,
+        );
+    let view = ScalarView::from_xml_checked(&xml).unwrap_or_else(|e| panic!("{e}"));
+    let Some(model_description::SimpleTypeKind::Enumeration { items }) =
+        view.description.simple_type("Mode").map(|t| &t.kind)
+    else {
+        panic!("no Mode");
+    };
+    let values: Vec<(&str, i32)> = items.iter().map(|i| (i.name.as_str(), i.value)).collect();
+    assert_eq!(values, vec![("slow", i32::MIN), ("fast", i32::MAX)]);
 }
 
 #[test]
