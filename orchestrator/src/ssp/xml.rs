@@ -82,12 +82,15 @@ struct Lines {
 }
 
 impl Lines {
+    /// A line ends at `\n`, `\r\n` or a lone `\r`, as XML normalizes all three.
     fn new(text: &str) -> Self {
+        let bytes = text.as_bytes();
         let mut starts = vec![0];
         starts.extend(
-            text.bytes()
+            bytes
+                .iter()
                 .enumerate()
-                .filter(|&(_, b)| b == b'\n')
+                .filter(|&(i, &b)| b == b'\n' || (b == b'\r' && bytes.get(i + 1) != Some(&b'\n')))
                 .map(|(i, _)| i + 1),
         );
         Self { starts }
@@ -102,6 +105,9 @@ impl Lines {
 
 /// Parses `text` (the contents of `file`) and returns its root element.
 pub(crate) fn parse(text: &str, file: &str) -> Result<Element, SspError> {
+    // quick-xml skips a byte-order mark without counting it in its positions; without it, the
+    // positions are offsets into the rest, which the lines are counted in.
+    let text = text.strip_prefix('\u{feff}').unwrap_or(text);
     let lines = Lines::new(text);
     let mut reader = Reader::from_str(text);
     reader.config_mut().check_end_names = true;
@@ -191,6 +197,22 @@ fn element(start: &BytesStart<'_>, line: usize, file: &str) -> Result<Element, S
 #[cfg(test)]
 mod tests {
     use super::parse;
+
+    #[test]
+    fn lines_after_a_byte_order_mark_and_with_any_line_end() {
+        for end in ["\n", "\r\n", "\r"] {
+            for bom in ["", "\u{feff}"] {
+                let text = format!("{bom}<root>{end}<a/>{end}  <b>{end}</b>{end}</root>{end}");
+                let root = parse(&text, "t.xml").expect("parse");
+                assert_eq!(root.line, 1, "{end:?} {bom:?}");
+                assert_eq!(root.children[0].line, 2, "{end:?} {bom:?}");
+                assert_eq!(root.children[1].line, 3, "{end:?} {bom:?}");
+                let bad = format!("{bom}<root>{end}<a>{end}</b>{end}</root>{end}");
+                let err = parse(&bad, "t.xml").expect_err("mismatched");
+                assert_eq!(err.origin.line, 3, "{end:?} {bom:?}: {err}");
+            }
+        }
+    }
 
     #[test]
     fn lines_and_local_names() {
