@@ -196,6 +196,14 @@ pub(crate) fn known_status(raw: c_int) -> Option<fmi2Status> {
         .then(|| fmi2Status::from_raw(raw))
 }
 
+/// The [`fmi2Status`] of an FMI 3.0 status code (its five statuses have the values of FMI 2.0's
+/// first five), or `None` for a code FMI 3.0 does not define.
+pub(crate) fn known_fmi3_status(raw: c_int) -> Option<fmi2Status> {
+    (0..=fmi2Status::fmi2Fatal as c_int)
+        .contains(&raw)
+        .then(|| fmi2Status::from_raw(raw))
+}
+
 /// How a status code is named in messages: `fmi2Error`, or `the invalid status 42`.
 pub(crate) fn status_text(raw: c_int) -> String {
     match known_status(raw) {

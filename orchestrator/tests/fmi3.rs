@@ -203,6 +203,37 @@ fn fmu_state_is_saved_into_an_existing_state_in_and_out_of_process() {
     }
 }
 
+/// A status code FMI 3.0 does not define (0 to 4), from a step or with a message, is named as
+/// what it is and taken as an error, not shown as fmi3Fatal.
+#[test]
+fn an_invalid_fmi3_status_is_named_as_such_not_as_fatal() {
+    let dir = tempfile::tempdir().unwrap();
+    write_fmu3(dir.path());
+    let output = Command::new(env!("CARGO_BIN_EXE_orchestrator"))
+        .args([
+            "run",
+            "model3.fmu",
+            "--stop-time",
+            "1",
+            "--step",
+            "0.1",
+            "-o",
+            "out.csv",
+        ])
+        .current_dir(dir.path())
+        .env("HYDROARM_TEST_FMI3_STATUS", "42")
+        .output()
+        .expect("run orchestrator");
+    let message = text(&output);
+    assert_eq!(output.status.code(), Some(3), "{message}");
+    assert!(
+        message.contains("fmi3DoStep of instance `model3` returned an invalid result: the invalid status 42 (FMI 3.0 defines 0 to 4), taken as fmi3Error"),
+        "{message}"
+    );
+    assert!(message.contains("[status 42]"), "{message}");
+    assert!(!message.contains("Fatal"), "{message}");
+}
+
 #[test]
 fn integer_values_are_range_checked_by_the_variables_type() {
     let dir = tempfile::tempdir().unwrap();

@@ -14,7 +14,7 @@ use fmi2_sys::fmi3::{
 };
 
 use super::StepOutcome;
-use crate::error::FmiError;
+use crate::error::{FmiError, known_fmi3_status, logged_suffix};
 use crate::fmi3::{Route, Routes, ValueKind};
 use crate::library::FATAL;
 use crate::library::fmi3::{Fmi3Functions, Fmi3Library};
@@ -151,11 +151,6 @@ impl std::fmt::Debug for Fmi3Instance {
 #[inline(always)]
 fn fmi_bool(value: bool) -> fmi3Boolean {
     if value { FMI3_TRUE } else { FMI3_FALSE }
-}
-
-/// An FMI 3.0 status as the [`fmi2Status`] of the same value (the first five are equal).
-fn status_of(raw: c_int) -> fmi2Status {
-    fmi2Status::from_raw(fmi3Status::from_raw(raw) as c_int)
 }
 
 const OK: c_int = fmi3Status::fmi3OK as c_int;
@@ -608,7 +603,9 @@ impl Fmi3Instance {
         last: f64,
     ) -> Result<StepOutcome, FmiError> {
         const FUNCTION: &str = "fmi3DoStep";
-        let status = status_of(raw);
+        let Some(status) = known_fmi3_status(raw) else {
+            return Err(self.invalid_status(FUNCTION, raw, mark));
+        };
         let terminated = terminate != FMI3_FALSE;
         match status {
             fmi2Status::fmi2OK | fmi2Status::fmi2Warning | fmi2Status::fmi2Discard => {}
@@ -1004,10 +1001,25 @@ impl Fmi3Instance {
     #[cold]
     #[inline(never)]
     fn finish_other(&self, function: &'static str, raw: c_int, mark: u64) -> Result<(), FmiError> {
-        match status_of(raw) {
-            fmi2Status::fmi2OK | fmi2Status::fmi2Warning => Ok(()),
-            status => Err(self.status_error(function, status, mark)),
+        match known_fmi3_status(raw) {
+            Some(fmi2Status::fmi2OK | fmi2Status::fmi2Warning) => Ok(()),
+            Some(status) => Err(self.status_error(function, status, mark)),
+            None => Err(self.invalid_status(function, raw, mark)),
         }
+    }
+
+    /// A status code FMI 3.0 does not define: reported as what it is, and taken as `fmi3Error`
+    /// (the call failed; the instance may still be freed), not as `fmi3Fatal`.
+    #[cold]
+    fn invalid_status(&self, function: &'static str, raw: c_int, mark: u64) -> FmiError {
+        let message = self.env().context.error_since(mark);
+        self.bad_result(
+            function,
+            format!(
+                "the invalid status {raw} (FMI 3.0 defines 0 to 4), taken as fmi3Error{}",
+                logged_suffix(&message)
+            ),
+        )
     }
 
     #[inline(always)]

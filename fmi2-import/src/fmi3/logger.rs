@@ -8,8 +8,7 @@ use std::ptr::NonNull;
 use std::sync::Arc;
 use std::sync::atomic::AtomicU64;
 
-use fmi2_sys::fmi2Status;
-use fmi2_sys::fmi3::{fmi3Status, fmi3String};
+use fmi2_sys::fmi3::fmi3String;
 
 use super::{LogSink, LoggerContext, text};
 
@@ -59,13 +58,18 @@ pub(crate) unsafe extern "C" fn log_message(
     // SAFETY: the FMU passes back the environment we registered, which stays allocated until
     // after fmi3FreeInstance; only shared access is taken (atomics and a mutex inside).
     let env = unsafe { &*env.cast::<Fmi3LogEnv>() };
-    // The five FMI 3.0 statuses have the values of FMI 2.0's first five (anything else is fatal).
-    let status = fmi2Status::from_raw(fmi3Status::from_raw(status) as c_int);
     // A panicking sink must not unwind into the FMU's C frames.
     let _ = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
         // SAFETY: the FMU passes NULL or NUL-terminated strings that live for this callback
         // (the FMI 3.0 contract of logMessage), and the texts are used only within it.
         let (category, message) = unsafe { (text(category), text(message)) };
-        env.context.record(&env.name, status, &category, &message);
+        // The five FMI 3.0 statuses have the values of FMI 2.0's first five; any other code
+        // is passed on as what it is (`fmi3Status::from_raw` would call it fmi3Fatal).
+        match crate::error::known_fmi3_status(status) {
+            Some(known) => env.context.record(&env.name, known, &category, &message),
+            None => env
+                .context
+                .record_invalid(&env.name, status, &category, &message),
+        }
     }));
 }

@@ -329,6 +329,12 @@ EXPORT Status fmi3DoStep(void *i, double t, double h, bool no_set_prior, bool *e
                          bool *terminate, bool *early_return, double *last_successful) {
     (void)no_set_prior;
     Model *m = i;
+    /* A test may make the step log and return a status code of its choice. */
+    const char *forced = getenv("HYDROARM_TEST_FMI3_STATUS");
+    if (forced) {
+        if (m->log) m->log(m->env, (Status)atoi(forced), "logStatusError", "forced status");
+        return (Status)atoi(forced);
+    }
     *event_needed = false;
     *terminate = false;
     *early_return = false;
