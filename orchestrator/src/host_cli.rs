@@ -165,6 +165,9 @@ pub fn serve(args: &ServeArgs) -> Result<(), Failure> {
         },
         program,
         connections: args.connections,
+        // A stopped `serve` kills its hosts and removes what they unpacked.
+        interrupt: orchestrator::interrupt::Interrupt::on_termination_signals()
+            .map_err(|e| bad_input(format!("serve: cannot install the signal handlers: {e}")))?,
     };
     host::check_listen(&config).map_err(crate::bad_input)?;
     let listener = TcpListener::bind(config.address)
@@ -174,10 +177,21 @@ pub fn serve(args: &ServeArgs) -> Result<(), Failure> {
         .map_err(|e| bad_input(format!("serve: {e}")))?;
     // Scripts (and the tests) read the port from this line when they asked for port 0.
     note!("serve: listening on {bound}");
-    host::listen(listener, &config).map_err(|e| Failure {
-        code: 3,
-        message: format!("serve: {e}"),
-    })
+    match host::listen(listener, &config) {
+        Ok(host::Listened::Served) => Ok(()),
+        Ok(host::Listened::Interrupted(signal)) => Err(Failure {
+            code: u8::try_from(orchestrator::interrupt::Interrupt::exit_status(signal))
+                .unwrap_or(130),
+            message: format!(
+                "serve: stopped by {}; its hosts were ended and their files removed",
+                orchestrator::interrupt::Interrupt::signal_name(signal)
+            ),
+        }),
+        Err(e) => Err(Failure {
+            code: 3,
+            message: format!("serve: {e}"),
+        }),
+    }
 }
 
 impl PlacementArgs {

@@ -632,6 +632,56 @@ fn a_remote_crash_is_reported_with_its_signal_and_the_listener_stays_ready() {
     assert!(left.is_empty(), "left in serve's TMPDIR: {left:?}");
 }
 
+/// A `serve` stopped by SIGTERM while one of its hosts hangs in a step kills that host, removes
+/// what it unpacked and exits with 128 + 15; the master reports its host's end (exit 3) with
+/// every completed row. The listener killed by the signal's default action left its
+/// connections' directories behind.
+#[test]
+fn a_stopped_serve_ends_its_hosts_and_leaves_nothing_behind() {
+    let dir = tempfile::tempdir().expect("dir");
+    write_victim(dir.path());
+    let serve_tmp = tempfile::tempdir().expect("serve's TMPDIR");
+    let (mut server, address) = serve_in(5, &[], Some(serve_tmp.path()));
+    let remote = format!("victim={address}");
+    let mut list = args(&[
+        "run",
+        "victim.fmu",
+        "-o",
+        "out.csv",
+        "--quiet",
+        "--remote",
+        &remote,
+    ]);
+    list.extend(act(Action::Hang, 100));
+    let master = command(dir.path(), &list).spawn().expect("spawn run");
+    // The host has unpacked the FMU (its directory exists) and, a moment later, hangs in its
+    // 100th step.
+    let started = Instant::now();
+    while fs::read_dir(serve_tmp.path()).expect("TMPDIR").count() == 0 {
+        assert!(
+            started.elapsed() < Duration::from_secs(30),
+            "no host started"
+        );
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    std::thread::sleep(Duration::from_millis(1000));
+    let status = Command::new("kill")
+        .args(["-TERM", &server.id().to_string()])
+        .status()
+        .expect("kill");
+    assert!(status.success());
+    let ended = server.wait().expect("serve ends");
+    assert_eq!(ended.code(), Some(128 + 15), "{ended:?}");
+    let left: Vec<_> = fs::read_dir(serve_tmp.path())
+        .expect("read TMPDIR")
+        .map(|e| e.expect("entry").file_name())
+        .collect();
+    assert!(left.is_empty(), "left in serve's TMPDIR: {left:?}");
+    let output = master.wait_with_output().expect("run ends");
+    assert_eq!(output.status.code(), Some(3), "{}", stderr(&output));
+    assert_eq!(rows(&dir.path().join("out.csv.partial")).len(), 100);
+}
+
 /// A peer that accepts the connection and never answers the Hello is given up after the call
 /// timeout (it held the run 30 s past a 1 s timeout).
 #[test]

@@ -989,6 +989,20 @@ pub struct ListenConfig {
     pub program: PathBuf,
     /// Serve this many connections, then return (`None`: forever). For tests.
     pub connections: Option<usize>,
+    /// Stops the listener: its hosts are killed and their directories removed, then
+    /// [`listen`] returns [`Listened::Interrupted`] (the CLI connects it to SIGINT, SIGTERM and
+    /// SIGHUP, so that a stopped `serve` leaves nothing behind).
+    pub interrupt: crate::interrupt::Interrupt,
+}
+
+/// How [`listen`] ended.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Listened {
+    /// It served its [`ListenConfig::connections`].
+    Served,
+    /// The interrupt stopped it, with this signal number (or
+    /// [`Interrupt::REQUESTED`](crate::interrupt::Interrupt::REQUESTED)).
+    Interrupted(i32),
 }
 
 /// Refuses a non-loopback address without a token: anyone who can reach the port could run
@@ -1008,24 +1022,40 @@ pub fn check_listen(config: &ListenConfig) -> Result<(), String> {
 /// checked here; a good one hands the socket to a new `orchestrator host` process, and when that
 /// process ends, the master is told how (so that a crash is reported with its signal) and the
 /// connection is closed. A master that disconnects ends only its own host.
-pub fn listen(listener: TcpListener, config: &ListenConfig) -> io::Result<()> {
+pub fn listen(listener: TcpListener, config: &ListenConfig) -> io::Result<Listened> {
+    // Polled, so that the interrupt is seen between connections as well as during them.
+    listener.set_nonblocking(true)?;
     let mut served = 0;
+    let mut workers: Vec<std::thread::JoinHandle<()>> = Vec::new();
     loop {
+        if let Some(signal) = config.interrupt.requested() {
+            // Each connection kills its host and removes its directory when it sees it.
+            for worker in workers {
+                let _ = worker.join();
+            }
+            return Ok(Listened::Interrupted(signal));
+        }
+        workers.retain(|w| !w.is_finished());
         let stream = match listener.accept() {
             Ok((stream, _)) => stream,
+            Err(error) if error.kind() == io::ErrorKind::WouldBlock => {
+                std::thread::sleep(POLL);
+                continue;
+            }
             Err(error) => {
                 eprintln!("serve: accept failed: {error}");
                 continue;
             }
         };
+        stream.set_nonblocking(false)?;
         let peer = stream
             .peer_addr()
             .map(|a| a.to_string())
             .unwrap_or_else(|_| "?".to_owned());
-        let config = config.clone();
         let last = config.connections.is_some_and(|n| served + 1 >= n);
+        let connection = config.clone();
         let worker = std::thread::spawn(move || {
-            if let Err(error) = hand_over(stream, &config) {
+            if let Err(error) = hand_over(stream, &connection) {
                 eprintln!("serve: connection from {peer}: {error}");
             }
         });
@@ -1035,11 +1065,22 @@ pub fn listen(listener: TcpListener, config: &ListenConfig) -> io::Result<()> {
             // rather than queued by the kernel and left waiting for a Hello nobody answers.
             drop(listener);
             // Tests wait for their connections to be served completely.
+            for worker in workers {
+                let _ = worker.join();
+            }
             let _ = worker.join();
-            return Ok(());
+            return Ok(match config.interrupt.requested() {
+                Some(signal) => Listened::Interrupted(signal),
+                None => Listened::Served,
+            });
         }
+        workers.push(worker);
     }
 }
+
+/// How often the listener and each connection look at the interrupt (and a connection at its
+/// host).
+const POLL: Duration = Duration::from_millis(20);
 
 fn hand_over(stream: TcpStream, config: &ListenConfig) -> io::Result<()> {
     stream.set_nodelay(true)?;
@@ -1101,7 +1142,17 @@ fn hand_over(stream: TcpStream, config: &ListenConfig) -> io::Result<()> {
         .tempdir()?;
     command.env("TMPDIR", scratch.path());
     let mut child = command.stdin(Stdio::from(socket)).spawn()?;
-    let status = child.wait()?;
+    let status = loop {
+        if let Some(status) = child.try_wait()? {
+            break status;
+        }
+        if config.interrupt.requested().is_some() {
+            // The listener is stopping: the master sees its host end, as after a crash.
+            let _ = child.kill();
+            break child.wait()?;
+        }
+        std::thread::sleep(POLL);
+    };
     drop(scratch);
     let how = describe_exit(status);
     if !status.success() {
