@@ -254,6 +254,15 @@ pub enum BuildError {
     },
 }
 
+/// Writes one line to standard error, ignoring a failure: with stderr closed (`2>&1 | head`), a
+/// message must not turn into a panic of the process that writes it (a finished run into exit
+/// 101, a `serve` connection into a thread that never tells its master how the host ended).
+/// The CLI's messages and the library's own go through here.
+pub fn note(line: std::fmt::Arguments<'_>) {
+    use std::io::Write as _;
+    let _ = writeln!(std::io::stderr().lock(), "{line}");
+}
+
 /// An FMU's reported last successful time, as messages show it.
 struct LastTime(Option<f64>);
 

@@ -62,6 +62,11 @@ pub(crate) struct InstanceClaim(Arc<Fmu>);
 
 impl Drop for InstanceClaim {
     fn drop(&mut self) {
+        // After a fatal call the instance is never freed (the standard forbids it), so the
+        // library stays taken: later instances run from copies.
+        if self.0.library_is_fatal() {
+            return;
+        }
         self.0.claimed.store(false, Ordering::Release);
     }
 }
@@ -253,6 +258,16 @@ impl Fmu {
             extracted,
             claimed: AtomicBool::new(false),
         }))
+    }
+
+    /// Whether its loaded library (FMI 2.0 or 3.0) saw a fatal call.
+    fn library_is_fatal(&self) -> bool {
+        self.library.get().is_some_and(|l| l.is_fatal())
+            || self
+                .fmi3
+                .as_ref()
+                .and_then(|f| f.library.get())
+                .is_some_and(|l| l.is_fatal())
     }
 
     /// Whether the FMU declares `canBeInstantiatedOnlyOncePerProcess`: its library holds the

@@ -11,10 +11,9 @@
 /// must not end as a crash (exit 101) on its closing line; the message is lost, the results are
 /// on disk.
 macro_rules! note {
-    ($($arg:tt)*) => {{
-        use std::io::Write as _;
-        let _ = writeln!(std::io::stderr(), $($arg)*);
-    }};
+    ($($arg:tt)*) => {
+        orchestrator::error::note(format_args!($($arg)*))
+    };
 }
 
 mod cli_common;

@@ -26,8 +26,11 @@ pub trait Recorder {
 
     /// Called when a component ended the simulation (`fmi2Terminated`, FMI 3.0
     /// `terminateSimulation`) and the run ends at `tick`, after [`Recorder::record`] was called
-    /// for that tick: it is the run's last communication point, so a recorder that skipped it
-    /// (one that records every n-th tick) takes it now. At most once per run.
+    /// for that tick, while the system's values are still those of `tick`: it is the run's last
+    /// communication point, so a recorder that skipped it (one that records every n-th tick)
+    /// takes it now. At most once per run. Not called when the values moved on (a component
+    /// refused the step from `tick` after others of the system had taken it): the last row is
+    /// then the last one taken.
     fn end_early(&mut self, system: &mut System, tick: u64) -> Result<(), RecordError> {
         let _ = (system, tick);
         Ok(())

@@ -137,6 +137,15 @@ pub struct Simulation {
     on_abort: Option<AbortHook>,
 }
 
+impl Drop for Simulation {
+    fn drop(&mut self) {
+        // The coupling loop's saved FMU states keep their instances alive; they go first, so
+        // that each instance is freed with its component (whose claim on a once-per-process
+        // library is released right after).
+        self.coupling = None;
+    }
+}
+
 impl std::fmt::Debug for Simulation {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         f.debug_struct("Simulation")
@@ -514,18 +523,22 @@ impl Simulation {
                 Ok(true) => {}
                 Ok(false) => return Ok(()),
                 // A component asked to end: the run ends at the last tick every component
-                // completed, `self.tick`: the tick that was stepping if the component completed
-                // it first (its values are valid and recorded), else the one before, already
-                // offered to the recorder. Either way the recorder keeps that last row, whatever
-                // its decimation.
+                // completed, `self.tick`. Either the tick that was stepping, which the component
+                // completed first: its values are valid, and a recorder keeps that last row
+                // whatever its decimation. Or the one before, already offered to the recorder:
+                // it can still be taken if the system is that one component (the others of a
+                // system may have stepped on, so their values are no longer those of the tick).
                 Err(error) if error.is_termination() => {
                     self.plan
                         .calls
                         .enter(self.tick, watchdog::ALL, Call::Record);
-                    if self.tick > before {
+                    let completed = self.tick > before;
+                    if completed {
                         recorder.record(&mut self.system, self.tick)?;
                     }
-                    recorder.end_early(&mut self.system, self.tick)?;
+                    if completed || self.system.len() == 1 {
+                        recorder.end_early(&mut self.system, self.tick)?;
+                    }
                     return Err(error.into());
                 }
                 Err(error) => return Err(error.into()),

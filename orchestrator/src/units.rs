@@ -118,19 +118,7 @@ pub fn match_units(
     };
     match (base_unit(from_fmu, from), base_unit(to_fmu, to)) {
         (Some(a), Some(b)) => {
-            if exponents(&a) != exponents(&b) {
-                return Err(format!(
-                    "unit `{from}` ({}) cannot be converted to `{to}` ({}): they measure \
-                     different quantities",
-                    dimension(&a),
-                    dimension(&b)
-                ));
-            }
-            // value_SI = fa * x + oa = fb * y + ob  =>  y = (fa / fb) x + (oa - ob) / fb.
-            let conversion = Conversion {
-                factor: a.factor / b.factor,
-                offset: (a.offset - b.offset) / b.factor,
-            };
+            let conversion = through_si(from, &a, to, &b)?;
             if conversion.factor == 1.0 && conversion.offset == 0.0 {
                 return Ok(UnitMatch::Same);
             }
@@ -149,6 +137,24 @@ pub fn match_units(
             ),
         }),
     }
+}
+
+/// The map from unit `from` (SI decomposition `a`) to unit `to` (`b`) through SI; `Err` when
+/// their dimensions differ.
+fn through_si(from: &str, a: &BaseUnit, to: &str, b: &BaseUnit) -> Result<Conversion, String> {
+    if exponents(a) != exponents(b) {
+        return Err(format!(
+            "unit `{from}` ({}) cannot be converted to `{to}` ({}): they measure different \
+             quantities",
+            dimension(a),
+            dimension(b)
+        ));
+    }
+    // value_SI = fa * x + oa = fb * y + ob  =>  y = (fa / fb) x + (oa - ob) / fb.
+    Ok(Conversion {
+        factor: a.factor / b.factor,
+        offset: (a.offset - b.offset) / b.factor,
+    })
 }
 
 /// The map from a value given in `given` (a unit the system description defines, with or
@@ -173,19 +179,9 @@ pub fn value_in_unit(
     let target = fmu.unit(to);
     let target_base = target.and_then(|u| u.base_unit);
     if let (Some(a), Some(b)) = (given.base_unit, target_base) {
-        if exponents(&a) != exponents(&b) {
-            return Err(format!(
-                "the value's unit `{}` ({}) cannot be converted to the variable's unit `{to}` \
-                 ({}): they measure different quantities",
-                given.name,
-                dimension(&a),
-                dimension(&b)
-            ));
-        }
-        return Ok(Some(Conversion {
-            factor: a.factor / b.factor,
-            offset: (a.offset - b.offset) / b.factor,
-        }));
+        return through_si(&given.name, &a, to, &b)
+            .map(Some)
+            .map_err(|e| format!("the value's {e}"));
     }
     if let Some(display) = target
         .into_iter()
@@ -197,11 +193,19 @@ pub fn value_in_unit(
             offset: -display.offset / display.factor,
         }));
     }
+    let why = match (given.base_unit, target) {
+        (Some(_), None) => format!("the FMU does not define its unit `{to}`"),
+        (Some(_), Some(_)) => format!("the FMU gives its unit `{to}` no <BaseUnit>"),
+        (None, _) => format!(
+            "`{}` has no <ssc:BaseUnit> in the parameter set's (or the system's) Units and is \
+             no display unit of `{to}` in the FMU",
+            given.name
+        ),
+    };
     Err(format!(
-        "the value's unit `{}` cannot be converted to the variable's unit `{to}`: define `{}` \
-         with an <ssc:BaseUnit> in the parameter set's (or the system's) Units, or give the \
-         value in `{to}`",
-        given.name, given.name
+        "the value's unit `{}` cannot be converted to the variable's unit `{to}`: {why}; give \
+         the value in `{to}`",
+        given.name
     ))
 }
 

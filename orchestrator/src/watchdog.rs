@@ -171,11 +171,7 @@ impl Context {
 
     /// Reports `message`, runs the abort hook and ends the process with status 3.
     fn abort(&self, message: &str) -> ! {
-        {
-            use std::io::Write as _;
-            // Never a panic here (a closed stderr): the process is about to end with status 3.
-            let _ = writeln!(std::io::stderr(), "error: {message}");
-        }
+        crate::error::note(format_args!("error: {message}"));
         if let Some(hook) = &self.on_abort {
             hook(message);
         }
@@ -252,11 +248,7 @@ impl ExitGuard {
                 "an FMU called exit() during {}; the run did not reach its stop time",
                 context.in_flight()
             );
-            {
-                use std::io::Write as _;
-                // Never a panic here (a closed stderr): the process is about to end with status 3.
-                let _ = writeln!(std::io::stderr(), "error: {message}");
-            }
+            crate::error::note(format_args!("error: {message}"));
             if let Some(hook) = &context.on_abort {
                 hook(&message);
             }

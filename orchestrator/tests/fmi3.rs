@@ -261,6 +261,22 @@ fn integer_values_are_range_checked_by_the_variables_type() {
     );
     slave.set("uf", &Value::Real(0.1)).unwrap();
     assert_eq!(slave.get("uf").unwrap(), Value::Real(f64::from(0.1f32)));
+    // In a host process, the same refusal with the same FMI 3.0 function name.
+    let unloaded = Fmu::open_unloaded(&write_fmu3(dir.path())).expect("open");
+    let mut hosted = Slave::instantiate_at(
+        &unloaded,
+        "m3",
+        log(),
+        false,
+        &Placement::Process,
+        &orchestrator::remote::HostOptions::default(),
+    )
+    .expect("instantiate in a host");
+    let remote = hosted
+        .set("uf", &Value::Real(1e39))
+        .unwrap_err()
+        .to_string();
+    assert_eq!(remote, error, "the same error in a host process");
     // As a start value of a run, that refusal is bad input (exit 2), with the number short.
     let system = SystemBuilder::new()
         .component("m3", write_fmu3(dir.path()))

@@ -289,6 +289,18 @@ fn unit_mismatch_in_a_system_file_names_the_file_and_line() {
 /// An SSD with one component `dst` (input `u` in `u_unit`) whose inline parameter set gives
 /// `u = value` in `unit`, with `units` (ssc:Unit elements) in the set's Units.
 fn unit_ssd(dir: &Path, u_unit: &str, value: &str, unit: &str, units: &str) -> PathBuf {
+    unit_ssd_with(dir, u_unit, value, unit, units, "")
+}
+
+/// [`unit_ssd`] with `ssd_units` in the SSD's own Units.
+fn unit_ssd_with(
+    dir: &Path,
+    u_unit: &str,
+    value: &str,
+    unit: &str,
+    units: &str,
+    ssd_units: &str,
+) -> PathBuf {
     write_fmu(dir, "dst", None, Some(u_unit));
     let text = format!(
         r#"<?xml version="1.0" encoding="UTF-8"?>
@@ -311,6 +323,7 @@ fn unit_ssd(dir: &Path, u_unit: &str, value: &str, unit: &str, units: &str) -> P
       </ssd:Component>
     </ssd:Elements>
   </ssd:System>
+  <ssd:Units>{ssd_units}</ssd:Units>
 </ssd:SystemStructureDescription>
 "#
     );
@@ -369,6 +382,16 @@ fn ssp_parameter_values_are_converted_from_their_unit() {
         error.contains("units.ssd:11") && error.contains("`psi`") && error.contains("BaseUnit"),
         "{error}"
     );
+    // The SSD's own Units serve a set inline in it.
+    let spec = orchestrator::ssp::read_ssd(&unit_ssd_with(dir.path(), "Pa", "3", "bar", "", bar))
+        .expect("read");
+    let system = SystemBuilder::from_spec(&spec).build().expect("build");
+    let mut recorder = record(&["dst.y"]);
+    Simulation::new(system, &config())
+        .expect("simulation")
+        .run(&mut recorder)
+        .expect("run");
+    assert_eq!(recorder.series("dst.y").expect("y")[0], 300_000.0);
     // A unit definition with a zero factor is refused where it stands.
     let broken = r#"<ssc:Unit name="bar"><ssc:BaseUnit kg="1" factor="0"/></ssc:Unit>"#;
     let error = start_value_through_units(dir.path(), "Pa", "2", "bar", broken).expect_err("0");
@@ -379,9 +402,9 @@ fn ssp_parameter_values_are_converted_from_their_unit() {
 }
 
 /// FMI 2.0 sec. 4.3.1: an FMU that can be instantiated only once per process needs one process
-/// per instance. Two components of it in one system (and two systems at once) each get a copy
-/// of the FMU, whose library has its own global state, and run; the FMU itself refuses a second
-/// instance of one library.
+/// per instance. The second of two components of it in one system, and a system built on an
+/// opened FMU another system holds, get a copy of the FMU, whose library has its own global
+/// state, and run; the FMU itself refuses a second instance of one library.
 #[test]
 fn an_fmu_instantiable_once_per_process_runs_twice_from_copies() {
     let dir = tempfile::tempdir().expect("dir");
@@ -397,10 +420,7 @@ fn an_fmu_instantiable_once_per_process_runs_twice_from_copies() {
             .build()
             .expect("build")
     };
-    let first = build();
-    // While `first` holds both instances, a second system gets copies too.
-    let second = build();
-    for system in [first, second] {
+    for system in [build(), build()] {
         let mut recorder = record(&["b.y"]);
         Simulation::new(system, &config())
             .expect("simulation")
@@ -416,10 +436,33 @@ fn an_fmu_instantiable_once_per_process_runs_twice_from_copies() {
         "{:?}",
         log.messages()
     );
+    // One opened FMU shared by systems (as a sweep's workers share it): the first instance runs
+    // from it, one built while that lives from a copy, and once the first system is gone (its
+    // claim released with its instance) the next runs from the shared FMU again.
+    let shared = orchestrator::Fmu::open(&fmu).expect("open");
+    let one = |log: &Arc<Captured>| {
+        SystemBuilder::new()
+            .log(Arc::clone(log) as Arc<dyn LogSink>)
+            .component("a", Arc::clone(&shared))
+            .build()
+            .expect("build")
+    };
+    let copied = |log: &Arc<Captured>| log.messages().iter().any(|m| m.contains("copy of its own"));
+    let (first_log, second_log, third_log) = (
+        Arc::new(Captured::default()),
+        Arc::new(Captured::default()),
+        Arc::new(Captured::default()),
+    );
+    let first = one(&first_log);
+    let second = one(&second_log);
+    assert!(!copied(&first_log) && copied(&second_log));
+    drop(first);
+    let third = one(&third_log);
+    assert!(!copied(&third_log), "the claim was not released");
+    drop((second, third));
     // The copies are needed: the library itself refuses a second instance.
-    let opened = orchestrator::Fmu::open(&fmu).expect("open");
-    let _held = orchestrator::Slave::instantiate(&opened, "x", log.clone(), false).expect("one");
-    let again = orchestrator::Slave::instantiate(&opened, "y", log.clone(), false);
+    let _held = orchestrator::Slave::instantiate(&shared, "x", log.clone(), false).expect("one");
+    let again = orchestrator::Slave::instantiate(&shared, "y", log.clone(), false);
     assert!(again.is_err(), "the model refuses a second instance itself");
 }
 

@@ -481,7 +481,8 @@ def sweep(
     summary: ``run``, one per parameter, ``status`` (``ok``, ``terminated``, ``failed``), one
     per metric (NaN for a failed run), ``seconds`` and ``error``; rows in the sets' order. A
     failing run is a row, not an exception. ``output='arrow'`` gives a pyarrow Table,
-    ``'records'`` a list of dicts.
+    ``'records'`` a list of dicts. A sweep with no sets has the same columns and types, its
+    parameter columns float64.
     """
     system = _system(system)
     names, sets = _sets(parameter_sets)

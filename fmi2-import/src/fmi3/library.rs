@@ -190,8 +190,10 @@ impl Fmi3Library {
         &self.functions
     }
 
+    /// Whether a call of an instance of this library returned fatal: the standard then forbids
+    /// every further call of the library's instances, freeing included.
     #[inline(always)]
-    pub(crate) fn is_fatal(&self) -> bool {
+    pub fn is_fatal(&self) -> bool {
         self.state.load(Ordering::Relaxed) & FATAL != 0
     }
 

@@ -798,7 +798,9 @@ fn start_watchdog(busy: Arc<AtomicU64>, epoch: Instant, timeout: Option<Duration
             loop {
                 std::thread::sleep(Duration::from_millis(50));
                 if std::os::unix::process::parent_id() != parent {
-                    eprintln!("hydroarm host: the process that started this host is gone; ending");
+                    crate::error::note(format_args!(
+                        "hydroarm host: the process that started this host is gone; ending"
+                    ));
                     fmi2_import::exit_immediately(3);
                 }
                 let word = busy.load(Ordering::Relaxed);
@@ -809,17 +811,19 @@ fn start_watchdog(busy: Arc<AtomicU64>, epoch: Instant, timeout: Option<Duration
                 let started = Duration::from_millis(word >> 8);
                 // One second of grace: the master's own timeout acts first and reports.
                 if epoch.elapsed().saturating_sub(started) > limit + Duration::from_secs(1) {
-                    eprintln!(
+                    crate::error::note(format_args!(
                         "hydroarm host: request {} has not returned after {:.1} s; ending the host",
                         word & 0xff,
                         (epoch.elapsed() - started).as_secs_f64()
-                    );
+                    ));
                     fmi2_import::exit_immediately(3);
                 }
             }
         });
     if let Err(error) = spawned {
-        eprintln!("hydroarm host: no watchdog thread ({error}); hung calls are not ended");
+        crate::error::note(format_args!(
+            "hydroarm host: no watchdog thread ({error}); hung calls are not ended"
+        ));
     }
 }
 
@@ -1043,7 +1047,7 @@ pub fn listen(listener: TcpListener, config: &ListenConfig) -> io::Result<Listen
                 continue;
             }
             Err(error) => {
-                eprintln!("serve: accept failed: {error}");
+                crate::error::note(format_args!("serve: accept failed: {error}"));
                 continue;
             }
         };
@@ -1056,7 +1060,7 @@ pub fn listen(listener: TcpListener, config: &ListenConfig) -> io::Result<Listen
         let connection = config.clone();
         let worker = std::thread::spawn(move || {
             if let Err(error) = hand_over(stream, &connection) {
-                eprintln!("serve: connection from {peer}: {error}");
+                crate::error::note(format_args!("serve: connection from {peer}: {error}"));
             }
         });
         served += 1;
@@ -1156,7 +1160,7 @@ fn hand_over(stream: TcpStream, config: &ListenConfig) -> io::Result<()> {
     drop(scratch);
     let how = describe_exit(status);
     if !status.success() {
-        eprintln!("serve: host process {} {how}", child.id());
+        crate::error::note(format_args!("serve: host process {} {how}", child.id()));
     }
     reply
         .begin(kind::ENDED)

@@ -311,8 +311,8 @@ fn signal_name(signal: i32) -> &'static str {
     }
 }
 
-/// The FMI function names a host may report, so that an error rebuilt on the master's side
-/// carries the same `&'static str` as an in-process one.
+/// The FMI function names a host may report (FMI 2.0 and 3.0), so that an error rebuilt on the
+/// master's side carries the same `&'static str` as an in-process one.
 pub(crate) fn function_name(name: &str) -> &'static str {
     const NAMES: &[&str] = &[
         "fmi2Instantiate",
@@ -346,6 +346,46 @@ pub(crate) fn function_name(name: &str) -> &'static str {
         "fmi2GetStringStatus",
         "fmi2GetVersion",
         "fmi2GetTypesPlatform",
+        // A hosted FMI 3.0 instance reports the FMI 3.0 names.
+        "fmi3DeserializeFMUState",
+        "fmi3DoStep",
+        "fmi3EnterInitializationMode",
+        "fmi3ExitInitializationMode",
+        "fmi3FreeFMUState",
+        "fmi3FreeInstance",
+        "fmi3GetBoolean",
+        "fmi3GetFMUState",
+        "fmi3GetFloat32",
+        "fmi3GetFloat64",
+        "fmi3GetInt16",
+        "fmi3GetInt32",
+        "fmi3GetInt64",
+        "fmi3GetInt8",
+        "fmi3GetString",
+        "fmi3GetUInt16",
+        "fmi3GetUInt32",
+        "fmi3GetUInt64",
+        "fmi3GetUInt8",
+        "fmi3GetVersion",
+        "fmi3InstantiateCoSimulation",
+        "fmi3Reset",
+        "fmi3SerializeFMUState",
+        "fmi3SerializedFMUStateSize",
+        "fmi3SetBoolean",
+        "fmi3SetDebugLogging",
+        "fmi3SetFMUState",
+        "fmi3SetFloat32",
+        "fmi3SetFloat64",
+        "fmi3SetInt16",
+        "fmi3SetInt32",
+        "fmi3SetInt64",
+        "fmi3SetInt8",
+        "fmi3SetString",
+        "fmi3SetUInt16",
+        "fmi3SetUInt32",
+        "fmi3SetUInt64",
+        "fmi3SetUInt8",
+        "fmi3Terminate",
         "load",
         "hello",
     ];

@@ -361,7 +361,6 @@ fn source_uri(source: &Path, base: &Path) -> String {
     uri
 }
 
-/// An `xs:double` that reads back to the same `f64`.
 /// One `<ssc:Unit>` with its `<ssc:BaseUnit>` (only non-zero exponents, factor and offset only
 /// when they are not 1 and 0).
 fn write_unit(out: &mut String, unit: &model_description::Unit) {
@@ -397,6 +396,7 @@ fn write_unit(out: &mut String, unit: &model_description::Unit) {
     out.push_str("</ssc:Unit>\n");
 }
 
+/// An `xs:double` that reads back to the same `f64`.
 fn real(x: f64) -> String {
     if x.is_nan() {
         "NaN".to_owned()

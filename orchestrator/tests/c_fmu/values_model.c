@@ -70,11 +70,13 @@ fmi2Component fmi2Instantiate(fmi2String name, fmi2Type type, fmi2String guid, f
                   "this library already has an instance");
         return NULL;
     }
-    live++;
 #endif
     if (type != fmi2CoSimulation || guid == NULL || strcmp(guid, GUID) != 0) return NULL;
     m = f->allocateMemory(1, sizeof(Model));
     if (!m) return NULL;
+#ifdef ONCE_PER_PROCESS
+    live++;
+#endif
     m->cb = *f;
     strncpy(m->name, name ? name : "", sizeof m->name - 1);
     m->d.k = 1.0;
