@@ -215,6 +215,11 @@ impl Sampler {
         Ok(sampler)
     }
 
+    /// The row of the tick a run ended early at, unless it was taken already.
+    fn wants_end(&self, tick: u64) -> bool {
+        self.taken != Some(tick)
+    }
+
     /// Every `every`-th tick, and the stop time (the end of a run a component ended early is
     /// taken by [`Recorder::end_early`]).
     fn wants(&self, system: &System, tick: u64) -> bool {
@@ -649,7 +654,7 @@ impl Recorder for CsvRecorder {
     }
 
     fn end_early(&mut self, system: &mut System, tick: u64) -> Result<(), RecordError> {
-        if self.sampler.taken == Some(tick) {
+        if !self.sampler.wants_end(tick) {
             return Ok(());
         }
         self.take(system, tick)
@@ -745,7 +750,7 @@ impl Recorder for MemoryRecorder {
     }
 
     fn end_early(&mut self, system: &mut System, tick: u64) -> Result<(), RecordError> {
-        if self.sampler.taken == Some(tick) {
+        if !self.sampler.wants_end(tick) {
             return Ok(());
         }
         self.take(system, tick)

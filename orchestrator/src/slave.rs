@@ -344,11 +344,7 @@ impl Slave {
         orders: &[i32],
         values: &[f64],
     ) -> Result<(), FmiError> {
-        match self.part() {
-            Part::Local(instance) => instance.set_real_input_derivatives(vrs, orders, values),
-            Part::Local3(instance) => Err(no_input_derivatives(instance.name())),
-            Part::Hosted(hosted) => hosted.set_real_input_derivatives(vrs, orders, values, false),
-        }
+        self.input_derivatives(vrs, orders, values, false)
     }
 
     /// `fmi2SetRealInputDerivatives` of connected inputs (see [`stage_real`](Self::stage_real)):
@@ -360,10 +356,23 @@ impl Slave {
         orders: &[i32],
         values: &[f64],
     ) -> Result<(), FmiError> {
+        self.input_derivatives(vrs, orders, values, true)
+    }
+
+    /// `fmi2SetRealInputDerivatives`, for a hosted instance sent now or (`staged`) with its next
+    /// call that needs an answer.
+    #[inline(always)]
+    fn input_derivatives(
+        &mut self,
+        vrs: &[u32],
+        orders: &[i32],
+        values: &[f64],
+        staged: bool,
+    ) -> Result<(), FmiError> {
         match self.part() {
             Part::Local(instance) => instance.set_real_input_derivatives(vrs, orders, values),
             Part::Local3(instance) => Err(no_input_derivatives(instance.name())),
-            Part::Hosted(hosted) => hosted.set_real_input_derivatives(vrs, orders, values, true),
+            Part::Hosted(hosted) => hosted.set_real_input_derivatives(vrs, orders, values, staged),
         }
     }
 
