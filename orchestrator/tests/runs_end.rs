@@ -191,6 +191,31 @@ fn an_fmu_calling_exit_does_not_pass_for_success() {
     );
 }
 
+/// Runs `list` in `dir`, which must end with exit 3 by its call timeout; without the timeout the
+/// run would hang for ever, so it is given 20 s and then killed. Returns its stderr.
+fn ended_by_the_call_timeout(dir: &Path, list: &[String]) -> String {
+    let started = Instant::now();
+    let mut child = command(dir, list)
+        .stderr(Stdio::piped())
+        .spawn()
+        .expect("spawn");
+    let status = loop {
+        if let Some(status) = child.try_wait().expect("wait") {
+            break Some(status);
+        }
+        if started.elapsed() > Duration::from_secs(20) {
+            child.kill().expect("kill");
+            break None;
+        }
+        std::thread::sleep(Duration::from_millis(20));
+    };
+    let output = child.wait_with_output().expect("output");
+    let message = stderr(&output);
+    let status = status.expect("the run hung although a call timeout was given");
+    assert_eq!(status.code(), Some(3), "{message}");
+    message
+}
+
 #[test]
 fn a_hung_call_ends_the_run_after_the_call_timeout_naming_component_and_call() {
     let dir = tempfile::tempdir().expect("dir");
@@ -205,26 +230,7 @@ fn a_hung_call_ends_the_run_after_the_call_timeout_naming_component_and_call() {
         "0.5",
     ]);
     list.extend(act(Action::Hang, 300));
-    let started = Instant::now();
-    let mut child = command(dir.path(), &list)
-        .stderr(Stdio::piped())
-        .spawn()
-        .expect("spawn");
-    // Without the timeout the run hangs for ever: give it 20 s, then kill it.
-    let status = loop {
-        if let Some(status) = child.try_wait().expect("wait") {
-            break Some(status);
-        }
-        if started.elapsed() > Duration::from_secs(20) {
-            child.kill().expect("kill");
-            break None;
-        }
-        std::thread::sleep(Duration::from_millis(20));
-    };
-    let output = child.wait_with_output().expect("output");
-    let message = stderr(&output);
-    let status = status.expect("the run hung although --call-timeout 0.5 was given");
-    assert_eq!(status.code(), Some(3), "{message}");
+    let message = ended_by_the_call_timeout(dir.path(), &list);
     // The sub-second limit with its decimals (it said "after 0 s").
     for part in [
         "fmi2DoStep",
@@ -591,25 +597,8 @@ fn an_asynchronous_step_that_never_ends_is_caught_by_the_call_timeout() {
         "0.5",
     ]);
     list.extend(act(Action::PendingForEver, 10));
-    let started = Instant::now();
-    let mut child = command(dir.path(), &list)
-        .stderr(Stdio::piped())
-        .spawn()
-        .expect("spawn");
-    let status = loop {
-        if let Some(status) = child.try_wait().expect("wait") {
-            break Some(status);
-        }
-        if started.elapsed() > Duration::from_secs(20) {
-            child.kill().expect("kill");
-            break None;
-        }
-        std::thread::sleep(Duration::from_millis(20));
-    };
-    let output = child.wait_with_output().expect("output");
-    let message = stderr(&output);
-    let status = status.expect("the polling of fmi2GetStatus escaped the call timeout");
-    assert_eq!(status.code(), Some(3), "{message}");
+    // The polling of fmi2GetStatus is part of the call the timeout bounds.
+    let message = ended_by_the_call_timeout(dir.path(), &list);
     for part in [
         "fmi2DoStep",
         "`victim`",
