@@ -99,6 +99,16 @@ impl ExtractedFmu {
             .join(format!("{model_identifier}.so"))
     }
 
+    /// The platform directories under `binaries/`, sorted (none if there is no `binaries/`).
+    pub fn platforms(&self) -> Vec<String> {
+        let binaries = self.root.join("binaries");
+        sorted_names(&binaries)
+            .unwrap_or_default()
+            .into_iter()
+            .filter(|name| binaries.join(name).is_dir())
+            .collect()
+    }
+
     /// Why `binaries/<platform>/<model_identifier>.so` cannot be loaded, or `None` if it is a
     /// regular file. The text says what is there instead: no `binaries/` directory or no
     /// platform directory (with the platforms present), a directory or another non-regular file
@@ -120,11 +130,7 @@ impl ExtractedFmu {
             Err(_) => {}
         }
         let Some(present) = sorted_names(&directory) else {
-            let platforms: Vec<String> = sorted_names(&binaries)
-                .unwrap_or_default()
-                .into_iter()
-                .filter(|name| binaries.join(name).is_dir())
-                .collect();
+            let platforms = self.platforms();
             return Some(if !binaries.is_dir() {
                 format!("{relative} is missing: the FMU has no binaries/ directory")
             } else if platforms.is_empty() {

@@ -204,6 +204,21 @@ pub(crate) fn known_fmi3_status(raw: c_int) -> Option<fmi2Status> {
         .then(|| fmi2Status::from_raw(raw))
 }
 
+/// What an FMI function returning the status code `raw`, which its standard does not define,
+/// is reported as (the `detail` of a [`FmiError::BadResult`]): taken as an error, not as fatal.
+/// `message`: what the FMU logged during the call.
+pub(crate) fn invalid_status_detail(raw: c_int, fmi3: bool, message: &Option<String>) -> String {
+    let (version, range, error) = if fmi3 {
+        ("3.0", "0 to 4", "fmi3Error")
+    } else {
+        ("2.0", "0 to 5", "fmi2Error")
+    };
+    format!(
+        "the invalid status {raw} (FMI {version} defines {range}), taken as {error}{}",
+        logged_suffix(message)
+    )
+}
+
 /// How a status code is named in messages: `fmi2Error`, or `the invalid status 42`.
 pub(crate) fn status_text(raw: c_int) -> String {
     match known_status(raw) {

@@ -19,7 +19,7 @@ use fmi2_sys::{
     fmi2String,
 };
 
-use crate::error::{FmiError, logged_suffix, status_text};
+use crate::error::{FmiError, invalid_status_detail, logged_suffix, status_text};
 use crate::library::{FATAL, Fmi2Functions, Fmi2Library};
 use crate::logger::{LogSink, LoggerContext};
 
@@ -864,14 +864,7 @@ impl Instance {
     #[cold]
     fn invalid_status(&self, function: &'static str, raw: c_int, mark: u64) -> FmiError {
         let message = self.context().error_since(mark);
-        self.bad_result(
-            function,
-            format!(
-                "{} (FMI 2.0 defines 0 to 5), taken as fmi2Error{}",
-                status_text(raw),
-                logged_suffix(&message)
-            ),
-        )
+        self.bad_result(function, invalid_status_detail(raw, false, &message))
     }
 
     #[inline(always)]

@@ -145,6 +145,38 @@ pub struct BaseUnit {
     pub offset: f64,
 }
 
+impl BaseUnit {
+    /// The attribute names of the SI exponents, in the order of [`BaseUnit::exponents`] (and of
+    /// the standards: FMI's `<BaseUnit>` and SSP's `<ssc:BaseUnit>` use the same names).
+    pub const SI_NAMES: [&'static str; 8] = ["kg", "m", "s", "A", "K", "mol", "cd", "rad"];
+
+    /// The SI exponents in the order of [`BaseUnit::SI_NAMES`]: two units measure the same
+    /// quantity exactly if these are equal.
+    pub fn exponents(&self) -> [i32; 8] {
+        [
+            self.kg, self.m, self.s, self.a, self.k, self.mol, self.cd, self.rad,
+        ]
+    }
+
+    /// A base unit from its exponents (in the order of [`BaseUnit::SI_NAMES`]), factor and
+    /// offset.
+    pub fn from_exponents(exponents: [i32; 8], factor: f64, offset: f64) -> Self {
+        let [kg, m, s, a, k, mol, cd, rad] = exponents;
+        Self {
+            kg,
+            m,
+            s,
+            a,
+            k,
+            mol,
+            cd,
+            rad,
+            factor,
+            offset,
+        }
+    }
+}
+
 impl Default for BaseUnit {
     fn default() -> Self {
         Self {

@@ -311,15 +311,12 @@ fn co_simulation_attrs(cs: &CoSimulation) -> Attrs {
 }
 
 fn base_unit_attrs(b: &BaseUnit) -> Attrs {
-    Attrs::default()
-        .nonzero("kg", b.kg)
-        .nonzero("m", b.m)
-        .nonzero("s", b.s)
-        .nonzero("A", b.a)
-        .nonzero("K", b.k)
-        .nonzero("mol", b.mol)
-        .nonzero("cd", b.cd)
-        .nonzero("rad", b.rad)
+    BaseUnit::SI_NAMES
+        .into_iter()
+        .zip(b.exponents())
+        .fold(Attrs::default(), |attrs, (name, exponent)| {
+            attrs.nonzero(name, exponent)
+        })
         .f64_unless("factor", b.factor, 1.0)
         .f64_unless("offset", b.offset, 0.0)
 }

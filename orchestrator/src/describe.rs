@@ -8,7 +8,7 @@ use model_description::fmi3::ScalarView;
 use model_description::{ModelDescription, VariableValue};
 
 use crate::error::FmuError;
-use crate::fmu::{platforms, read_model, read_model_description};
+use crate::fmu::{read_model, read_model_description};
 use crate::spec::SystemSpec;
 
 fn value_text(value: &crate::Value) -> String {
@@ -135,7 +135,7 @@ pub fn describe_fmu_file(path: &Path) -> Result<String, FmuError> {
     Ok(describe_fmu_view(
         &md,
         view.as_ref(),
-        &platforms(&extracted),
+        &extracted.platforms(),
     ))
 }
 

@@ -2,7 +2,6 @@
 //! the parsed and checked model description, the loaded library and a name index.
 
 use std::collections::HashMap;
-use std::fs;
 use std::io::Write;
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -185,21 +184,6 @@ pub fn single_fmu_system(path: &Path) -> Result<SystemSpec, FmuError> {
         experiment,
         coupling: None,
     })
-}
-
-/// The platform directories under `binaries/` of an unpacked FMU, sorted.
-pub fn platforms(extracted: &ExtractedFmu) -> Vec<String> {
-    let mut found: Vec<String> = fs::read_dir(extracted.dir().join("binaries"))
-        .map(|entries| {
-            entries
-                .filter_map(Result::ok)
-                .filter(|entry| entry.path().is_dir())
-                .map(|entry| entry.file_name().to_string_lossy().into_owned())
-                .collect()
-        })
-        .unwrap_or_default();
-    found.sort();
-    found
 }
 
 impl Fmu {

@@ -79,16 +79,11 @@ fn base_unit(description: &ModelDescription, unit: &str) -> Option<BaseUnit> {
     description.unit(unit).and_then(|u| u.base_unit)
 }
 
-fn exponents(b: &BaseUnit) -> [i32; 8] {
-    [b.kg, b.m, b.s, b.a, b.k, b.mol, b.cd, b.rad]
-}
-
 /// `kg m-1 s-2`: a unit's SI dimension for messages.
 fn dimension(b: &BaseUnit) -> String {
-    const NAMES: [&str; 8] = ["kg", "m", "s", "A", "K", "mol", "cd", "rad"];
-    let parts: Vec<String> = NAMES
+    let parts: Vec<String> = BaseUnit::SI_NAMES
         .iter()
-        .zip(exponents(b))
+        .zip(b.exponents())
         .filter(|(_, e)| *e != 0)
         .map(|(n, e)| {
             if e == 1 {
@@ -142,7 +137,7 @@ pub fn match_units(
 /// The map from unit `from` (SI decomposition `a`) to unit `to` (`b`) through SI; `Err` when
 /// their dimensions differ.
 fn through_si(from: &str, a: &BaseUnit, to: &str, b: &BaseUnit) -> Result<Conversion, String> {
-    if exponents(a) != exponents(b) {
+    if a.exponents() != b.exponents() {
         return Err(format!(
             "unit `{from}` ({}) cannot be converted to `{to}` ({}): they measure different \
              quantities",

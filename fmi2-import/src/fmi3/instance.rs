@@ -14,7 +14,7 @@ use fmi2_sys::fmi3::{
 };
 
 use super::StepOutcome;
-use crate::error::{FmiError, known_fmi3_status, logged_suffix};
+use crate::error::{FmiError, invalid_status_detail, known_fmi3_status};
 use crate::fmi3::{Route, Routes, ValueKind};
 use crate::library::FATAL;
 use crate::library::fmi3::{Fmi3Functions, Fmi3Library};
@@ -1013,13 +1013,7 @@ impl Fmi3Instance {
     #[cold]
     fn invalid_status(&self, function: &'static str, raw: c_int, mark: u64) -> FmiError {
         let message = self.env().context.error_since(mark);
-        self.bad_result(
-            function,
-            format!(
-                "the invalid status {raw} (FMI 3.0 defines 0 to 4), taken as fmi3Error{}",
-                logged_suffix(&message)
-            ),
-        )
+        self.bad_result(function, invalid_status_detail(raw, true, &message))
     }
 
     #[inline(always)]

@@ -1031,14 +1031,7 @@ pub fn listen(listener: TcpListener, config: &ListenConfig) -> io::Result<Listen
     listener.set_nonblocking(true)?;
     let mut served = 0;
     let mut workers: Vec<std::thread::JoinHandle<()>> = Vec::new();
-    loop {
-        if let Some(signal) = config.interrupt.requested() {
-            // Each connection kills its host and removes its directory when it sees it.
-            for worker in workers {
-                let _ = worker.join();
-            }
-            return Ok(Listened::Interrupted(signal));
-        }
+    while config.interrupt.requested().is_none() {
         workers.retain(|w| !w.is_finished());
         let stream = match listener.accept() {
             Ok((stream, _)) => stream,
@@ -1056,30 +1049,29 @@ pub fn listen(listener: TcpListener, config: &ListenConfig) -> io::Result<Listen
             .peer_addr()
             .map(|a| a.to_string())
             .unwrap_or_else(|_| "?".to_owned());
-        let last = config.connections.is_some_and(|n| served + 1 >= n);
         let connection = config.clone();
-        let worker = std::thread::spawn(move || {
+        workers.push(std::thread::spawn(move || {
             if let Err(error) = hand_over(stream, &connection) {
                 crate::error::note(format_args!("serve: connection from {peer}: {error}"));
             }
-        });
+        }));
         served += 1;
-        if last {
+        if config.connections.is_some_and(|n| served >= n) {
             // Closed before the last connection is served: a later master is refused at once
             // rather than queued by the kernel and left waiting for a Hello nobody answers.
             drop(listener);
-            // Tests wait for their connections to be served completely.
-            for worker in workers {
-                let _ = worker.join();
-            }
-            let _ = worker.join();
-            return Ok(match config.interrupt.requested() {
-                Some(signal) => Listened::Interrupted(signal),
-                None => Listened::Served,
-            });
+            break;
         }
-        workers.push(worker);
     }
+    // Every connection ends its host first (killing it if the interrupt came) and removes its
+    // directory; tests wait for their connections to be served completely.
+    for worker in workers {
+        let _ = worker.join();
+    }
+    Ok(match config.interrupt.requested() {
+        Some(signal) => Listened::Interrupted(signal),
+        None => Listened::Served,
+    })
 }
 
 /// How often the listener and each connection look at the interrupt (and a connection at its

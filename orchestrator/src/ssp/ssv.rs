@@ -99,18 +99,15 @@ pub(crate) fn read_units(owner: &Element, file: &str) -> Result<Vec<Unit>, SspEr
                     None => Ok(default),
                     Some(text) => parse_real(text, file, base.line),
                 };
-                let base_unit = BaseUnit {
-                    kg: exponent("kg")?,
-                    m: exponent("m")?,
-                    s: exponent("s")?,
-                    a: exponent("A")?,
-                    k: exponent("K")?,
-                    mol: exponent("mol")?,
-                    cd: exponent("cd")?,
-                    rad: exponent("rad")?,
-                    factor: number("factor", 1.0)?,
-                    offset: number("offset", 0.0)?,
-                };
+                let mut exponents = [0; 8];
+                for (value, name) in exponents.iter_mut().zip(BaseUnit::SI_NAMES) {
+                    *value = exponent(name)?;
+                }
+                let base_unit = BaseUnit::from_exponents(
+                    exponents,
+                    number("factor", 1.0)?,
+                    number("offset", 0.0)?,
+                );
                 if !(base_unit.factor.is_finite()
                     && base_unit.factor != 0.0
                     && base_unit.offset.is_finite())

@@ -371,16 +371,10 @@ fn write_unit(out: &mut String, unit: &model_description::Unit) {
     );
     if let Some(b) = unit.base_unit {
         out.push_str("<ssc:BaseUnit");
-        for (name, exponent) in [
-            ("kg", b.kg),
-            ("m", b.m),
-            ("s", b.s),
-            ("A", b.a),
-            ("K", b.k),
-            ("mol", b.mol),
-            ("cd", b.cd),
-            ("rad", b.rad),
-        ] {
+        for (name, exponent) in model_description::BaseUnit::SI_NAMES
+            .into_iter()
+            .zip(b.exponents())
+        {
             if exponent != 0 {
                 let _ = write!(out, " {name}=\"{exponent}\"");
             }
