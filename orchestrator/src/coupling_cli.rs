@@ -2,7 +2,9 @@
 //! loops, power bonds) and its report.
 
 use clap::ValueEnum;
-use orchestrator::{Bond, CouplingOptions, CouplingReport, Extrapolation, LoopSolver, StepControl};
+use orchestrator::{
+    Bond, CouplingOptions, CouplingReport, Extrapolation, IterationMethod, LoopSolver, StepControl,
+};
 
 use crate::cli_common::{Failure, bad_input};
 
@@ -15,6 +17,12 @@ pub(crate) enum ExtrapolationArg {
 
 /// Any of these options runs the system with the coupling loop instead of the fixed-step tick
 /// plan (docs/COSIM.md).
+#[derive(Clone, Copy, ValueEnum)]
+pub(crate) enum IterateByArg {
+    FixedPoint,
+    Newton,
+}
+
 #[derive(clap::Args)]
 pub(crate) struct CouplingArgs {
     /// Extrapolate the Real inputs of continuously stepping components from the last
@@ -43,6 +51,13 @@ pub(crate) struct CouplingArgs {
     /// canGetAndSetFMUstate).
     #[arg(long, value_name = "N", default_value_t = 0)]
     iterate: u32,
+    /// How --iterate moves the end values: to the outputs the last repetition gave
+    /// (fixed-point, which converges only while the step is short against the stiffest coupled
+    /// mode), or by Newton on the interface with a finite-difference Jacobian through rollback
+    /// (newton: converges whatever the step, at one extra step of a value's readers per coupled
+    /// value whenever the Jacobian is renewed).
+    #[arg(long, value_enum, value_name = "METHOD")]
+    iterate_by: Option<IterateByArg>,
     /// Solve algebraic loops at every communication point (fixed-point iteration, then Newton
     /// with a finite-difference Jacobian) instead of running them one step lagged.
     #[arg(long)]
@@ -81,6 +96,7 @@ impl CouplingArgs {
             && self.step_tolerance.is_none()
             && !self.solve_loops
             && self.iterate == 0
+            && self.iterate_by.is_none()
             && self.bond.is_empty()
         {
             if !self.no_input_derivatives {
@@ -145,6 +161,10 @@ impl CouplingArgs {
             loops,
             bonds,
             iterations: self.iterate,
+            iterate_by: match self.iterate_by {
+                None | Some(IterateByArg::FixedPoint) => IterationMethod::FixedPoint,
+                Some(IterateByArg::Newton) => IterationMethod::Newton,
+            },
         }))
     }
 }
@@ -160,8 +180,17 @@ pub(crate) fn report_text(report: &CouplingReport) -> String {
         report.max_step,
         report.calls
     );
+    if report.refused > 0 {
+        text += &format!(
+            "\n  refused by an FMU and retried shorter: {} steps",
+            report.refused
+        );
+    }
     if report.iterations > 0 {
         text += &format!("\n  iterated steps: {} repetitions", report.iterations);
+        if report.jacobians > 0 {
+            text += &format!(", {} interface Jacobians", report.jacobians);
+        }
     }
     if report.loop_evaluations > 0 {
         text += &format!(

@@ -479,6 +479,27 @@ impl StepError {
     pub fn is_termination(&self) -> bool {
         matches!(self, Self::Terminated { .. })
     }
+
+    /// Whether an FMU refused a step it may be asked again from a saved state: `fmi2DoStep`
+    /// (or `fmi3DoStep`) returned Discard without ending the simulation, or Error. FMI 2.0 lets
+    /// a master restore an FMU state after either and try again (a Fatal status, a crashed host
+    /// or a timed-out call is never retried).
+    pub fn is_refused_step(&self) -> bool {
+        match self {
+            Self::Discard { .. } => true,
+            Self::Fmi {
+                source:
+                    FmiError::Status {
+                        function, status, ..
+                    },
+                ..
+            } => {
+                matches!(*function, "fmi2DoStep" | "fmi3DoStep")
+                    && *status == fmi2_import::fmi2Status::fmi2Error
+            }
+            _ => false,
+        }
+    }
 }
 
 /// Calls by name on a [`Slave`](crate::Slave).

@@ -67,5 +67,5 @@ pub use slave::Slave;
 pub use spec::Value;
 pub use system::{
     Bond, BondReport, Clock, Connection, CouplingOptions, CouplingReport, Extrapolation, FmuSource,
-    LoopSolver, NonFinite, OutputEstimate, StepControl, System, SystemBuilder,
+    IterationMethod, LoopSolver, NonFinite, OutputEstimate, StepControl, System, SystemBuilder,
 };

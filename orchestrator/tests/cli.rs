@@ -447,10 +447,28 @@ fn coupling_options_run_the_coupling_loop_and_report_it() {
         "{text}"
     );
 
+    let output = run(&[
+        "--extrapolate",
+        "quadratic",
+        "--step-tolerance",
+        "1e-3",
+        "--iterate",
+        "3",
+        "--iterate-by",
+        "newton",
+    ]);
+    assert_eq!(output.status.code(), Some(0), "{}", stderr(&output));
+    assert!(
+        stderr(&output).contains("interface Jacobians"),
+        "{}",
+        stderr(&output)
+    );
+
     for (args, message) in [
         (&["--extrapolate", "cubic"][..], "invalid value 'cubic'"),
         (&["--max-step", "1"][..], "--step-tolerance"),
         (&["--bond", "a.y"][..], "expected EFFORT,FLOW"),
+        (&["--iterate-by", "newton"][..], "number of iterations"),
         (&["--step-tolerance", "0"][..], "positive number"),
         (
             &["--step-tolerance", "1e-3", "--max-step", "0.01"][..],

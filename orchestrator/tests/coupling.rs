@@ -6,9 +6,9 @@
 mod support;
 
 use orchestrator::{
-    Algorithm, Bond, CouplingOptions, CouplingReport, Extrapolation, LoopSolver, MemoryRecorder,
-    OrchestratorError, RecordOptions, Simulation, SimulationConfig, StepControl, StepError,
-    SystemBuilder, Value,
+    Algorithm, Bond, CouplingOptions, CouplingReport, Extrapolation, IterationMethod, LoopSolver,
+    MemoryRecorder, OrchestratorError, RecordOptions, Simulation, SimulationConfig, StepControl,
+    StepError, SystemBuilder, Value,
 };
 use support::*;
 
@@ -231,6 +231,110 @@ fn iterated_steps_stay_stable_where_explicit_coupling_diverges() {
         error.to_string().contains("canGetAndSetFMUstate"),
         "{error}"
     );
+}
+
+/// Past the step where the fixed-point iteration of an iterated step diverges, Newton on the
+/// interface still settles it: the oscillator's coupling is linear, so one Jacobian serves every
+/// step and each step settles in a repetition or two.
+#[test]
+fn newton_on_the_interface_settles_steps_the_fixed_point_iteration_cannot() {
+    let dir = tempfile::tempdir().expect("dir");
+    // omega h = 4, lines through the step's end (the trapezoidal-like implicit coupling, stable
+    // at any step): the Jacobi iteration's loop gain is (omega h / 2)^2 = 4.
+    let builder = || {
+        oscillator(dir.path())
+            .parameter("x1.k", Value::Real(10.0))
+            .parameter("x2.k", Value::Real(-10.0))
+    };
+    let options = |iterate_by: IterationMethod| CouplingOptions {
+        extrapolation: Extrapolation::Linear,
+        iterations: 10,
+        iterate_by,
+        ..CouplingOptions::default()
+    };
+    let config = config(4.0, 0.4);
+    let largest = |recorder: &MemoryRecorder| {
+        recorder
+            .series("x1.y")
+            .expect("x1.y")
+            .iter()
+            .fold(0.0_f64, |m, x| {
+                if x.is_finite() {
+                    m.max(x.abs())
+                } else {
+                    f64::INFINITY
+                }
+            })
+    };
+    let (fixed_point, report) = run(
+        builder(),
+        &config,
+        Some(options(IterationMethod::FixedPoint)),
+    )
+    .expect("fixed-point run");
+    let report = report.unwrap();
+    // Every step used all its repetitions without settling.
+    assert_eq!(report.iterations, 10 * report.steps, "{report:?}");
+    assert_eq!(report.jacobians, 0, "{report:?}");
+    assert!(largest(&fixed_point) > 10.0, "{}", largest(&fixed_point));
+
+    let (newton, report) =
+        run(builder(), &config, Some(options(IterationMethod::Newton))).expect("newton run");
+    let report = report.unwrap();
+    assert_eq!(report.steps, 10, "{report:?}");
+    assert!(report.iterations <= 2 * report.steps, "{report:?}");
+    assert!(
+        report.jacobians == 1,
+        "one Jacobian serves every step: {report:?}"
+    );
+    // Implicit and settled: the amplitude (1) is kept, not amplified.
+    assert!(largest(&newton) < 1.2, "{}", largest(&newton));
+
+    // Newton moves the repetitions of iterated steps; without any it is refused.
+    let system = builder().build().expect("build");
+    let mut simulation = Simulation::new(system, &config).expect("simulation");
+    let error = simulation
+        .set_coupling(CouplingOptions {
+            iterations: 0,
+            ..options(IterationMethod::Newton)
+        })
+        .expect_err("Newton without iterations");
+    assert!(
+        error.to_string().contains("number of iterations"),
+        "{error}"
+    );
+}
+
+/// FMI 2.0 lets a master restore a saved state after `fmi2DoStep` returned Discard or Error and
+/// try again: the error-controlled step with rollback retries such a step shorter, where a
+/// fixed-step master has to stop.
+#[test]
+fn a_step_an_fmu_refuses_is_rolled_back_and_retried_shorter() {
+    let dir = tempfile::tempdir().expect("dir");
+    for (max_h, status) in [(0.05, "Discard"), (-0.05, "Error")] {
+        let builder = || oscillator(dir.path()).parameter("x2.max_h", Value::Real(max_h));
+        // A loose tolerance: the error alone would let the steps grow to 0.2.
+        let (recorder, report) = run(builder(), &config(2.0, 0.01), Some(step_control(0.5, 0.2)))
+            .unwrap_or_else(|e| panic!("{status}: {e}"));
+        let report = report.unwrap();
+        assert!(report.refused > 0, "{status}: {report:?}");
+        assert!(report.rejected >= report.refused, "{status}: {report:?}");
+        assert!(report.max_step <= 0.05 + 1e-12, "{status}: {report:?}");
+        assert_eq!(recorder.times.last().copied(), Some(2.0), "{status}");
+        // Without rollback the refusal ends the run, as under a fixed-step master.
+        let mut options = step_control(0.5, 0.2);
+        if let Some(control) = options.step_control.as_mut() {
+            control.rollback = false;
+        }
+        let error = run(builder(), &config(2.0, 0.01), Some(options))
+            .map(|_| ())
+            .expect_err("no rollback");
+        assert!(
+            error.to_string().contains(&format!("fmi2{status}"))
+                || error.to_string().contains("returned fmi2Error"),
+            "{status}: {error}"
+        );
+    }
 }
 
 /// The source model in an FMU whose description does not declare canGetAndSetFMUstate.

@@ -14,8 +14,9 @@ use std::alloc::System;
 use std::sync::Mutex;
 
 use orchestrator::{
-    Algorithm, Bond, CouplingOptions, CouplingReport, CsvRecorder, Extrapolation, LoopSolver,
-    RecordOptions, Recorder, Simulation, SimulationConfig, StepControl, SystemBuilder, Value,
+    Algorithm, Bond, CouplingOptions, CouplingReport, CsvRecorder, Extrapolation, IterationMethod,
+    LoopSolver, RecordOptions, Recorder, Simulation, SimulationConfig, StepControl, SystemBuilder,
+    Value,
 };
 use stats_alloc::{INSTRUMENTED_SYSTEM, Region, StatsAlloc};
 use support::*;
@@ -233,6 +234,30 @@ fn coupling_steps_do_not_allocate() {
                 },
             ),
             |before, after| after.iterations > before.iterations + (after.steps - before.steps),
+        ),
+        (
+            "Newton-iterated steps under step control (Jacobians renewed as the step changes)",
+            // The sampler's instants every 50 base steps cut the 34 the control settles at
+            // into 34 and 16: the step keeps changing, and with it the Jacobian.
+            coupled(
+                oscillator(dir.path(), 10.0)
+                    .component("sampler", &gain)
+                    .decimation(50)
+                    .connect("x1.y", "sampler.u"),
+                0.001,
+                CouplingOptions {
+                    extrapolation: Extrapolation::Quadratic,
+                    iterations: 10,
+                    iterate_by: IterationMethod::Newton,
+                    step_control: Some(StepControl {
+                        tolerance: 1e-3,
+                        max_step: 0.2,
+                        rollback: true,
+                    }),
+                    ..CouplingOptions::default()
+                },
+            ),
+            |before, after| after.jacobians > before.jacobians,
         ),
         (
             "an algebraic loop solved by Newton at every point",

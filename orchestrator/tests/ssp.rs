@@ -511,6 +511,22 @@ fn coupling_options_in_the_master_annotation_and_their_errors() {
     );
     assert!(coupling.input_derivatives && coupling.loops.is_none());
     assert_eq!(coupling.bonds.len(), 1);
+    assert_eq!(
+        coupling.iterate_by,
+        orchestrator::IterationMethod::FixedPoint
+    );
+    let newton = read_text(&document(
+        "",
+        "",
+        &master("iterations=\"6\" iterateBy=\"newton\"", ""),
+    ))
+    .expect("newton")
+    .coupling
+    .expect("coupling options");
+    assert_eq!(
+        (newton.iterations, newton.iterate_by),
+        (6, orchestrator::IterationMethod::Newton)
+    );
     // A Master element with only the algorithm asks for no coupling loop.
     let plain = read_text(&document("", "", &master("", ""))).expect("plain");
     assert!(plain.coupling.is_none());
@@ -530,6 +546,11 @@ fn coupling_options_in_the_master_annotation_and_their_errors() {
         ("loopTolerance=\"1e-6\"", "", "needs solveLoops"),
         ("solveLoops=\"maybe\"", "", "true or false"),
         ("iterations=\"-2\"", "", "whole number"),
+        (
+            "iterations=\"3\" iterateBy=\"secant\"",
+            "",
+            "unknown iterateBy `secant`",
+        ),
         ("", "<hydroarm:Bond effort=\"a.y\"/>", "`flow`"),
         // A typo is refused, not ignored (the loop asked for would not run).
         (
@@ -827,6 +848,7 @@ fn write_then_read_round_trips() {
                 flow: "b.flag<&>".to_owned(),
             }],
             iterations: 4,
+            iterate_by: orchestrator::IterationMethod::Newton,
         }),
     };
     let types = |component: &str, variable: &str| match (component, variable) {

@@ -19,8 +19,8 @@ use std::time::Instant;
 
 use orchestrator::spec::{SystemSpec, Value};
 use orchestrator::{
-    Algorithm, Bond, CouplingOptions, CouplingReport, Extrapolation, MemoryRecorder, RecordOptions,
-    Simulation, SimulationConfig, StepControl, SystemBuilder,
+    Algorithm, Bond, CouplingOptions, CouplingReport, Extrapolation, IterationMethod,
+    MemoryRecorder, RecordOptions, Simulation, SimulationConfig, StepControl, SystemBuilder,
 };
 
 use crate::PaperError;
@@ -68,6 +68,11 @@ pub enum Scheme {
     /// [`Scheme::Controlled`] with every step iterated as in [`Scheme::Iterated`], judged by
     /// the implicit step's error estimate.
     ControlledIterated(f64),
+    /// [`Scheme::Iterated`] with the repetitions moved by Newton on the interface (a
+    /// finite-difference Jacobian through rollback) instead of the fixed-point iteration.
+    Newton,
+    /// [`Scheme::ControlledIterated`] with Newton on the interface.
+    ControlledNewton(f64),
 }
 
 /// The iterations of [`Scheme::Iterated`].
@@ -85,6 +90,10 @@ impl Scheme {
             Scheme::ControlledIterated(_) => {
                 format!("error-controlled (quadratic, iterated up to {ITERATIONS}, rollback)")
             }
+            Scheme::Newton => format!("Jacobi, quadratic, Newton (up to {ITERATIONS})"),
+            Scheme::ControlledNewton(_) => {
+                format!("error-controlled (quadratic, Newton up to {ITERATIONS}, rollback)")
+            }
         }
     }
 
@@ -96,9 +105,9 @@ impl Scheme {
     /// The tolerance of an error-controlled scheme.
     pub fn tolerance(&self) -> Option<f64> {
         match *self {
-            Scheme::Controlled(tolerance) | Scheme::ControlledIterated(tolerance) => {
-                Some(tolerance)
-            }
+            Scheme::Controlled(tolerance)
+            | Scheme::ControlledIterated(tolerance)
+            | Scheme::ControlledNewton(tolerance) => Some(tolerance),
             _ => None,
         }
     }
@@ -178,7 +187,8 @@ impl Benchmark {
         match (self, quick) {
             (Self::OpenLoop, true) => vec![1e-2, 1e-3, 1e-4],
             (Self::OpenLoop, false) => vec![
-                2e-2, 1e-2, 5e-3, 4e-3, 2.5e-3, 2e-3, 1e-3, 5e-4, 2e-4, 1e-4, 5e-5, 2e-5, 1e-5,
+                2e-2, 1e-2, 8e-3, 6.5e-3, 5e-3, 4e-3, 2.5e-3, 2e-3, 1e-3, 5e-4, 2e-4, 1e-4, 5e-5,
+                2e-5, 1e-5,
             ],
             (Self::ClosedLoop, true) => vec![2e-3, 2e-4, 2e-5],
             (Self::ClosedLoop, false) => {
@@ -297,10 +307,11 @@ pub fn plan(benchmark: Benchmark, quick: bool) -> Vec<(Scheme, f64)> {
         Scheme::Extrapolated(Extrapolation::Linear),
         Scheme::Extrapolated(Extrapolation::Quadratic),
         Scheme::Iterated,
+        Scheme::Newton,
     ] {
         // Iterating pays off at long steps only; at short ones it is the quadratic scheme
         // with an FMU state saved per step.
-        let shortest = if scheme == Scheme::Iterated {
+        let shortest = if matches!(scheme, Scheme::Iterated | Scheme::Newton) {
             2e-4
         } else {
             0.0
@@ -321,6 +332,11 @@ pub fn plan(benchmark: Benchmark, quick: bool) -> Vec<(Scheme, f64)> {
         tolerances
             .iter()
             .map(|&tol| (Scheme::ControlledIterated(tol), GRID)),
+    );
+    plan.extend(
+        tolerances
+            .iter()
+            .map(|&tol| (Scheme::ControlledNewton(tol), GRID)),
     );
     plan
 }
@@ -481,6 +497,11 @@ fn simulate(
         algorithm,
         ..SimulationConfig::default()
     };
+    let method = if matches!(scheme, Scheme::Newton | Scheme::ControlledNewton(_)) {
+        IterationMethod::Newton
+    } else {
+        IterationMethod::FixedPoint
+    };
     let coupling = match scheme {
         Scheme::Fixed(_) => None,
         Scheme::Extrapolated(extrapolation) => Some(CouplingOptions {
@@ -488,29 +509,31 @@ fn simulate(
             bonds: bonds(),
             ..CouplingOptions::default()
         }),
-        Scheme::Iterated => Some(CouplingOptions {
+        Scheme::Iterated | Scheme::Newton => Some(CouplingOptions {
             extrapolation: Extrapolation::Quadratic,
             iterations: ITERATIONS,
+            iterate_by: method,
             bonds: bonds(),
             ..CouplingOptions::default()
         }),
-        Scheme::Controlled(tolerance) | Scheme::ControlledIterated(tolerance) => {
-            Some(CouplingOptions {
-                extrapolation: Extrapolation::Quadratic,
-                step_control: Some(StepControl {
-                    tolerance,
-                    max_step: benchmark.max_step(),
-                    rollback: true,
-                }),
-                iterations: if matches!(scheme, Scheme::ControlledIterated(_)) {
-                    ITERATIONS
-                } else {
-                    0
-                },
-                bonds: bonds(),
-                ..CouplingOptions::default()
-            })
-        }
+        Scheme::Controlled(tolerance)
+        | Scheme::ControlledIterated(tolerance)
+        | Scheme::ControlledNewton(tolerance) => Some(CouplingOptions {
+            extrapolation: Extrapolation::Quadratic,
+            step_control: Some(StepControl {
+                tolerance,
+                max_step: benchmark.max_step(),
+                rollback: true,
+            }),
+            iterations: if matches!(scheme, Scheme::Controlled(_)) {
+                0
+            } else {
+                ITERATIONS
+            },
+            iterate_by: method,
+            bonds: bonds(),
+            ..CouplingOptions::default()
+        }),
     };
     let system = builder.build().map_err(|e| e.to_string())?;
     let mut simulation = Simulation::new(system, &config).map_err(|e| e.to_string())?;

@@ -143,13 +143,19 @@ pub struct Figure {
     pub panels: Vec<Panel>,
 }
 
-const COLORS: [RGBColor; 6] = [
+/// Ten distinguishable colours (the study of docs/COSIM.md draws nine families in a panel); a
+/// panel with more repeats them.
+const COLORS: [RGBColor; 10] = [
     RGBColor(31, 119, 180),
     RGBColor(214, 39, 40),
     RGBColor(44, 160, 44),
     RGBColor(255, 127, 14),
     RGBColor(148, 103, 189),
     RGBColor(23, 190, 207),
+    RGBColor(140, 86, 75),
+    RGBColor(227, 119, 194),
+    RGBColor(127, 127, 127),
+    RGBColor(188, 189, 34),
 ];
 
 fn register_fonts() {

@@ -12,7 +12,9 @@ use crate::remote::Placement;
 use crate::spec::{
     ComponentSpec, ConnectionSpec, ExperimentSpec, Origin, ParameterSpec, SystemSpec,
 };
-use crate::{Algorithm, Bond, CouplingOptions, Extrapolation, LoopSolver, StepControl};
+use crate::{
+    Algorithm, Bond, CouplingOptions, Extrapolation, IterationMethod, LoopSolver, StepControl,
+};
 use model_description::Unit;
 
 /// Largest SSD or SSV file read (they are a few kilobytes in practice).
@@ -687,13 +689,14 @@ fn read_master(system: &Element, file: &str) -> Result<Option<Algorithm>, SspErr
 }
 
 /// The attributes a Master element may have (besides namespace declarations).
-const MASTER_ATTRIBUTES: [&str; 10] = [
+const MASTER_ATTRIBUTES: [&str; 11] = [
     "algorithm",
     "extrapolation",
     "stepTolerance",
     "maxStep",
     "rollback",
     "iterations",
+    "iterateBy",
     "inputDerivatives",
     "solveLoops",
     "loopTolerance",
@@ -758,8 +761,8 @@ fn check_master_shape(master: &Element, file: &str) -> Result<(), SspError> {
 
 /// The coupling loop a system declares, in attributes and children of its Master element:
 /// `<hydroarm:Master algorithm="jacobi" extrapolation="quadratic" stepTolerance="1e-4"
-/// maxStep="0.01" rollback="true" iterations="5" inputDerivatives="true" solveLoops="true"
-/// loopTolerance="1e-10"><hydroarm:Bond effort="a.tau" flow="b.dq"/></hydroarm:Master>`.
+/// maxStep="0.01" rollback="true" iterations="5" iterateBy="newton" inputDerivatives="true"
+/// solveLoops="true" loopTolerance="1e-10"><hydroarm:Bond effort="a.tau" flow="b.dq"/></hydroarm:Master>`.
 /// `None` if it has none of them.
 fn read_coupling(system: &Element, file: &str) -> Result<Option<CouplingOptions>, SspError> {
     let mut found = Vec::new();
@@ -822,6 +825,7 @@ fn read_coupling(system: &Element, file: &str) -> Result<Option<CouplingOptions>
             "inputDerivatives",
             "loopTolerance",
             "iterations",
+            "iterateBy",
         ]
         .iter()
         .any(|key| master.attr(key).is_some());
@@ -840,6 +844,17 @@ fn read_coupling(system: &Element, file: &str) -> Result<Option<CouplingOptions>
         ));
     }
     let rollback = flag("rollback", true)?;
+    let iterate_by = master
+        .attr("iterateBy")
+        .map(|name| {
+            IterationMethod::from_name(name.trim()).ok_or_else(|| {
+                err(format!(
+                    "unknown iterateBy `{name}` (expected fixed-point or newton)"
+                ))
+            })
+        })
+        .transpose()?
+        .unwrap_or_default();
     Ok(Some(CouplingOptions {
         extrapolation: extrapolation.unwrap_or_default(),
         input_derivatives: flag("inputDerivatives", true)?,
@@ -861,6 +876,7 @@ fn read_coupling(system: &Element, file: &str) -> Result<Option<CouplingOptions>
                 ))
             })?,
         },
+        iterate_by,
         loops: solve_loops.then(|| LoopSolver {
             tolerance: loop_tolerance.unwrap_or(LoopSolver::default().tolerance),
             ..LoopSolver::default()

@@ -151,6 +151,9 @@ pub fn write_ssd(
                 if coupling.iterations > 0 {
                     let _ = write!(annotations, " iterations=\"{}\"", coupling.iterations);
                 }
+                if coupling.iterate_by != crate::IterationMethod::FixedPoint {
+                    let _ = write!(annotations, " iterateBy=\"{}\"", coupling.iterate_by.name());
+                }
                 if let Some(loops) = coupling.loops {
                     let _ = write!(
                         annotations,

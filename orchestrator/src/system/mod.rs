@@ -18,8 +18,8 @@ mod executor;
 pub use builder::{FmuSource, SystemBuilder};
 pub(crate) use coupling::Coupling;
 pub use coupling::{
-    Bond, BondReport, CouplingOptions, CouplingReport, Extrapolation, LoopSolver, OutputEstimate,
-    StepControl,
+    Bond, BondReport, CouplingOptions, CouplingReport, Extrapolation, IterationMethod, LoopSolver,
+    OutputEstimate, StepControl,
 };
 pub(crate) use executor::{InitPlan, Plan};
 

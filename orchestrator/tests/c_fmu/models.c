@@ -13,6 +13,8 @@
  *                                  integrator: y0 + integral of k*u (explicit Euler, no feedthrough)
  *   2 k        Real parameter (1)
  *   3 fail_at  Real parameter (-1) fmi2DoStep returns fmi2Error, with a logged message, once t >= fail_at >= 0
+ *  13 max_h    Real parameter (0) fmi2DoStep refuses a step longer than |max_h| > 0, doing nothing:
+ *              fmi2Discard if max_h > 0, fmi2Error (with a logged message) if max_h < 0
  *   4 steps    Integer output      number of fmi2DoStep calls
  *   5 positive Boolean output      y > 0
  *   6 hold     Boolean input       (gain, integrator)
@@ -66,7 +68,7 @@
 #endif
 
 typedef struct {
-    double time, u, state, k, fail_at, last_h, y0, state2;
+    double time, u, state, k, fail_at, last_h, y0, state2, max_h;
     int steps, hold, offset, mode, substeps;
 } Data;
 
@@ -140,6 +142,7 @@ fmi2Status fmi2GetReal(fmi2Component c, const fmi2ValueReference vr[], size_t n,
         case 3: v[i] = M->d.fail_at; break;
         case 8: v[i] = M->d.last_h; break;
         case 9: v[i] = M->d.y0; break;
+        case 13: v[i] = M->d.max_h; break;
         default: return bad_vr(c, "Real", vr[i]);
         }
     }
@@ -155,6 +158,7 @@ fmi2Status fmi2SetReal(fmi2Component c, const fmi2ValueReference vr[], size_t n,
         case 2: M->d.k = v[i]; break;
         case 3: M->d.fail_at = v[i]; break;
         case 9: M->d.y0 = v[i]; break;
+        case 13: M->d.max_h = v[i]; break;
         default: return bad_vr(c, "settable Real", vr[i]);
         }
     }
@@ -237,6 +241,12 @@ fmi2Status fmi2DoStep(fmi2Component c, fmi2Real t, fmi2Real h, fmi2Boolean noSet
     if (M->d.fail_at >= 0 && t >= M->d.fail_at - 1e-12) {
         M->cb.logger(M->cb.componentEnvironment, M->name, fmi2Error, "logStatusError",
                      "injected failure at t=%g", t);
+        return fmi2Error;
+    }
+    if (M->d.max_h != 0.0 && h > fabs(M->d.max_h) * (1.0 + 1e-12)) {
+        if (M->d.max_h > 0.0) return fmi2Discard;
+        M->cb.logger(M->cb.componentEnvironment, M->name, fmi2Error, "logStatusError",
+                     "step %g longer than %g", h, -M->d.max_h);
         return fmi2Error;
     }
 #if defined(MODEL_INTEGRATOR)

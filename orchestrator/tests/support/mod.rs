@@ -30,6 +30,7 @@ pub const VR_LAST_H: u32 = 8;
 pub const VR_Y0: u32 = 9;
 pub const VR_MODE: u32 = 10;
 pub const VR_SUBSTEPS: u32 = 11;
+pub const VR_MAX_H: u32 = 13;
 
 /// The test models.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -196,6 +197,7 @@ pub fn model_description_with(model: Model, fmi_version: &str, interface: &str) 
     vars += &real("y", VR_Y, "output", "continuous", "");
     vars += &parameter("k", VR_K, "1");
     vars += &parameter("fail_at", VR_FAIL_AT, "-1");
+    vars += &parameter("max_h", VR_MAX_H, "0");
     vars += &format!(
         r#"    <ScalarVariable name="steps" valueReference="{VR_STEPS}" causality="output" variability="discrete"><Integer/></ScalarVariable>
     <ScalarVariable name="positive" valueReference="{VR_POSITIVE}" causality="output" variability="discrete"><Boolean/></ScalarVariable>

@@ -30,6 +30,10 @@ struct Cli {
     /// Three steps and two tolerances only; writes to --out, not to docs.
     #[arg(long)]
     quick: bool,
+    /// Only the schemes whose family name contains this text (e.g. `Newton`); writes to
+    /// --out, not to docs.
+    #[arg(long, value_name = "TEXT")]
+    only: Option<String>,
 }
 
 fn main() -> ExitCode {
@@ -43,14 +47,17 @@ fn main() -> ExitCode {
             .jobs
             .unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get())),
     };
-    let target = if cli.quick {
+    let target = if cli.quick || cli.only.is_some() {
         options.out.clone()
     } else {
         options.docs.clone()
     };
     let mut sections = Vec::new();
     for benchmark in Benchmark::ALL {
-        let plan = cosim::plan(benchmark, cli.quick);
+        let mut plan = cosim::plan(benchmark, cli.quick);
+        if let Some(only) = &cli.only {
+            plan.retain(|(scheme, _)| scheme.family().contains(only.as_str()));
+        }
         let total = plan.len();
         let done = std::sync::atomic::AtomicUsize::new(0);
         let outcome = cosim::run_all(&options, benchmark, &plan, &|point| {

@@ -306,7 +306,7 @@ fn max_change(new: &DVector<f64>, old: &DVector<f64>) -> f64 {
 /// `swaps`: nalgebra's `LU::new` operation for operation (so that Newton's steps are bit for bit
 /// those of `m.lu().solve(..)`, see the test below), without its allocations (the permutation,
 /// and the matrix it consumes).
-fn lu_in_place(m: &mut DMatrix<f64>, swaps: &mut Vec<(usize, usize)>) {
+pub(super) fn lu_in_place(m: &mut DMatrix<f64>, swaps: &mut Vec<(usize, usize)>) {
     let size = m.nrows();
     swaps.clear();
     for i in 0..size {
@@ -350,7 +350,11 @@ fn lu_in_place(m: &mut DMatrix<f64>, swaps: &mut Vec<(usize, usize)>) {
 
 /// Solves `LU x = b` in place for the factors and swaps of [`lu_in_place`]; false if `U` is
 /// singular (nalgebra's `LU::solve_mut`).
-fn lu_solve_in_place(lu: &DMatrix<f64>, swaps: &[(usize, usize)], b: &mut DVector<f64>) -> bool {
+pub(super) fn lu_solve_in_place(
+    lu: &DMatrix<f64>,
+    swaps: &[(usize, usize)],
+    b: &mut DVector<f64>,
+) -> bool {
     for &(i, piv) in swaps {
         b.swap_rows(i, piv);
     }

@@ -31,12 +31,13 @@
 //! 5. The new outputs are published, algebraic loops solved, bonds' energy residuals summed,
 //!    and the next `k` chosen from the estimate.
 
+mod interface;
 mod loops;
 mod options;
 
 pub use options::{
-    Bond, BondReport, CouplingOptions, CouplingReport, Extrapolation, LoopSolver, OutputEstimate,
-    StepControl,
+    Bond, BondReport, CouplingOptions, CouplingReport, Extrapolation, IterationMethod, LoopSolver,
+    OutputEstimate, StepControl,
 };
 
 use fmi2_import::{FmiError, StepOutcome};
@@ -47,6 +48,7 @@ use super::executor::completed_step;
 use crate::error::{BuildError, StepError};
 use crate::slave::SlaveState;
 use crate::units::Conversion;
+use interface::{InterfaceNewton, contracts_too_slowly};
 use loops::{AlgebraicLoop, find_loops};
 
 /// One Real input of a continuous component.
@@ -116,6 +118,9 @@ pub(crate) struct Coupling {
     /// [`CouplingOptions::iterations`], 0 unless every continuous component can roll back.
     iterations: u32,
     states: Vec<Option<SlaveState>>,
+    /// The interface Newton of iterated steps ([`IterationMethod::Newton`]); taken out while
+    /// it works.
+    newton: Option<InterfaceNewton>,
     rollback: bool,
     /// The step the controller asks for, in base steps.
     k: u64,
@@ -276,6 +281,13 @@ impl Coupling {
                 stateless.join(", ")
             )));
         }
+        if options.iterate_by == IterationMethod::Newton && options.iterations == 0 {
+            return Err(BuildError::Coupling(
+                "Newton on the interface moves the end values of iterated steps, and no step is \
+                 iterated: give the number of iterations too"
+                    .to_owned(),
+            ));
+        }
         let fixed_step = lacking(|cs| cs.can_handle_variable_communication_step_size);
         if options.step_control.is_some() && !fixed_step.is_empty() {
             return Err(BuildError::Coupling(format!(
@@ -346,8 +358,11 @@ impl Coupling {
                 }
             })
             .collect();
+        let newton = (options.iterate_by == IterationMethod::Newton && can_roll_back)
+            .then(|| InterfaceNewton::new(&consumers, &extrapolated));
         Ok(Self {
             interrupt: None,
+            newton,
             estimate,
             states: consumers.iter().map(|_| None).collect(),
             consumers,
@@ -609,8 +624,20 @@ impl System {
             for p in 0..n_out {
                 coupling.predicted[p] = coupling.at(p, h);
             }
-            self.step_consumers(coupling, n, t, k)?;
-            let converged = self.iterate(coupling, n, t, k, finishing)?;
+            let attempt = self
+                .step_consumers(coupling, n, t, k)
+                .and_then(|()| self.iterate(coupling, n, t, k, finishing));
+            let converged = match attempt {
+                Ok(converged) => converged,
+                // An FMU refused the step (Discard, or Error, after which FMI 2.0 allows
+                // restoring a saved state): with rollback it is retried shorter, as a step
+                // whose error is too large would be.
+                Err(error) if coupling.rollback && k > 1 && error.is_refused_step() => {
+                    coupling.report.refused += 1;
+                    false
+                }
+                Err(error) => return Err(error),
+            };
             let mut error: f64 = 0.0;
             if let Some(control) = coupling.options.step_control {
                 for p in 0..n_out {
@@ -735,19 +762,29 @@ impl System {
             coupling.report.calls += 1;
             self.step_component(c, n, t, h, k)?;
         }
-        for consumer in &coupling.consumers {
-            if consumer.outputs.is_empty() {
-                continue;
-            }
-            let c = consumer.component;
-            let span = self.components[c].ports.real.output;
-            coupling.report.calls += 1;
-            let slave = &mut self.components[c].slave;
-            if let Err(source) = self.real.publish(slave, span) {
-                return Err(self.fmi_error(c, n + k, source));
-            }
+        for i in 0..coupling.consumers.len() {
+            self.publish_consumer(coupling, i, n + k)?;
         }
         Ok(())
+    }
+
+    /// Reads continuous consumer `i`'s Real outputs into the published values (at tick `n`).
+    fn publish_consumer(
+        &mut self,
+        coupling: &mut Coupling,
+        i: usize,
+        n: u64,
+    ) -> Result<(), StepError> {
+        if coupling.consumers[i].outputs.is_empty() {
+            return Ok(());
+        }
+        let c = coupling.consumers[i].component;
+        let span = self.components[c].ports.real.output;
+        coupling.report.calls += 1;
+        let slave = &mut self.components[c].slave;
+        self.real
+            .publish(slave, span)
+            .map_err(|source| self.fmi_error(c, n, source))
     }
 
     /// The iterated (implicit) coupling step: while the outputs at the step's end differ from
@@ -772,6 +809,8 @@ impl System {
             .options
             .step_control
             .map_or(ITERATION_TOLERANCE, |c| c.tolerance);
+        // The change of the repetition before, to judge a reused Jacobian by.
+        let mut previous = f64::INFINITY;
         // Up to `iterations` repetitions, each judged after it runs: iterations + 1 checks.
         for repetition in 0..=coupling.iterations {
             let mut change: f64 = 0.0;
@@ -795,13 +834,20 @@ impl System {
                 return Ok(false);
             }
             coupling.report.iterations += 1;
-            self.restore_states(coupling, n)?;
-            self.finishing = finishing;
-            for p in 0..coupling.d1.len() {
-                if coupling.extrapolated[p] {
-                    coupling.fit(p, h, self.real.out_value(p));
+            if coupling.newton.is_some() {
+                let stale = repetition > 0 && contracts_too_slowly(change, previous);
+                self.newton_refit(coupling, n, t, k, stale, finishing)?;
+                self.restore_states(coupling, n)?;
+            } else {
+                self.restore_states(coupling, n)?;
+                for p in 0..coupling.d1.len() {
+                    if coupling.extrapolated[p] {
+                        coupling.fit(p, h, self.real.out_value(p));
+                    }
                 }
             }
+            self.finishing = finishing;
+            previous = change;
             self.step_consumers(coupling, n, t, k)?;
         }
         Ok(false)
@@ -935,16 +981,27 @@ impl System {
 
     fn restore_states(&mut self, coupling: &mut Coupling, n: u64) -> Result<(), StepError> {
         for i in 0..coupling.consumers.len() {
-            let c = coupling.consumers[i].component;
-            let Some(state) = coupling.states[i].as_ref() else {
-                continue;
-            };
-            coupling.report.calls += 1;
-            if let Err(source) = self.components[c].slave.set_state(state) {
-                return Err(self.fmi_error(c, n, source));
-            }
+            self.restore_state(coupling, i, n)?;
         }
         Ok(())
+    }
+
+    /// Puts continuous consumer `i` back to its saved state, if it has one.
+    fn restore_state(
+        &mut self,
+        coupling: &mut Coupling,
+        i: usize,
+        n: u64,
+    ) -> Result<(), StepError> {
+        let c = coupling.consumers[i].component;
+        let Some(state) = coupling.states[i].as_ref() else {
+            return Ok(());
+        };
+        coupling.report.calls += 1;
+        self.components[c]
+            .slave
+            .set_state(state)
+            .map_err(|source| self.fmi_error(c, n, source))
     }
 }
 

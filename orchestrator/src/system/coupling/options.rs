@@ -40,6 +40,39 @@ impl Extrapolation {
     }
 }
 
+/// How an iterated communication step moves its inputs' end values between repetitions
+/// ([`CouplingOptions::iterations`]).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum IterationMethod {
+    /// To the outputs the last repetition gave: converges only while the step is short against
+    /// the stiffest coupled mode.
+    #[default]
+    FixedPoint,
+    /// By Newton on the interface, `G(Y) - Y = 0`, with a finite-difference Jacobian through
+    /// rollback (one extra step of a value's readers per coupled value, reused while it still
+    /// makes the iteration contract): converges whatever the step, which is then chosen for
+    /// accuracy alone.
+    Newton,
+}
+
+impl IterationMethod {
+    /// Both, fixed point first.
+    pub const ALL: [Self; 2] = [Self::FixedPoint, Self::Newton];
+
+    /// `fixed-point` or `newton`.
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::FixedPoint => "fixed-point",
+            Self::Newton => "newton",
+        }
+    }
+
+    /// The method called `name`.
+    pub fn from_name(name: &str) -> Option<Self> {
+        Self::ALL.into_iter().find(|m| m.name() == name)
+    }
+}
+
 /// The error-controlled communication step.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct StepControl {
@@ -109,6 +142,8 @@ pub struct CouplingOptions {
     /// implicit, waveform-relaxation coupling that stays stable past the explicit one's step
     /// limit. Needs `canGetAndSetFMUstate` on every continuous component.
     pub iterations: u32,
+    /// How the repetitions of an iterated step move the end values.
+    pub iterate_by: IterationMethod,
 }
 
 impl Default for CouplingOptions {
@@ -120,6 +155,7 @@ impl Default for CouplingOptions {
             loops: None,
             bonds: Vec::new(),
             iterations: 0,
+            iterate_by: IterationMethod::FixedPoint,
         }
     }
 }
@@ -131,6 +167,9 @@ pub struct CouplingReport {
     pub steps: u64,
     /// Steps rolled back and retried.
     pub rejected: u64,
+    /// Of the rolled-back steps, those an FMU refused (`fmi2DoStep` returned Discard or
+    /// Error), retried shorter from the saved states.
+    pub refused: u64,
     /// Steps accepted over the tolerance: already one base step long, or not rolled back
     /// (`rollback` off, or a continuous component without FMU states).
     pub forced: u64,
@@ -146,6 +185,8 @@ pub struct CouplingReport {
     pub newton_solves: u64,
     /// Repetitions of communication steps by [`CouplingOptions::iterations`].
     pub iterations: u64,
+    /// Interface Jacobians computed by [`IterationMethod::Newton`].
+    pub jacobians: u64,
     /// Per extrapolated output: the largest mismatch it had at the end of an accepted step
     /// (in the output's unit), the master's own estimate of the coupling error.
     pub outputs: Vec<OutputEstimate>,
