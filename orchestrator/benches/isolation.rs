@@ -1,8 +1,10 @@
 //! What a component in a host process costs per step, measured in one run as ratios to the same
 //! system in-process: the cheap chain source -> gain -> gain (the FMUs cost nanoseconds, so the
-//! difference is the link) and the paper system (plant and controller). Placements: in-process,
-//! a local host over shared memory, a local host over a Unix socket, and a host behind
-//! `orchestrator serve` on loopback TCP. Each figure is the median over rounds that interleave
+//! difference is the link) and the paper run (plant and controller, the 1300 steps of the
+//! paper's 2.6 s). Placements: in-process, a local host over shared memory, a local host over a
+//! Unix socket, and a host behind `orchestrator serve` on loopback TCP, each for every component;
+//! for the paper also the plant alone over shared memory (the FMU one would isolate: two
+//! processes, not three, on a machine of two cores). Each figure is the median over rounds that interleave
 //! the placements; the machine load (`/proc/loadavg`) is printed before and after.
 //!
 //! Run: `cargo bench -p orchestrator --bench isolation`.
@@ -21,23 +23,35 @@ use support::{Model, write_fmu};
 
 const ROUNDS: usize = 5;
 
-#[derive(Debug, Clone, Copy)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
 enum Where {
     InProcess,
     Shm,
     Socket,
     Tcp,
+    /// One component (the paper's plant) in a host over shared memory, the others in-process.
+    ShmOne(&'static str),
 }
 
 impl Where {
     const ALL: [Where; 4] = [Where::InProcess, Where::Shm, Where::Socket, Where::Tcp];
 
-    fn label(self) -> &'static str {
+    fn label(self) -> String {
         match self {
-            Where::InProcess => "in-process",
-            Where::Shm => "host, shared memory",
-            Where::Socket => "host, Unix socket",
-            Where::Tcp => "remote, loopback TCP",
+            Where::InProcess => "in-process".to_owned(),
+            Where::Shm => "host, shared memory".to_owned(),
+            Where::Socket => "host, Unix socket".to_owned(),
+            Where::Tcp => "remote, loopback TCP".to_owned(),
+            Where::ShmOne(name) => format!("{name} only, shared memory"),
+        }
+    }
+
+    /// How many components it puts in hosts, of a system of `components`.
+    fn hosted(self, components: usize) -> usize {
+        match self {
+            Where::InProcess => 0,
+            Where::ShmOne(_) => 1,
+            _ => components,
         }
     }
 
@@ -47,6 +61,12 @@ impl Where {
             Where::Shm => (Placement::Process, LocalLink::SharedMemory),
             Where::Socket => (Placement::Process, LocalLink::Socket),
             Where::Tcp => (Placement::Remote(address.to_owned()), LocalLink::Socket),
+            Where::ShmOne(name) => {
+                return builder
+                    .default_placement(Placement::InProcess)
+                    .placement(name, Placement::Process)
+                    .host_options(HostOptions::default());
+            }
         };
         builder
             .default_placement(placement)
@@ -132,9 +152,15 @@ fn main() {
     let (mut server, address) = serve();
     println!("load before: {}", load());
     const CHAIN_STEPS: u64 = 20_000;
-    const PAPER_STEPS: u64 = 5_000;
+    // The paper's run: 2.6 s of 2 ms steps (a longer run adds steps of an arm at rest, which
+    // cost the plant far less).
+    const PAPER_STEPS: u64 = 1_300;
+    let paper_places: Vec<Where> = Where::ALL
+        .into_iter()
+        .chain([Where::ShmOne("plant")])
+        .collect();
     let mut chain_times = vec![Vec::new(); Where::ALL.len()];
-    let mut paper_times = vec![Vec::new(); Where::ALL.len()];
+    let mut paper_times = vec![Vec::new(); paper_places.len()];
     for _ in 0..ROUNDS {
         for (i, place) in Where::ALL.iter().enumerate() {
             chain_times[i].push(timed(
@@ -143,6 +169,8 @@ fn main() {
                 CHAIN_STEPS,
                 Algorithm::Jacobi,
             ));
+        }
+        for (i, place) in paper_places.iter().enumerate() {
             let (builder, _archive) = paper(&ssp);
             paper_times[i].push(timed(
                 place.apply(builder, &address),
@@ -153,14 +181,14 @@ fn main() {
         }
     }
     println!("load after:  {}", load());
-    let report = |title: &str, times: &[Vec<f64>], steps: u64, components: usize| {
+    let report = |title: &str, places: &[Where], times: &[Vec<f64>], steps: u64, components| {
         println!("\n{title} ({steps} steps, median of {ROUNDS})");
         let base = median(times[0].clone()) / steps as f64;
-        for (i, place) in Where::ALL.iter().enumerate() {
+        for (i, place) in places.iter().enumerate() {
             let per_step = median(times[i].clone()) / steps as f64;
-            let added = (per_step - base) / components as f64;
+            let added = (per_step - base) / place.hosted(components).max(1) as f64;
             println!(
-                "  {:<22} {:>8.2} us/step   x{:>6.2} of in-process   +{:>7.2} us per component per step",
+                "  {:<22} {:>8.2} us/step   x{:>6.2} of in-process   +{:>7.2} us per hosted component per step",
                 place.label(),
                 per_step * 1e6,
                 per_step / base,
@@ -170,12 +198,14 @@ fn main() {
     };
     report(
         "three-FMU chain source -> gain -> gain",
+        &Where::ALL,
         &chain_times,
         CHAIN_STEPS,
         3,
     );
     report(
-        "paper system (plant + controller, Gauss-Seidel)",
+        "paper run (plant + controller, Gauss-Seidel, 2.6 s)",
+        &paper_places,
         &paper_times,
         PAPER_STEPS,
         2,

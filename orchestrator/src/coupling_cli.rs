@@ -15,14 +15,23 @@ pub(crate) enum ExtrapolationArg {
     Quadratic,
 }
 
-/// Any of these options runs the system with the coupling loop instead of the fixed-step tick
-/// plan (docs/COSIM.md).
 #[derive(Clone, Copy, ValueEnum)]
 pub(crate) enum IterateByArg {
     FixedPoint,
     Newton,
 }
 
+impl IterateByArg {
+    fn method(self) -> IterationMethod {
+        match self {
+            Self::FixedPoint => IterationMethod::FixedPoint,
+            Self::Newton => IterationMethod::Newton,
+        }
+    }
+}
+
+/// Any of these options runs the system with the coupling loop instead of the fixed-step tick
+/// plan (docs/COSIM.md).
 #[derive(clap::Args)]
 pub(crate) struct CouplingArgs {
     /// Extrapolate the Real inputs of continuously stepping components from the last
@@ -54,8 +63,9 @@ pub(crate) struct CouplingArgs {
     /// How --iterate moves the end values: to the outputs the last repetition gave
     /// (fixed-point, which converges only while the step is short against the stiffest coupled
     /// mode), or by Newton on the interface with a finite-difference Jacobian through rollback
-    /// (newton: converges whatever the step, at one extra step of a value's readers per coupled
-    /// value whenever the Jacobian is renewed).
+    /// (newton: also converges past that, at one extra step of a value's readers per coupled
+    /// value whenever the Jacobian is renewed; the scheme's own stability still bounds the
+    /// step). Alone, it changes only that in the loop the system declares.
     #[arg(long, value_enum, value_name = "METHOD")]
     iterate_by: Option<IterateByArg>,
     /// Solve algebraic loops at every communication point (fixed-point iteration, then Newton
@@ -72,7 +82,7 @@ pub(crate) struct CouplingArgs {
     loop_tolerance: f64,
     /// Run the fixed-step tick plan even if the system declares a coupling loop (its
     /// `org.hydroarm.master` Master element).
-    #[arg(long, conflicts_with_all = ["extrapolate", "step_tolerance", "iterate", "solve_loops", "bond"])]
+    #[arg(long, conflicts_with_all = ["extrapolate", "step_tolerance", "iterate", "iterate_by", "solve_loops", "bond"])]
     no_coupling: bool,
     /// Report the energy residual of a power bond: the effort output of one component and the
     /// flow output of the other, `--bond drive.joint[1].tau,arm.joint[1].dq` (repeatable).
@@ -83,7 +93,8 @@ pub(crate) struct CouplingArgs {
 impl CouplingArgs {
     /// The coupling options of the run: the command line's, which replace the `declared` ones
     /// (the system's) as a whole, if any of its options asks for the coupling loop; else the
-    /// declared ones, with `--no-input-derivatives` applied to them. `step` is the base step.
+    /// declared ones, with `--no-input-derivatives` and `--iterate-by` applied to them. `step` is
+    /// the base step.
     pub(crate) fn options(
         &self,
         step: f64,
@@ -96,25 +107,30 @@ impl CouplingArgs {
             && self.step_tolerance.is_none()
             && !self.solve_loops
             && self.iterate == 0
-            && self.iterate_by.is_none()
             && self.bond.is_empty()
         {
-            if !self.no_input_derivatives {
+            if !self.no_input_derivatives && self.iterate_by.is_none() {
                 return Ok(declared);
             }
-            // A modifier of the declared loop; alone on a system without one it would mean
-            // nothing, so it is refused rather than ignored.
+            // Modifiers of the declared loop; alone on a system without one they would mean
+            // nothing, so they are refused rather than ignored.
+            let modifier = if self.no_input_derivatives {
+                "--no-input-derivatives changes how the coupling loop extrapolates"
+            } else {
+                "--iterate-by changes how the coupling loop iterates its steps"
+            };
             return match declared {
                 Some(declared) => Ok(Some(CouplingOptions {
-                    input_derivatives: false,
+                    input_derivatives: declared.input_derivatives && !self.no_input_derivatives,
+                    iterate_by: self
+                        .iterate_by
+                        .map_or(declared.iterate_by, IterateByArg::method),
                     ..declared
                 })),
-                None => Err(bad_input(
-                    "--no-input-derivatives changes how the coupling loop extrapolates, and \
-                     neither the system nor the command line (--extrapolate linear|quadratic, \
-                     --step-tolerance, --iterate) asks for the loop"
-                        .to_owned(),
-                )),
+                None => Err(bad_input(format!(
+                    "{modifier}, and neither the system nor the command line (--extrapolate \
+                     linear|quadratic, --step-tolerance, --iterate) asks for the loop"
+                ))),
             };
         }
         let bonds = self
@@ -161,10 +177,9 @@ impl CouplingArgs {
             loops,
             bonds,
             iterations: self.iterate,
-            iterate_by: match self.iterate_by {
-                None | Some(IterateByArg::FixedPoint) => IterationMethod::FixedPoint,
-                Some(IterateByArg::Newton) => IterationMethod::Newton,
-            },
+            iterate_by: self
+                .iterate_by
+                .map_or(IterationMethod::FixedPoint, IterateByArg::method),
         }))
     }
 }

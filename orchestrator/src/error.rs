@@ -402,10 +402,11 @@ pub enum StepError {
         /// The last relative change of the inputs.
         residual: f64,
     },
-    /// `fmi2DoStep` returned `fmi2Discard` (FMI 3.0: `fmi3Discard`, or an early return); a
-    /// fixed-step master without rollback cannot go on.
+    /// `fmi2DoStep` returned `fmi2Discard` (FMI 3.0: `fmi3Discard`, or an early return) where the
+    /// step cannot be retried shorter: under a fixed-step master, or the error-controlled step
+    /// without rollback or at its base step.
     #[error(
-        "t = {time}: {} of instance `{component}` ({}) {} ({}); fixed-step masters cannot repeat a step",
+        "t = {time}: {} of instance `{component}` ({}) {} ({}); the step cannot be retried shorter (a fixed-step master, the error-controlled step without rollback, or a step of one base step already)",
         if *.fmi3 { "fmi3DoStep" } else { "fmi2DoStep" },
         .fmu.display(),
         if *.fmi3 { "returned fmi3Discard or returned early" } else { "returned fmi2Discard" },

@@ -464,11 +464,51 @@ fn coupling_options_run_the_coupling_loop_and_report_it() {
         stderr(&output)
     );
 
+    // Alone, --iterate-by changes only the method of the loop the system declares.
+    let mut spec = orchestrator::ssp::read_ssd(&dir.path().join("chain.ssd")).expect("chain.ssd");
+    spec.coupling = Some(orchestrator::CouplingOptions {
+        extrapolation: orchestrator::Extrapolation::Quadratic,
+        step_control: Some(orchestrator::StepControl {
+            tolerance: 1e-3,
+            max_step: 0.5,
+            rollback: true,
+        }),
+        iterations: 3,
+        ..orchestrator::CouplingOptions::default()
+    });
+    fs::write(
+        dir.path().join("declared.ssd"),
+        orchestrator::ssp::write_ssd(&spec, dir.path(), &|_, _| None),
+    )
+    .expect("write");
+    let declared = |extra: &[&str]| {
+        let mut args = vec!["run", "declared.ssd", "--no-output"];
+        args.extend_from_slice(extra);
+        orchestrator(&args, dir.path())
+    };
+    let plain = declared(&[]);
+    assert_eq!(plain.status.code(), Some(0), "{}", stderr(&plain));
+    assert!(stderr(&plain).contains("repetitions"), "{}", stderr(&plain));
+    assert!(
+        !stderr(&plain).contains("interface Jacobians"),
+        "{}",
+        stderr(&plain)
+    );
+    let newton = declared(&["--iterate-by", "newton"]);
+    assert_eq!(newton.status.code(), Some(0), "{}", stderr(&newton));
+    let text = stderr(&newton);
+    assert!(text.contains("interface Jacobians"), "{text}");
+    // The declared step control is kept: the summary still reports a step range.
+    assert!(text.contains("step 1.000e-1 to"), "{text}");
+
     for (args, message) in [
         (&["--extrapolate", "cubic"][..], "invalid value 'cubic'"),
         (&["--max-step", "1"][..], "--step-tolerance"),
         (&["--bond", "a.y"][..], "expected EFFORT,FLOW"),
-        (&["--iterate-by", "newton"][..], "number of iterations"),
+        (
+            &["--iterate-by", "newton"][..],
+            "--iterate-by changes how the coupling loop iterates",
+        ),
         (&["--step-tolerance", "0"][..], "positive number"),
         (
             &["--step-tolerance", "1e-3", "--max-step", "0.01"][..],

@@ -318,6 +318,9 @@ fn a_step_an_fmu_refuses_is_rolled_back_and_retried_shorter() {
             .unwrap_or_else(|e| panic!("{status}: {e}"));
         let report = report.unwrap();
         assert!(report.refused > 0, "{status}: {report:?}");
+        // After a refusal the step stays below the refused length for a while, so that it is
+        // not refused again as soon as the control lets it grow.
+        assert!(report.refused * 5 < report.steps, "{status}: {report:?}");
         assert!(report.rejected >= report.refused, "{status}: {report:?}");
         assert!(report.max_step <= 0.05 + 1e-12, "{status}: {report:?}");
         assert_eq!(recorder.times.last().copied(), Some(2.0), "{status}");
@@ -330,10 +333,23 @@ fn a_step_an_fmu_refuses_is_rolled_back_and_retried_shorter() {
             .map(|_| ())
             .expect_err("no rollback");
         assert!(
-            error.to_string().contains(&format!("fmi2{status}"))
-                || error.to_string().contains("returned fmi2Error"),
+            error
+                .to_string()
+                .contains(&format!("returned fmi2{status}")),
             "{status}: {error}"
         );
+        // A step of one base step cannot be shortened: the refusal ends the run, saying why.
+        let error = run(builder(), &config(2.0, 0.1), Some(step_control(0.5, 0.2)))
+            .map(|_| ())
+            .expect_err("refused at the base step");
+        let text = error.to_string();
+        assert!(
+            text.contains(&format!("returned fmi2{status}")),
+            "{status}: {text}"
+        );
+        if status == "Discard" {
+            assert!(text.contains("cannot be retried shorter"), "{text}");
+        }
     }
 }
 

@@ -4,16 +4,16 @@
 //! themselves: stepping every continuous component with each input's polynomial fitted through
 //! `Y` gives outputs `G(Y)`, and the step is settled when `G(Y) = Y`. The fixed-point iteration
 //! `Y <- G(Y)` contracts only while the step is short against the stiffest coupled mode (the
-//! oil column of the split plant); past that it diverges, and the step control has to keep
-//! steps short for stability, not accuracy. Newton on `F(Y) = G(Y) - Y`, with `dG/dY` by finite
-//! differences through rollback, converges whatever the step, so the step is chosen for
-//! accuracy alone.
+//! oil column of the split plant); past that it diverges. Newton on `F(Y) = G(Y) - Y`, with
+//! `dG/dY` by finite differences through rollback, converges there too. What it cannot change
+//! is the stability of the implicit scheme itself (polynomials through past points and the
+//! step's end), which still bounds the step (docs/COSIM.md).
 //!
 //! The unknowns are the extrapolated outputs that some continuous component reads. A column of
-//! the Jacobian moves one unknown and re-steps only the components that read it; the rows of
-//! the others stay zero. The factorized Jacobian is kept and reused (a chord iteration) while
-//! it still makes the iteration contract and the step length is the one it was computed at:
-//! computing it costs one extra component step per unknown.
+//! the Jacobian moves one unknown and re-steps only the components that read it and own
+//! unknowns; the other rows stay zero. The factorized Jacobian is kept and reused (a chord
+//! iteration) while it still makes the iteration contract and the step length is near the one
+//! it was computed at: computing it costs one extra component step per unknown and reader.
 
 use nalgebra::{DMatrix, DVector};
 
@@ -59,29 +59,26 @@ pub(super) struct InterfaceNewton {
 impl InterfaceNewton {
     /// The unknowns of `consumers` among the published outputs (`extrapolated` per output).
     pub(super) fn new(consumers: &[Consumer], extrapolated: &[bool]) -> Self {
+        let reads = |i: usize, p: usize| consumers[i].inputs.iter().any(|x| x.source as usize == p);
         let unknowns: Vec<usize> = (0..extrapolated.len())
-            .filter(|&p| {
-                extrapolated[p]
-                    && consumers
-                        .iter()
-                        .any(|c| c.inputs.iter().any(|i| i.source as usize == p))
-            })
+            .filter(|&p| extrapolated[p] && (0..consumers.len()).any(|i| reads(i, p)))
             .collect();
-        let readers = unknowns
-            .iter()
-            .map(|&p| {
-                (0..consumers.len())
-                    .filter(|&i| consumers[i].inputs.iter().any(|x| x.source as usize == p))
-                    .collect()
-            })
-            .collect();
-        let owner = unknowns
+        let owner: Vec<usize> = unknowns
             .iter()
             .map(|&p| {
                 consumers
                     .iter()
                     .position(|c| c.outputs.contains(&p))
                     .unwrap_or(usize::MAX)
+            })
+            .collect();
+        // A reader that owns no unknown only fills rows that stay zero: not re-stepped.
+        let readers = unknowns
+            .iter()
+            .map(|&p| {
+                (0..consumers.len())
+                    .filter(|&i| reads(i, p) && owner.contains(&i))
+                    .collect()
             })
             .collect();
         let m = unknowns.len();
@@ -98,9 +95,7 @@ impl InterfaceNewton {
             unknowns,
         }
     }
-}
 
-impl InterfaceNewton {
     /// Whether the kept Jacobian may serve a step of `k` base steps: `dG/dY` changes with the
     /// step's length, so one of a length far from `k` would make a poor chord.
     fn fits(&self, k: u64) -> bool {
@@ -143,11 +138,7 @@ impl System {
                 && lu_solve_in_place(&newton.jacobian, &newton.swaps, &mut newton.correction)
                 && newton.correction.iter().all(|d| d.is_finite())
         };
-        for p in 0..coupling.d1.len() {
-            if coupling.extrapolated[p] {
-                coupling.fit(p, h, self.real.out_value(p));
-            }
-        }
+        self.refit_to_outputs(coupling, h);
         if solved {
             for (j, &p) in newton.unknowns.iter().enumerate() {
                 coupling.fit(p, h, newton.assumed[j] + newton.correction[j]);
@@ -185,13 +176,7 @@ impl System {
             let delta = PERTURBATION * y.abs().max(coupling.scale[p]);
             coupling.fit(p, h, y + delta);
             for r in 0..newton.readers[j].len() {
-                let i = newton.readers[j][r];
-                self.restore_state(coupling, i, n)?;
-                self.feed(coupling, i, n, h)?;
-                let c = coupling.consumers[i].component;
-                coupling.report.calls += 1;
-                self.step_component(c, n, t, h, k)?;
-                self.publish_consumer(coupling, i, n + k)?;
+                self.restep_consumer(coupling, newton.readers[j][r], n, t, k)?;
             }
             self.finishing = finishing;
             for row in 0..m {

@@ -124,12 +124,18 @@ pub(crate) struct Coupling {
     rollback: bool,
     /// The step the controller asks for, in base steps.
     k: u64,
+    /// After a step an FMU refused: the longest step to ask for, and for how many more
+    /// accepted steps.
+    ceiling: Option<(u64, u32)>,
     k_max: u64,
     loops: Vec<AlgebraicLoop>,
     bonds: Vec<ResolvedBond>,
     report: CouplingReport,
     started: bool,
 }
+
+/// For how many accepted steps after a refusal the step stays below the refused length.
+const CEILING_STEPS: u32 = 20;
 
 /// How far an iterated fixed step's end values may still move, relative to `max(|y|, nominal)`.
 pub const ITERATION_TOLERANCE: f64 = 1e-6;
@@ -379,6 +385,7 @@ impl Coupling {
             iterations: if can_roll_back { options.iterations } else { 0 },
             rollback,
             k: 1,
+            ceiling: None,
             k_max,
             loops,
             bonds,
@@ -627,13 +634,18 @@ impl System {
             let attempt = self
                 .step_consumers(coupling, n, t, k)
                 .and_then(|()| self.iterate(coupling, n, t, k, finishing));
+            // The refusal being recovered from: the error of the run if the rollback fails.
+            let mut refusal = None;
             let converged = match attempt {
                 Ok(converged) => converged,
                 // An FMU refused the step (Discard, or Error, after which FMI 2.0 allows
                 // restoring a saved state): with rollback it is retried shorter, as a step
-                // whose error is too large would be.
+                // whose error is too large would be, and the next steps stay below its length
+                // for a while.
                 Err(error) if coupling.rollback && k > 1 && error.is_refused_step() => {
                     coupling.report.refused += 1;
+                    coupling.ceiling = Some((k - 1, CEILING_STEPS));
+                    refusal = Some(error);
                     false
                 }
                 Err(error) => return Err(error),
@@ -654,7 +666,9 @@ impl System {
                 }
                 if error > 1.0 && k > 1 && coupling.rollback {
                     coupling.report.rejected += 1;
-                    self.restore_states(coupling, n)?;
+                    if let Err(failed) = self.restore_states(coupling, n) {
+                        return Err(refusal.unwrap_or(failed));
+                    }
                     self.finishing = finishing;
                     coupling.unfit();
                     for p in 0..n_out {
@@ -742,6 +756,10 @@ impl System {
                 next
             }
             .clamp(1, coupling.k_max);
+            if let Some((limit, left)) = coupling.ceiling {
+                coupling.k = coupling.k.min(limit.max(1));
+                coupling.ceiling = (left > 1).then_some((limit, left - 1));
+            }
         }
         Ok(k)
     }
@@ -766,6 +784,34 @@ impl System {
             self.publish_consumer(coupling, i, n + k)?;
         }
         Ok(())
+    }
+
+    /// Fits every extrapolated output's polynomial over a step of `h` through its published
+    /// value: the next repetition of an iterated step, by the fixed-point rule.
+    fn refit_to_outputs(&self, coupling: &mut Coupling, h: f64) {
+        for p in 0..coupling.d1.len() {
+            if coupling.extrapolated[p] {
+                coupling.fit(p, h, self.real.out_value(p));
+            }
+        }
+    }
+
+    /// Steps continuous consumer `i` again from its saved state at tick `n` over `k` base steps
+    /// with the polynomials as they are now, and publishes its outputs.
+    fn restep_consumer(
+        &mut self,
+        coupling: &mut Coupling,
+        i: usize,
+        n: u64,
+        t: f64,
+        k: u64,
+    ) -> Result<(), StepError> {
+        let h = k as f64 * self.clock.step;
+        self.restore_state(coupling, i, n)?;
+        self.feed(coupling, i, n, h)?;
+        coupling.report.calls += 1;
+        self.step_component(coupling.consumers[i].component, n, t, h, k)?;
+        self.publish_consumer(coupling, i, n + k)
     }
 
     /// Reads continuous consumer `i`'s Real outputs into the published values (at tick `n`).
@@ -840,11 +886,7 @@ impl System {
                 self.restore_states(coupling, n)?;
             } else {
                 self.restore_states(coupling, n)?;
-                for p in 0..coupling.d1.len() {
-                    if coupling.extrapolated[p] {
-                        coupling.fit(p, h, self.real.out_value(p));
-                    }
-                }
+                self.refit_to_outputs(coupling, h);
             }
             self.finishing = finishing;
             previous = change;

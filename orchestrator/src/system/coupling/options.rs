@@ -50,8 +50,9 @@ pub enum IterationMethod {
     FixedPoint,
     /// By Newton on the interface, `G(Y) - Y = 0`, with a finite-difference Jacobian through
     /// rollback (one extra step of a value's readers per coupled value, reused while it still
-    /// makes the iteration contract): converges whatever the step, which is then chosen for
-    /// accuracy alone.
+    /// makes the iteration contract): converges also where the fixed-point iteration diverges.
+    /// It does not make the coupling stable at any step: the implicit scheme's own stability
+    /// (that of the polynomials through past points and the step's end) still bounds it.
     Newton,
 }
 
