@@ -1804,8 +1804,36 @@ pub fn stepping<M: CoSimModel>(cfg: &Config<M>) -> usize {
             ["would pass the stop time"],
             |p, _| p.step(p.cfg.h, 1e300)
         ),
+        case!(
+            "a step below the time resolution",
+            Sc,
+            fmi2Error,
+            ["below the time resolution"],
+            |p, _| p.step(p.cfg.h, p.cfg.h * 1e-17)
+        ),
     ];
     let mut n = run_cases(cfg, "DoStep arguments", &cases);
+
+    // At an epoch-scale start time 1e-9 relative is 1.7 s: a communication point half a step or
+    // more from the FMU's time is still refused (by the layer, before the model runs).
+    let t0 = 1.7e9;
+    for (tc, what) in [
+        (t0 + 1.5, "a gap at t0 = 1.7e9"),
+        (t0 - 1.0, "a step back at t0 = 1.7e9"),
+        (t0 + cfg.h, "a skipped step at t0 = 1.7e9"),
+    ] {
+        let p = Probe::new(cfg);
+        assert_eq!(
+            p.c.setup_experiment(None, t0, None),
+            OK,
+            "{}: {what}",
+            cfg.label
+        );
+        assert_eq!((p.enter(), p.exit()), (OK, OK), "{}: {what}", cfg.label);
+        let got = p.step(tc, cfg.h);
+        p.assert_logged(what, got, fmi2Status::fmi2Error, &["does not match"]);
+        n += 1;
+    }
 
     // Steps that land exactly on the stop time are fine, the next one is not.
     let p = Probe::new(cfg);

@@ -8,7 +8,7 @@ use crate::table::{BaseType, ModelInfo, VarType, Variable};
 use crate::values::Values;
 use crate::{CoSimModel, Context, ModelError};
 use fmi2_sys::{fmi2FMUstate, fmi2Status};
-use model_description::{Causality, Initial, Variability};
+use model_description::{Causality, Initial, Short, Variability};
 use std::collections::HashMap;
 use std::path::PathBuf;
 
@@ -108,6 +108,13 @@ impl Clock {
 /// enough for masters that accumulate time in doubles, tight enough to catch a missed step.
 pub fn same_instant(a: f64, b: f64) -> bool {
     (a - b).abs() <= 1e-9 * a.abs().max(b.abs()).max(1.0)
+}
+
+/// Whether a master's communication point `tc` is the FMU's time `now` for a step of `h`:
+/// [`same_instant`], and never more than half the step apart, so that at large times (an epoch
+/// start of 1.7e9 s, where 1e-9 relative is 1.7 s) a skipped or repeated step is still caught.
+pub fn same_point(tc: f64, now: f64, h: f64) -> bool {
+    same_instant(tc, now) && (tc - now).abs() <= 0.5 * h
 }
 
 /// The mutable part of an instance that an FMU state captures.
@@ -410,7 +417,10 @@ impl<M: CoSimModel> Instance<M> {
     ) -> fmi2Status {
         self.call(Func::SetupExperiment, |s| {
             if !start.is_finite() {
-                return Err(Fault::error(format!("startTime {start} is not finite")));
+                return Err(Fault::error(format!(
+                    "startTime {} is not finite",
+                    Short(start)
+                )));
             }
             if let Some(tol) = tolerance
                 && !(tol.is_finite() && tol > 0.0)
@@ -535,10 +545,11 @@ impl<M: CoSimModel> Instance<M> {
     fn check_range(v: &Variable, x: f64) -> Result<(), Fault> {
         if v.min.is_some_and(|m| x < m) || v.max.is_some_and(|m| x > m) {
             return Err(Fault::discard(format!(
-                "value {x} for {} is outside [{}, {}]; not applied",
+                "value {} for {} is outside [{}, {}]; not applied",
+                Short(x),
                 v.name,
-                v.min.map_or("-inf".to_string(), |m| m.to_string()),
-                v.max.map_or("inf".to_string(), |m| m.to_string())
+                v.min.map_or("-inf".to_string(), |m| Short(m).to_string()),
+                v.max.map_or("inf".to_string(), |m| Short(m).to_string())
             )));
         }
         Ok(())
@@ -782,13 +793,24 @@ impl<M: CoSimModel> Instance<M> {
         self.call(Func::DoStep, |s| {
             if !(h.is_finite() && h > 0.0) {
                 return Err(Fault::error(format!(
-                    "communicationStepSize {h} must be positive and finite"
+                    "communicationStepSize {} must be positive and finite",
+                    Short(h)
                 )));
             }
             let now = s.core.clock.now();
-            if !tc.is_finite() || !same_instant(tc, now) {
+            if now + h == now {
                 return Err(Fault::error(format!(
-                    "currentCommunicationPoint {tc} does not match the FMU time {now}"
+                    "communicationStepSize {} is below the time resolution at t = {}: the step \
+                     would not advance time",
+                    Short(h),
+                    Short(now)
+                )));
+            }
+            if !tc.is_finite() || !same_point(tc, now, h) {
+                return Err(Fault::error(format!(
+                    "currentCommunicationPoint {} does not match the FMU time {}",
+                    Short(tc),
+                    Short(now)
                 )));
             }
             if let Some(stop) = s.core.setup.stop_time
@@ -796,8 +818,9 @@ impl<M: CoSimModel> Instance<M> {
                 && !same_instant(now + h, stop)
             {
                 return Err(Fault::error(format!(
-                    "step to {} would pass the stop time {stop}",
-                    now + h
+                    "step to {} would pass the stop time {}",
+                    Short(now + h),
+                    Short(stop)
                 )));
             }
             let ctx = context(&s.core.setup, &s.resource_dir, &s.logger);

@@ -35,6 +35,8 @@ pub use codec::{StateError, StateReader, StateWriter};
 pub use fmi2_sys;
 pub use instance::Instance;
 pub use logging::Logger;
+/// Numbers in messages (`1e-300`, not three hundred digits), for the models' own messages too.
+pub use model_description::Short;
 pub use table::{
     BaseType, Causality, Dependencies, EnumTypeDecl, Experiment, Initial, ModelInfo, TableRow,
     UnitDecl, VarType, Variability, Variable, concat,

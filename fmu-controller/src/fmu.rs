@@ -63,6 +63,7 @@ mod table;
 pub use configure::{FmuOptions, configure};
 pub use table::{INFO, defaults, vr};
 
+use fmi2_export::Short;
 use fmi2_export::fmi2_sys::fmi2Status;
 use fmi2_export::instance::same_instant;
 use fmi2_export::logging::Category;
@@ -75,6 +76,10 @@ use crate::controller::{
 };
 use crate::scheme::Scheme;
 use crate::trajectory::RefSample;
+
+/// The most controller samples one `fmi2DoStep` computes (a second or so): a step of 1e9 s, or
+/// an ordinary step with Ts = 1e-12 s, would otherwise compute for days.
+pub const MAX_SAMPLES_PER_STEP: u64 = 1_000_000;
 
 /// The command part of a sample's outputs: what `comp_delay` holds back by one sample.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -260,7 +265,9 @@ impl CoSimModel for AdaptiveControllerFmu {
         let at_sample = same_instant(t, t_k);
         if !at_sample && t > t_k {
             return Err(ModelError::error(format!(
-                "communication point t = {t} lies past the sample at t_k = {t_k} that was never taken"
+                "communication point t = {} lies past the sample at t_k = {} that was never taken",
+                Short(t),
+                Short(t_k)
             )));
         }
         let ts = self.controller.config.ts;
@@ -283,12 +290,25 @@ impl CoSimModel for AdaptiveControllerFmu {
                 && same_instant(end, self.sample_time(n_end as u64));
             if !aligned {
                 return Err(ModelError::error(format!(
-                    "communication step from t = {t} to {end} (h = {h}) skips the sample at t_k = {next} \
-                     (Ts = {ts}); use a step that divides Ts, or a whole multiple of Ts from a sample instant"
+                    "communication step from t = {} to {} (h = {}) skips the sample at t_k = {} \
+                     (Ts = {}); use a step that divides Ts, or a whole multiple of Ts from a sample instant",
+                    Short(t),
+                    Short(end),
+                    Short(h),
+                    Short(next),
+                    Short(ts)
                 )));
             }
             n_end as u64 - k
         };
+        if samples > MAX_SAMPLES_PER_STEP {
+            return Err(ModelError::error(format!(
+                "communication step h = {} s spans {samples} samples of Ts = {} s, more than the \
+                 {MAX_SAMPLES_PER_STEP} one fmi2DoStep computes; take shorter communication steps",
+                Short(h),
+                Short(ts)
+            )));
+        }
         if samples == 0 {
             return Ok(());
         }
@@ -298,8 +318,11 @@ impl CoSimModel for AdaptiveControllerFmu {
                 fmi2Status::fmi2Warning,
                 Category::StatusWarning,
                 &format!(
-                    "communication step h = {h} s spans {samples} samples of Ts = {ts} s: the inputs set at \
-                     t = {t} s are held over all {samples} (logged once)"
+                    "communication step h = {} s spans {samples} samples of Ts = {} s: the inputs set at \
+                     t = {} s are held over all {samples} (logged once)",
+                    Short(h),
+                    Short(ts),
+                    Short(t)
                 ),
             );
         }

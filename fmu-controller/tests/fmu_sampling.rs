@@ -233,3 +233,26 @@ fn external_reference_is_tracked() {
     assert_eq!(host.get("error[1]"), 0.1 - 0.05);
     assert_eq!(host.get("error[2]"), 0.9 - 0.95);
 }
+
+/// A step spanning more samples than one `fmi2DoStep` computes is refused at once, not computed
+/// for days; the largest count that is computed still is.
+#[test]
+fn a_step_of_too_many_samples_is_refused_at_once() {
+    let mut host = Host::new();
+    assert_eq!(host.init(0.0), OK);
+    let started = std::time::Instant::now();
+    assert_eq!(host.fmu.do_step(0.0, 1e9), ERROR);
+    assert!(started.elapsed().as_secs() < 1);
+    let msg = host.last_message();
+    assert!(
+        msg.contains("spans 500000000000 samples") && msg.contains("more than the 1000000"),
+        "{msg}"
+    );
+    // Short numbers in the message: 1e9 s, not a thousand digits.
+    assert!(msg.contains("h = 1000000000 s"), "{msg}");
+    let mut host = Host::new();
+    assert_eq!(host.init(0.0), OK);
+    let most = fmu_controller::fmu::MAX_SAMPLES_PER_STEP as f64 * TS;
+    assert_eq!(host.fmu.do_step(0.0, TS), OK);
+    assert_eq!(host.fmu.do_step(TS, most), OK, "{}", host.last_message());
+}

@@ -553,6 +553,10 @@ fn host_tolerance_wins_and_rk4_can_be_chosen() {
         Some(SolverChoice::Rk4 { h_max: 5e-4 })
     );
     assert_eq!(inst.do_step(0.0, 2e-3), fmi2Status::fmi2OK);
+    // A step RK4 would take 2e12 sub-steps for is refused at once (it ran for weeks).
+    let started = std::time::Instant::now();
+    assert_eq!(inst.do_step(2e-3, 1e9), fmi2Status::fmi2Error);
+    assert!(started.elapsed().as_secs() < 1);
 }
 
 /// `n` steps of `h` from step index `k0` with the input `u` held throughout; the outputs after each step.

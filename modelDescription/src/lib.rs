@@ -24,6 +24,7 @@ pub mod fmi3;
 mod kinds;
 mod naming;
 mod read;
+mod short;
 mod types;
 mod validate;
 mod write;
@@ -34,6 +35,7 @@ pub use kinds::{
     Causality, Initial, UnknownKeyword, Variability, default_initial, is_legal_combination,
 };
 pub use naming::is_structured_name;
+pub use short::Short;
 pub use types::{
     BaseType, BaseUnit, Category, CoSimulation, DefaultExperiment, DisplayUnit, EnumItem,
     ModelDescription, ModelExchange, ModelStructure, ScalarVariable, SimpleType, SimpleTypeKind,

@@ -7,6 +7,9 @@ use crate::{OdeError, OdeSystem, Stats};
 pub struct Rk4<const N: usize> {
     /// Largest sub-step length.
     pub h_max: f64,
+    /// Most sub-steps of one call: an interval that needs more is refused before any is taken
+    /// (an unbounded count let one call run for days), as dopri5 stops at its `max_steps`.
+    pub max_steps: u64,
     k: [[f64; N]; 4],
     y_stage: [f64; N],
 }
@@ -15,11 +18,16 @@ pub struct Rk4<const N: usize> {
 /// rounding (e.g. 2 ms / 0.5 ms) is not split into one extra step.
 const COUNT_SLACK: f64 = 1e-9;
 
+/// The default [`Rk4::max_steps`]: ten times dopri5's default, since a fixed step is never
+/// rejected and its cost is known in advance (about a second of a small system).
+pub const MAX_STEPS: u64 = 1_000_000;
+
 impl<const N: usize> Rk4<N> {
     /// An RK4 integrator with sub-steps of at most `h_max`.
     pub fn new(h_max: f64) -> Self {
         Self {
             h_max,
+            max_steps: MAX_STEPS,
             k: [[0.0; N]; 4],
             y_stage: [0.0; N],
         }
@@ -48,7 +56,7 @@ impl<const N: usize> Rk4<N> {
         }
         let ratio = (t1 - t0) / self.h_max;
         let n = (ratio * (1.0 - COUNT_SLACK)).ceil().max(1.0);
-        if n > u64::MAX as f64 {
+        if n > self.max_steps as f64 {
             return Err(OdeError::TooManySteps { t: t0 });
         }
         let h = (t1 - t0) / n;

@@ -316,6 +316,27 @@ fn failures_are_reported_not_hidden() {
         budget.integrate(&Oscillator { omega: 10.0 }, 0.0, 10.0, &mut [1.0, 0.0]),
         Err(OdeError::TooManySteps { .. })
     ));
+
+    // RK4 knows its sub-step count in advance: an interval needing more than its budget is
+    // refused at once, untouched (a step of 1e9 s at 0.1 ms would have run for weeks).
+    let mut rk = Rk4::new(1e-4);
+    let mut x = [1.0, 0.0];
+    let started = std::time::Instant::now();
+    assert_eq!(
+        rk.integrate(&Oscillator { omega: 10.0 }, 0.0, 1e9, &mut x),
+        Err(OdeError::TooManySteps { t: 0.0 })
+    );
+    assert!(started.elapsed().as_secs() < 1);
+    assert_eq!(x, [1.0, 0.0]);
+    rk.max_steps = 10;
+    assert!(
+        rk.integrate(&Oscillator { omega: 10.0 }, 0.0, 1e-3, &mut x)
+            .is_ok()
+    );
+    assert!(matches!(
+        rk.integrate(&Oscillator { omega: 10.0 }, 0.0, 1.1e-3, &mut x),
+        Err(OdeError::TooManySteps { .. })
+    ));
 }
 
 #[test]

@@ -275,23 +275,9 @@ impl std::fmt::Display for LastTime {
     }
 }
 
-/// A number as messages show it: positional where that is short (`0.002`, `2.6`, `-1`), in
-/// exponent form outside 1e-5..1e16 (`1e308`, `1e-300`), where `{}` of an `f64` writes
-/// hundreds of digits. Both are the shortest text that parses back to the value.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Num(pub f64);
-
-impl std::fmt::Display for Num {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        let x = self.0;
-        let magnitude = x.abs();
-        if x.is_finite() && x != 0.0 && !(1e-5..1e16).contains(&magnitude) {
-            write!(f, "{x:e}")
-        } else {
-            write!(f, "{x}")
-        }
-    }
-}
+/// A number as messages show it (`0.002`, `1e-300`): the model-description crate's `Short`,
+/// shared with the export layer.
+pub use model_description::Short as Num;
 
 /// The most base steps one run may take: 2^53, beyond which the step index no longer converts
 /// to an `f64` exactly (and no run of that length ends).
