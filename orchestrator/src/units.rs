@@ -146,10 +146,27 @@ fn through_si(from: &str, a: &BaseUnit, to: &str, b: &BaseUnit) -> Result<Conver
         ));
     }
     // value_SI = fa * x + oa = fb * y + ob  =>  y = (fa / fb) x + (oa - ob) / fb.
-    Ok(Conversion {
+    let conversion = Conversion {
         factor: a.factor / b.factor,
         offset: (a.offset - b.offset) / b.factor,
-    })
+    };
+    usable(conversion, &format!("unit `{from}` to `{to}`"))
+}
+
+/// `conversion` if it maps finite values to finite, non-constant ones; a factor of 0 in a unit
+/// (which the XML reader lets through) would divide by zero or map every value to one.
+fn usable(conversion: Conversion, what: &str) -> Result<Conversion, String> {
+    let Conversion { factor, offset } = conversion;
+    if factor != 0.0 && factor.is_finite() && offset.is_finite() {
+        Ok(conversion)
+    } else {
+        Err(format!(
+            "{what} cannot be converted: the units' factors give x{} {:+} (a factor of 0 in a \
+             BaseUnit or DisplayUnit?)",
+            crate::error::Num(factor),
+            crate::error::Num(offset)
+        ))
+    }
 }
 
 /// The map from a value given in `given` (a unit the system description defines, with or
@@ -183,10 +200,14 @@ pub fn value_in_unit(
         .flat_map(|u| &u.display_units)
         .find(|d| d.name == given.name)
     {
-        return Ok(Some(Conversion {
-            factor: 1.0 / display.factor,
-            offset: -display.offset / display.factor,
-        }));
+        return usable(
+            Conversion {
+                factor: 1.0 / display.factor,
+                offset: -display.offset / display.factor,
+            },
+            &format!("display unit `{}` to `{to}`", given.name),
+        )
+        .map(Some);
     }
     let why = match (given.base_unit, target) {
         (Some(_), None) => format!("the FMU does not define its unit `{to}`"),
@@ -265,6 +286,16 @@ mod tests {
 
         let err = match_units(&b, Some("Pa"), &b, Some("rad")).unwrap_err();
         assert!(err.contains("kg m-1 s-2") && err.contains("rad"), "{err}");
+
+        // A factor of 0 on either side is refused, not turned into inf or a constant.
+        let zero = fmu(&[("nought", pressure(0.0))]);
+        for (from, f, to, t) in [(&zero, "nought", &b, "Pa"), (&b, "Pa", &zero, "nought")] {
+            let err = match_units(from, Some(f), to, Some(t)).unwrap_err();
+            assert!(
+                err.contains("cannot be converted") && err.contains("factor of 0"),
+                "{err}"
+            );
+        }
     }
 
     #[test]
