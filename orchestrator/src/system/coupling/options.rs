@@ -186,7 +186,8 @@ pub struct CouplingReport {
     pub newton_solves: u64,
     /// Repetitions of communication steps by [`CouplingOptions::iterations`].
     pub iterations: u64,
-    /// Interface Jacobians computed by [`IterationMethod::Newton`].
+    /// Interface Jacobians begun by [`IterationMethod::Newton`] (all but those a refused step
+    /// cut short were completed).
     pub jacobians: u64,
     /// Per extrapolated output: the largest mismatch it had at the end of an accepted step
     /// (in the output's unit), the master's own estimate of the coupling error.
