@@ -247,12 +247,33 @@ pub fn extract_zip_into(
     unpack(&mut zip, archive, dest, limits)
 }
 
+/// Opens `path` for reading if it is a regular file. Opening is non-blocking, so that a FIFO
+/// (which `open` would wait on for a writer, for ever) is named for what it is instead; so is a
+/// directory or a device.
+pub fn open_regular(path: &Path) -> io::Result<File> {
+    use std::os::unix::fs::OpenOptionsExt;
+    let file = File::options()
+        .read(true)
+        .custom_flags(libc::O_NONBLOCK)
+        .open(path)?;
+    let meta = file.metadata()?;
+    if meta.is_file() {
+        return Ok(file);
+    }
+    let what = if meta.is_dir() {
+        "it is a directory, not a file"
+    } else {
+        "it is not a regular file (a FIFO, socket or device)"
+    };
+    Err(io::Error::new(io::ErrorKind::InvalidInput, what))
+}
+
 /// Opens `path` as a zip archive and checks the entry cap.
 fn open_zip(
     path: &Path,
     limits: &ExtractLimits,
 ) -> Result<ZipArchive<BufReader<File>>, ImportError> {
-    let file = File::open(path).map_err(|source| ImportError::Open {
+    let file = open_regular(path).map_err(|source| ImportError::Open {
         fmu: path.to_path_buf(),
         source,
     })?;

@@ -61,7 +61,7 @@ mod library;
 )]
 mod logger;
 
-pub use archive::{ExtractLimits, ExtractedFmu, extract_zip_into};
+pub use archive::{ExtractLimits, ExtractedFmu, extract_zip_into, open_regular};
 pub use error::{FmiError, ImportError};
 pub use fmi2_sys::fmi2Status;
 pub use instance::{ExitHook, FmuState, Instance, StepOutcome, exit_immediately};

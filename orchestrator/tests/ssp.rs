@@ -466,6 +466,53 @@ fn sources_that_are_not_regular_files_say_what_they_are() {
     );
 }
 
+/// A FIFO given as the system itself (an .ssd, an .ssp, a directory's SystemStructure.ssd) or as
+/// an .fmu is refused at once: opening one waits for a writer, and the run hung for ever.
+#[test]
+fn a_fifo_as_the_system_or_the_fmu_is_refused_not_waited_on() {
+    let dir = workspace();
+    let system = dir.path().join("system");
+    fs::create_dir(&system).expect("dir");
+    for path in [
+        dir.path().join("f.ssd"),
+        dir.path().join("f.ssp"),
+        dir.path().join("f.fmu"),
+        system.join("SystemStructure.ssd"),
+    ] {
+        let status = std::process::Command::new("mkfifo")
+            .arg(&path)
+            .status()
+            .expect("run mkfifo");
+        assert!(status.success());
+    }
+    let (done, waiting) = std::sync::mpsc::channel();
+    let root = dir.path().to_path_buf();
+    std::thread::spawn(move || {
+        let messages: Vec<String> = [root.join("f.ssd"), root.join("f.ssp"), root.join("system")]
+            .iter()
+            .map(|path| {
+                orchestrator::ssp::read_system(path)
+                    .map(|_| ())
+                    .expect_err("a FIFO")
+                    .to_string()
+            })
+            .chain(std::iter::once(
+                orchestrator::Fmu::open(&root.join("f.fmu"))
+                    .map(|_| ())
+                    .expect_err("a FIFO")
+                    .to_string(),
+            ))
+            .collect();
+        let _ = done.send(messages);
+    });
+    let messages = waiting
+        .recv_timeout(std::time::Duration::from_secs(20))
+        .expect("every FIFO refused within 20 s, not waited on");
+    for message in messages {
+        assert!(message.contains("not a regular file"), "{message}");
+    }
+}
+
 #[test]
 fn errors_in_an_ssv_file_name_that_file() {
     let dir = workspace();

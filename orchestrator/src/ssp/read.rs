@@ -1,7 +1,6 @@
 //! The SSD reader: element tree -> [`SystemSpec`], with every reference checked.
 
 use std::collections::HashMap;
-use std::fs;
 use std::io::Read;
 use std::path::{Component as PathPart, Path, PathBuf};
 
@@ -104,7 +103,8 @@ fn percent_decode(text: &str) -> Option<String> {
 /// Reads a text file of at most [`MAX_DESCRIPTION_BYTES`]; `label` names it in errors.
 pub(crate) fn read_text(path: &Path, label: &str) -> Result<String, SspError> {
     let io_err = |e: std::io::Error| SspError::at(label, 0, format!("cannot read: {e}"));
-    let file = fs::File::open(path).map_err(io_err)?;
+    // Not `File::open`: a FIFO given as the system file would block it for ever.
+    let file = fmi2_import::open_regular(path).map_err(io_err)?;
     let mut bytes = Vec::new();
     file.take(MAX_DESCRIPTION_BYTES + 1)
         .read_to_end(&mut bytes)
