@@ -7,6 +7,8 @@
 use std::fs::{self, File, OpenOptions};
 use std::io::{self, BufReader, Read};
 use std::path::{Component, Path, PathBuf};
+use std::sync::Arc;
+use std::sync::atomic::{AtomicU64, Ordering};
 
 use tempfile::TempDir;
 use url::Url;
@@ -32,6 +34,51 @@ impl Default for ExtractLimits {
     }
 }
 
+/// The most bytes that the unpacked archives of one process may hold on disk together (4 GiB):
+/// each archive has its own cap ([`ExtractLimits`]), but an `.ssp` holds FMUs that are zips
+/// themselves, and a system may unpack one FMU many times, so without a shared cap a file of a
+/// few megabytes could fill the disk.
+pub const MAX_LIVE_BYTES: u64 = 4 << 30;
+
+/// Bytes unpacked into directories of this process that still exist.
+static LIVE_BYTES: AtomicU64 = AtomicU64::new(0);
+
+/// A share of [`MAX_LIVE_BYTES`], held by what owns an unpacked directory and given back when
+/// it is dropped (with the directory).
+#[derive(Debug, Default)]
+pub struct Reservation(u64);
+
+impl Reservation {
+    /// A reservation of `bytes`, if the process stays within [`MAX_LIVE_BYTES`]: for a caller
+    /// that writes unpacked data of its own.
+    pub fn take(bytes: u64) -> Option<Self> {
+        let mut reservation = Self::default();
+        reservation.grow(bytes).then_some(reservation)
+    }
+
+    /// Adds `bytes` if the process stays within [`MAX_LIVE_BYTES`].
+    fn grow(&mut self, bytes: u64) -> bool {
+        let taken = LIVE_BYTES.fetch_update(Ordering::AcqRel, Ordering::Acquire, |live| {
+            live.checked_add(bytes).filter(|&sum| sum <= MAX_LIVE_BYTES)
+        });
+        if taken.is_ok() {
+            self.0 += bytes;
+        }
+        taken.is_ok()
+    }
+
+    /// The bytes it holds.
+    pub fn bytes(&self) -> u64 {
+        self.0
+    }
+}
+
+impl Drop for Reservation {
+    fn drop(&mut self) {
+        LIVE_BYTES.fetch_sub(self.0, Ordering::AcqRel);
+    }
+}
+
 /// An FMU unpacked into a temporary directory, which is removed when this value is dropped.
 ///
 /// A library loaded from it stays usable after the drop (Linux keeps the mapping), but the FMU's
@@ -42,6 +89,10 @@ pub struct ExtractedFmu {
     /// Canonical path of `dir`, so that derived paths and the resource URI are absolute.
     root: PathBuf,
     fmu: PathBuf,
+    /// For a [`binaries_copy`](Self::binaries_copy): the unpacked FMU whose `resources/` it
+    /// uses, kept alive as long as the copy.
+    resources_of: Option<Arc<ExtractedFmu>>,
+    reservation: Reservation,
 }
 
 /// `S_IFMT` and the file types allowed in an FMU (regular files and directories).
@@ -75,13 +126,64 @@ impl ExtractedFmu {
             .tempdir_in(parent)
             .map_err(dir_err)?;
         let root = fs::canonicalize(dir.path()).map_err(dir_err)?;
-        unpack(&mut archive, &fmu, &root, limits)?;
-        Ok(Self { dir, root, fmu })
+        let reservation = unpack(&mut archive, &fmu, &root, limits)?;
+        Ok(Self {
+            dir,
+            root,
+            fmu,
+            resources_of: None,
+            reservation,
+        })
+    }
+
+    /// A second copy of the FMU's `binaries/` in a fresh directory beside this one, for a
+    /// library that must be loaded again from another file (an FMU that can be instantiated only
+    /// once per process: a library loaded from another path has globals of its own). It shares
+    /// `original`'s `resources/` and model description rather than unpacking the whole archive
+    /// again, which multiplied a large `resources/` by the number of components.
+    pub fn binaries_copy(original: &Arc<ExtractedFmu>) -> Result<Self, ImportError> {
+        let fmu = original.fmu.clone();
+        let parent = original.root.parent().unwrap_or(&original.root);
+        let dir_err = |source| ImportError::Extract {
+            fmu: fmu.clone(),
+            entry: format!("<temporary directory in {}>", parent.display()),
+            source,
+        };
+        let dir = tempfile::Builder::new()
+            .prefix("hydroarm-fmu-")
+            .tempdir_in(parent)
+            .map_err(dir_err)?;
+        let root = fs::canonicalize(dir.path()).map_err(dir_err)?;
+        let mut reservation = Reservation::default();
+        copy_tree(
+            &original.root.join("binaries"),
+            &root.join("binaries"),
+            &fmu,
+            &mut reservation,
+        )?;
+        Ok(Self {
+            dir,
+            root,
+            fmu,
+            resources_of: Some(Arc::clone(original)),
+            reservation,
+        })
+    }
+
+    /// The bytes this unpacked FMU holds on disk (of [`MAX_LIVE_BYTES`]).
+    pub fn bytes(&self) -> u64 {
+        self.reservation.bytes()
+    }
+
+    /// Where `resources/` and `modelDescription.xml` are: its own directory, or for a binaries
+    /// copy the original's.
+    fn shared_root(&self) -> &Path {
+        self.resources_of.as_ref().map_or(&self.root, |o| &o.root)
     }
 
     /// The text of `modelDescription.xml`.
     pub fn model_description_xml(&self) -> Result<String, ImportError> {
-        let path = self.root.join("modelDescription.xml");
+        let path = self.shared_root().join("modelDescription.xml");
         fs::read_to_string(&path).map_err(|source| match source.kind() {
             io::ErrorKind::NotFound => ImportError::Missing {
                 fmu: self.fmu.clone(),
@@ -174,13 +276,13 @@ impl ExtractedFmu {
     /// unpacked `resources/` directory with a trailing separator (FMI 3.0 passes a path, not a
     /// URI; the directory need not exist).
     pub fn resources_path(&self) -> String {
-        format!("{}/", self.root.join("resources").display())
+        format!("{}/", self.shared_root().join("resources").display())
     }
 
     /// The `fmuResourceLocation` to pass to `fmi2Instantiate`: a percent-encoded
     /// `file:///…/resources/` URI with a trailing slash (the directory need not exist).
     pub fn resources_uri(&self) -> String {
-        let resources = self.root.join("resources");
+        let resources = self.shared_root().join("resources");
         match Url::from_directory_path(&resources) {
             Ok(url) => url.into(),
             // Unreachable in practice: `root` is canonical, hence absolute.
@@ -200,9 +302,8 @@ impl ExtractedFmu {
 
     /// Removes the directory now, reporting failures that the drop would ignore.
     pub fn close(self) -> Result<(), ImportError> {
-        let fmu = self.fmu;
-        self.dir
-            .close()
+        let Self { dir, fmu, .. } = self;
+        dir.close()
             .map_err(|source| ImportError::Open { fmu, source })
     }
 }
@@ -242,9 +343,52 @@ pub fn extract_zip_into(
     archive: &Path,
     dest: &Path,
     limits: &ExtractLimits,
-) -> Result<(), ImportError> {
+) -> Result<Reservation, ImportError> {
     let mut zip = open_zip(archive, limits)?;
     unpack(&mut zip, archive, dest, limits)
+}
+
+/// The text of `modelDescription.xml` in the FMU archive at `path`, read from the zip without
+/// unpacking anything else (describing an FMU need not write its resources to disk), with the
+/// archive checks and caps of [`ExtractedFmu::extract`].
+pub fn read_model_description_xml(
+    path: &Path,
+    limits: &ExtractLimits,
+) -> Result<String, ImportError> {
+    const ENTRY: &str = "modelDescription.xml";
+    let mut zip = open_zip(path, limits)?;
+    let entry = match zip.by_name(ENTRY) {
+        Ok(entry) => entry,
+        Err(zip::result::ZipError::FileNotFound) => {
+            return Err(ImportError::Missing {
+                fmu: path.to_path_buf(),
+                entry: ENTRY.to_owned(),
+            });
+        }
+        Err(source) => return Err(zip_err(path, source)),
+    };
+    if entry.encrypted() {
+        return Err(unsafe_entry(
+            path,
+            ENTRY,
+            "encrypted entries are not allowed",
+        ));
+    }
+    let mut bytes = Vec::new();
+    entry
+        .take(limits.max_total_bytes + 1)
+        .read_to_end(&mut bytes)
+        .map_err(|source| extract_err(path, ENTRY, source))?;
+    if bytes.len() as u64 > limits.max_total_bytes {
+        return Err(too_large(path, limits));
+    }
+    String::from_utf8(bytes).map_err(|e| {
+        extract_err(
+            path,
+            ENTRY,
+            io::Error::new(io::ErrorKind::InvalidData, e.utf8_error()),
+        )
+    })
 }
 
 /// Opens `path` for reading if it is a regular file. Opening is non-blocking, so that a FIFO
@@ -332,7 +476,7 @@ fn unpack<R: Read + io::Seek>(
     fmu: &Path,
     root: &Path,
     limits: &ExtractLimits,
-) -> Result<(), ImportError> {
+) -> Result<Reservation, ImportError> {
     // The declared sizes are checked first so an honest oversized archive fails before any
     // writing; the byte count during copying below catches a dishonest one.
     let mut declared: u64 = 0;
@@ -345,7 +489,11 @@ fn unpack<R: Read + io::Seek>(
     if declared > limits.max_total_bytes {
         return Err(too_large(fmu, limits));
     }
+    if LIVE_BYTES.load(Ordering::Acquire).saturating_add(declared) > MAX_LIVE_BYTES {
+        return Err(too_much_live(fmu));
+    }
 
+    let mut reservation = Reservation::default();
     let mut written: u64 = 0;
     // Names that differ only in spelling (`./a`, `a`, `a/`) unpack to one path: the first wins,
     // any later one is refused rather than merged or failing on an existing file.
@@ -402,9 +550,48 @@ fn unpack<R: Read + io::Seek>(
         if copied > budget {
             return Err(too_large(fmu, limits));
         }
+        if !reservation.grow(copied) {
+            return Err(too_much_live(fmu));
+        }
         written += copied;
     }
+    Ok(reservation)
+}
+
+/// Copies the regular files and directories under `from` to `to` (which must not exist),
+/// counting them against `reservation`.
+fn copy_tree(
+    from: &Path,
+    to: &Path,
+    fmu: &Path,
+    reservation: &mut Reservation,
+) -> Result<(), ImportError> {
+    let err = |entry: &Path, source| extract_err(fmu, &entry.display().to_string(), source);
+    fs::create_dir(to).map_err(|e| err(to, e))?;
+    for entry in fs::read_dir(from).map_err(|e| err(from, e))? {
+        let entry = entry.map_err(|e| err(from, e))?;
+        let kind = entry.file_type().map_err(|e| err(&entry.path(), e))?;
+        let target = to.join(entry.file_name());
+        if kind.is_dir() {
+            copy_tree(&entry.path(), &target, fmu, reservation)?;
+        } else if kind.is_file() {
+            let size = entry.metadata().map_err(|e| err(&entry.path(), e))?.len();
+            if !reservation.grow(size) {
+                return Err(too_much_live(fmu));
+            }
+            fs::copy(entry.path(), &target).map_err(|e| err(&entry.path(), e))?;
+        }
+    }
     Ok(())
+}
+
+fn too_much_live(fmu: &Path) -> ImportError {
+    ImportError::LimitExceeded {
+        fmu: fmu.to_path_buf(),
+        what: "uncompressed bytes of all archives this process has unpacked (the unpacked FMUs \
+               of an .ssp and the copies of once-per-process FMUs count together)",
+        limit: MAX_LIVE_BYTES,
+    }
 }
 
 fn zip_err(fmu: &Path, source: zip::result::ZipError) -> ImportError {

@@ -61,7 +61,10 @@ mod library;
 )]
 mod logger;
 
-pub use archive::{ExtractLimits, ExtractedFmu, extract_zip_into, open_regular};
+pub use archive::{
+    ExtractLimits, ExtractedFmu, MAX_LIVE_BYTES, Reservation, extract_zip_into, open_regular,
+    read_model_description_xml,
+};
 pub use error::{FmiError, ImportError};
 pub use fmi2_sys::fmi2Status;
 pub use instance::{ExitHook, FmuState, Instance, StepOutcome, exit_immediately};

@@ -83,8 +83,16 @@ pub fn describe_system(spec: &SystemSpec) -> Result<String, FmuError> {
         "{:<20} {:<28} {:<22} {:<10} GUID",
         "Name", "FMU", "Model Name", "Decimation"
     );
+    // Read once per FMU file: components often share one.
+    let mut descriptions: std::collections::HashMap<&Path, ModelDescription> =
+        std::collections::HashMap::new();
     for component in &spec.components {
-        let (_extracted, md) = read_model_description(&component.source)?;
+        let md = match descriptions.entry(component.source.as_path()) {
+            std::collections::hash_map::Entry::Occupied(known) => known.into_mut(),
+            std::collections::hash_map::Entry::Vacant(new) => {
+                new.insert(read_model_description(&component.source)?)
+            }
+        };
         let file = component
             .source
             .file_name()

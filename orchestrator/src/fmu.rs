@@ -47,7 +47,8 @@ pub struct Fmu {
     /// The FMI 3.0 parts, for an FMU whose `fmiVersion` is 3.0 (then `description` is its
     /// scalar view and `library` stays empty).
     fmi3: Option<Fmi3Parts>,
-    extracted: ExtractedFmu,
+    /// Shared with the copies of a once-per-process FMU, which use its `resources/`.
+    extracted: Arc<ExtractedFmu>,
     /// For an FMU that declares `canBeInstantiatedOnlyOncePerProcess`: whether an instance in
     /// this process holds its library (see [`Fmu::claim`]).
     claimed: AtomicBool,
@@ -87,35 +88,42 @@ impl std::fmt::Debug for Fmu {
     }
 }
 
-/// Unpacks `path` and parses its model description without loading any binary (for `info`).
-/// The description is checked: a file that breaks an FMI 2.0 rule a master cannot work around is
+/// The model description of the FMU at `path`, read from the archive without unpacking it or
+/// loading any binary (for `info` and the Python package's `read_model_description`). The
+/// description is checked: a file that breaks an FMI 2.0 rule a master cannot work around is
 /// refused with the line and the FMI 2.0 section (`ModelDescription::from_xml_checked`).
 /// An FMI 3.0 FMU gives its scalar view (see [`read_model`]).
-pub fn read_model_description(path: &Path) -> Result<(ExtractedFmu, ModelDescription), FmuError> {
-    let (extracted, description, _) = read_model(path)?;
-    Ok((extracted, description))
+pub fn read_model_description(path: &Path) -> Result<ModelDescription, FmuError> {
+    let xml = fmi2_import::read_model_description_xml(path, &ExtractLimits::default())?;
+    parse_model(path, &xml).map(|(description, _)| description)
 }
 
-/// [`read_model_description`] for either FMI version: an FMI 2.0 description as it is, an FMI
-/// 3.0 one as its scalar view (`model_description::fmi3::ScalarView`, returned too), chosen by
-/// the `fmiVersion` attribute. An FMI 3.0 feature this master does not support (clocks, Binary
-/// variables, arrays sized by structural parameters, no `<CoSimulation>`) is refused with its
-/// line.
+/// The FMU at `path` unpacked, with its description: for either FMI version, an FMI 2.0
+/// description as it is, an FMI 3.0 one as its scalar view (`model_description::fmi3::ScalarView`,
+/// returned too), chosen by the `fmiVersion` attribute. An FMI 3.0 feature this master does not
+/// support (clocks, Binary variables, arrays sized by structural parameters, no
+/// `<CoSimulation>`) is refused with its line.
 pub fn read_model(
     path: &Path,
 ) -> Result<(ExtractedFmu, ModelDescription, Option<ScalarView>), FmuError> {
     let extracted = ExtractedFmu::extract(path, &ExtractLimits::default())?;
     let xml = extracted.model_description_xml()?;
+    let (description, view) = parse_model(path, &xml)?;
+    Ok((extracted, description, view))
+}
+
+/// `xml` of the FMU at `path` parsed and checked, as [`read_model`] describes.
+fn parse_model(path: &Path, xml: &str) -> Result<(ModelDescription, Option<ScalarView>), FmuError> {
     let located = |source| FmuError::ModelDescription {
         fmu: path.to_path_buf(),
         source,
     };
-    if is_fmi3(&xml) {
-        let view = ScalarView::from_xml_checked(&xml).map_err(located)?;
-        return Ok((extracted, view.description.clone(), Some(view)));
+    if is_fmi3(xml) {
+        let view = ScalarView::from_xml_checked(xml).map_err(located)?;
+        return Ok((view.description.clone(), Some(view)));
     }
-    let description = ModelDescription::from_xml_checked(&xml).map_err(located)?;
-    Ok((extracted, description, None))
+    let description = ModelDescription::from_xml_checked(xml).map_err(located)?;
+    Ok((description, None))
 }
 
 /// The routing table of an FMI 3.0 scalar view, for `fmi2_import::fmi3::Fmi3Instance`.
@@ -159,7 +167,7 @@ pub(crate) fn routes_of(view: &ScalarView, path: &Path) -> Result<Routes, FmuErr
 ///
 /// [`instance_name`]: crate::spec::instance_name
 pub fn single_fmu_system(path: &Path) -> Result<SystemSpec, FmuError> {
-    let (_, description) = read_model_description(path)?;
+    let description = read_model_description(path)?;
     let name = instance_name(path);
     let experiment = description
         .default_experiment
@@ -239,7 +247,28 @@ impl Fmu {
             by_name,
             library: OnceLock::new(),
             fmi3,
-            extracted,
+            extracted: Arc::new(extracted),
+            claimed: AtomicBool::new(false),
+        }))
+    }
+
+    /// Another opening of this FMU for an in-process instance that cannot share its library
+    /// (it [`once_per_process`](Self::once_per_process) and the library is claimed): a copy of
+    /// its `binaries/` to load anew, with the description, routing and `resources/` of this one.
+    pub fn open_copy(&self) -> Result<Arc<Fmu>, FmuError> {
+        let extracted = ExtractedFmu::binaries_copy(&self.extracted)?;
+        Ok(Arc::new(Fmu {
+            path: self.path.clone(),
+            description: self.description.clone(),
+            model_identifier: self.model_identifier.clone(),
+            by_name: self.by_name.clone(),
+            library: OnceLock::new(),
+            fmi3: self.fmi3.as_ref().map(|parts| Fmi3Parts {
+                view: parts.view.clone(),
+                routes: Arc::clone(&parts.routes),
+                library: OnceLock::new(),
+            }),
+            extracted: Arc::new(extracted),
             claimed: AtomicBool::new(false),
         }))
     }

@@ -464,6 +464,23 @@ fn an_fmu_instantiable_once_per_process_runs_twice_from_copies() {
     let _held = orchestrator::Slave::instantiate(&shared, "x", log.clone(), false).expect("one");
     let again = orchestrator::Slave::instantiate(&shared, "y", log.clone(), false);
     assert!(again.is_err(), "the model refuses a second instance itself");
+    // A copy holds only `binaries/`: it shares the original's `resources/` (a large one was
+    // unpacked again for every component) and the original's description.
+    let copy = shared.open_copy().expect("copy");
+    assert_ne!(copy.unpacked_dir(), shared.unpacked_dir());
+    assert!(copy.unpacked_dir().join("binaries").is_dir());
+    assert!(!copy.unpacked_dir().join("resources").exists());
+    assert!(!copy.unpacked_dir().join("modelDescription.xml").exists());
+    assert_eq!(copy.resources_uri(), shared.resources_uri());
+    let copy_dir = copy.unpacked_dir().to_path_buf();
+    let _instance = orchestrator::Slave::instantiate(&copy, "z", log.clone(), false)
+        .expect("the copy's library has an instance of its own");
+    drop(_instance);
+    drop(copy);
+    assert!(
+        !copy_dir.exists(),
+        "the copy's directory is removed with it"
+    );
 }
 
 fn nan_system(dir: &Path, mode: NonFinite) -> Simulation {

@@ -576,7 +576,7 @@ type Bounds = (
 /// modelDescription.xml of an `.fmu` as nested dicts (fmpy's attribute names).
 #[pyfunction(name = "model_description")]
 fn read_model_description<'py>(py: Python<'py>, path: PathBuf) -> PyResult<Bound<'py, PyDict>> {
-    let (_, md) = orchestrator::fmu::read_model_description(&path)
+    let md = orchestrator::fmu::read_model_description(&path)
         .map_err(|e| exception(py, Failure::Orchestrator(e.into())))?;
     let d = PyDict::new(py);
     d.set_item("fmiVersion", &md.fmi_version)?;

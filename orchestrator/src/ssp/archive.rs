@@ -9,7 +9,7 @@
 use std::fs;
 use std::path::Path;
 
-use fmi2_import::{ExtractLimits, ImportError, extract_zip_into};
+use fmi2_import::{ExtractLimits, ImportError, Reservation, extract_zip_into};
 use tempfile::TempDir;
 
 use super::SspError;
@@ -32,6 +32,9 @@ pub struct SspArchive {
     dir: TempDir,
     /// The system, with sources resolved inside the unpacked archive.
     pub spec: SystemSpec,
+    /// Its share of the process's budget of unpacked bytes (`fmi2_import::MAX_LIVE_BYTES`),
+    /// given back with the directory.
+    _reservation: Reservation,
 }
 
 impl SspArchive {
@@ -54,7 +57,8 @@ pub fn read_ssp(path: &Path) -> Result<SspArchive, SspError> {
     // Canonical, so that every resolved source is absolute and free of symlinks.
     let root = fs::canonicalize(dir.path())
         .map_err(|e| err(format!("cannot resolve the temporary directory: {e}")))?;
-    extract_zip_into(path, &root, &LIMITS).map_err(|e| unpack_error(e, &label))?;
+    let reservation =
+        extract_zip_into(path, &root, &LIMITS).map_err(|e| unpack_error(e, &label))?;
 
     let ssd = root.join(ROOT_SSD);
     if !ssd.is_file() {
@@ -70,7 +74,11 @@ pub fn read_ssp(path: &Path) -> Result<SspArchive, SspError> {
             archive: Some(label),
         },
     )?;
-    Ok(SspArchive { dir, spec })
+    Ok(SspArchive {
+        dir,
+        spec,
+        _reservation: reservation,
+    })
 }
 
 /// Restates an unpacking error in the SSP reader's terms: the archive, or `archive!/entry`.

@@ -413,12 +413,11 @@ impl SystemBuilder {
                         // Another instance in this process holds the library: this one runs
                         // from a copy of the FMU (a library loaded from another file has global
                         // state of its own), as FMI 2.0 sec. 4.3.1 asks for such FMUs.
-                        let copy =
-                            Fmu::open_unloaded(fmu.path()).map_err(|source| BuildError::Fmu {
-                                component: decl.name.clone(),
-                                origin: decl.origin.clone(),
-                                source,
-                            })?;
+                        let copy = fmu.open_copy().map_err(|source| BuildError::Fmu {
+                            component: decl.name.clone(),
+                            origin: decl.origin.clone(),
+                            source,
+                        })?;
                         self.log.log(
                             &decl.name,
                             fmi2Status::fmi2OK,
