@@ -7,7 +7,7 @@ use std::path::Path;
 use model_description::fmi3::ScalarView;
 use model_description::{ModelDescription, VariableValue};
 
-use crate::error::FmuError;
+use crate::error::{BuildError, FmuError};
 use crate::fmu::{read_model, read_model_description};
 use crate::spec::SystemSpec;
 
@@ -23,7 +23,7 @@ fn value_text(value: &crate::Value) -> String {
 /// `info` of a system: experiment, components (with their FMU's model name and GUID),
 /// connections and parameters.
 /// `info` of a system (its components' model descriptions are read, not their binaries).
-pub fn describe_system(spec: &SystemSpec) -> Result<String, FmuError> {
+pub fn describe_system(spec: &SystemSpec) -> Result<String, BuildError> {
     use std::fmt::Write;
     let mut out = String::new();
     let number = |v: Option<f64>| v.map_or_else(|| "-".to_owned(), |x| x.to_string());
@@ -89,9 +89,13 @@ pub fn describe_system(spec: &SystemSpec) -> Result<String, FmuError> {
     for component in &spec.components {
         let md = match descriptions.entry(component.source.as_path()) {
             std::collections::hash_map::Entry::Occupied(known) => known.into_mut(),
-            std::collections::hash_map::Entry::Vacant(new) => {
-                new.insert(read_model_description(&component.source)?)
-            }
+            std::collections::hash_map::Entry::Vacant(new) => new.insert(
+                read_model_description(&component.source).map_err(|source| BuildError::Fmu {
+                    component: component.name.clone(),
+                    origin: Some(component.origin.clone()),
+                    source,
+                })?,
+            ),
         };
         let file = component
             .source
