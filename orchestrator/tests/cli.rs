@@ -620,6 +620,15 @@ fn info_names_enumeration_items_and_describes_a_system() {
     ] {
         assert!(text.contains(part), "missing `{part}` in:\n{text}");
     }
+    // A component whose FMU cannot be read is named, with its line in the system file.
+    fs::write(dir.path().join("source.fmu"), b"not a zip").expect("break the FMU");
+    let output = orchestrator(&["info", "chain.ssd"], dir.path());
+    assert_eq!(output.status.code(), Some(2), "{}", stderr(&output));
+    let text = stderr(&output);
+    assert!(
+        text.contains("chain.ssd:") && text.contains("component `src`"),
+        "{text}"
+    );
 }
 
 #[test]
