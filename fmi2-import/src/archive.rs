@@ -116,16 +116,7 @@ impl ExtractedFmu {
         let fmu = path.to_path_buf();
         // Opened and counted before the directory exists, so a bad file leaves nothing behind.
         let mut archive = open_zip(path, limits)?;
-        let dir_err = |source| ImportError::Extract {
-            fmu: fmu.clone(),
-            entry: format!("<temporary directory in {}>", parent.display()),
-            source,
-        };
-        let dir = tempfile::Builder::new()
-            .prefix("hydroarm-fmu-")
-            .tempdir_in(parent)
-            .map_err(dir_err)?;
-        let root = fs::canonicalize(dir.path()).map_err(dir_err)?;
+        let (dir, root) = fresh_dir(&fmu, parent)?;
         let reservation = unpack(&mut archive, &fmu, &root, limits)?;
         Ok(Self {
             dir,
@@ -143,17 +134,7 @@ impl ExtractedFmu {
     /// again, which multiplied a large `resources/` by the number of components.
     pub fn binaries_copy(original: &Arc<ExtractedFmu>) -> Result<Self, ImportError> {
         let fmu = original.fmu.clone();
-        let parent = original.root.parent().unwrap_or(&original.root);
-        let dir_err = |source| ImportError::Extract {
-            fmu: fmu.clone(),
-            entry: format!("<temporary directory in {}>", parent.display()),
-            source,
-        };
-        let dir = tempfile::Builder::new()
-            .prefix("hydroarm-fmu-")
-            .tempdir_in(parent)
-            .map_err(dir_err)?;
-        let root = fs::canonicalize(dir.path()).map_err(dir_err)?;
+        let (dir, root) = fresh_dir(&fmu, original.root.parent().unwrap_or(&original.root))?;
         let mut reservation = Reservation::default();
         copy_tree(
             &original.root.join("binaries"),
@@ -306,6 +287,22 @@ impl ExtractedFmu {
         dir.close()
             .map_err(|source| ImportError::Open { fmu, source })
     }
+}
+
+/// A fresh `hydroarm-fmu-*` directory in `parent` for the FMU `fmu`, and its canonical path (so
+/// that derived paths and the resource URI are absolute).
+fn fresh_dir(fmu: &Path, parent: &Path) -> Result<(TempDir, PathBuf), ImportError> {
+    let dir_err = |source| ImportError::Extract {
+        fmu: fmu.to_path_buf(),
+        entry: format!("<temporary directory in {}>", parent.display()),
+        source,
+    };
+    let dir = tempfile::Builder::new()
+        .prefix("hydroarm-fmu-")
+        .tempdir_in(parent)
+        .map_err(dir_err)?;
+    let root = fs::canonicalize(dir.path()).map_err(dir_err)?;
+    Ok((dir, root))
 }
 
 /// The entry names of `directory`, sorted (lossy UTF-8), or `None` if it is not a readable

@@ -89,13 +89,15 @@ pub fn describe_system(spec: &SystemSpec) -> Result<String, BuildError> {
     for component in &spec.components {
         let md = match descriptions.entry(component.source.as_path()) {
             std::collections::hash_map::Entry::Occupied(known) => known.into_mut(),
-            std::collections::hash_map::Entry::Vacant(new) => new.insert(
-                read_model_description(&component.source).map_err(|source| BuildError::Fmu {
-                    component: component.name.clone(),
-                    origin: Some(component.origin.clone()),
-                    source,
-                })?,
-            ),
+            std::collections::hash_map::Entry::Vacant(new) => {
+                new.insert(read_model_description(&component.source).map_err(|source| {
+                    BuildError::Fmu {
+                        component: component.name.clone(),
+                        origin: Some(component.origin.clone()),
+                        source,
+                    }
+                })?)
+            }
         };
         let file = component
             .source
