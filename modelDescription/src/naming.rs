@@ -9,11 +9,15 @@
 //! ```
 //! (the grammar fmpy checks with Lark; no whitespace is allowed outside quoted names).
 
-/// Why a name is not legal, or `None` when it is.
+/// Why a name is not legal under either convention (the structured one is stricter), or `None`
+/// when it is: an empty name cannot be looked up, and a line break or tab splits the lines and
+/// columns of every listing and result file the name is printed in.
 pub(crate) fn flat_name_problem(name: &str) -> Option<&'static str> {
-    if name.contains('\r') || name.contains('\n') || name.contains('\t') {
+    if name.is_empty() {
+        Some("is empty, which neither naming convention allows")
+    } else if name.contains('\r') || name.contains('\n') || name.contains('\t') {
         Some(
-            "contains a carriage return, line feed or tab, which the flat naming convention forbids",
+            "contains a carriage return, line feed or tab, which neither naming convention allows",
         )
     } else {
         None

@@ -30,11 +30,12 @@ pub struct Problem {
 pub enum Severity {
     /// The description contradicts the standard or itself in a way a master cannot work around:
     /// ambiguous names or value references, illegal causality/variability/initial, a missing or
-    /// forbidden start value, `min > max`, indices that point nowhere, another `fmiVersion`.
+    /// forbidden start value, `min > max`, indices that point nowhere, another `fmiVersion`, an
+    /// empty variable name or one with a line break or tab.
     /// [`ModelDescription::from_xml_checked`] refuses it.
     Error,
     /// A rule is broken, but the FMU can still be driven correctly (an undeclared unit, an
-    /// incomplete `InitialUnknowns` list, a name that breaks the naming convention, ...).
+    /// incomplete `InitialUnknowns` list, a name off the structured naming grammar, ...).
     Warning,
 }
 
@@ -398,15 +399,21 @@ impl ModelDescription {
                 );
             }
             p.at(Subject::Variable(i), rule::NAMING);
-            if structured {
-                if !is_structured_name(&v.name) {
-                    p.push(
-                        at,
-                        "not a legal name for variableNamingConvention=\"structured\"",
-                    );
-                }
-            } else if let Some(problem) = flat_name_problem(&v.name) {
-                p.push(at, problem);
+            // The flat rule holds under both conventions and is an error: an empty name cannot
+            // be addressed, a line break or tab corrupts every listing and CSV header. A name
+            // only off the structured grammar can still be driven.
+            if let Some(problem) = flat_name_problem(&v.name) {
+                let at = if at.is_empty() {
+                    format!("ScalarVariable {}", i + 1)
+                } else {
+                    at.to_owned()
+                };
+                p.error(at, problem);
+            } else if structured && !is_structured_name(&v.name) {
+                p.push(
+                    at,
+                    "not a legal name for variableNamingConvention=\"structured\"",
+                );
             }
             p.at(Subject::Variable(i), rule::VARIABLES);
             match aliases.entry((v.value.base_type(), v.value_reference)) {

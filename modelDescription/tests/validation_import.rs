@@ -109,6 +109,24 @@ fn duplicate_variable_names() {
     );
 }
 
+/// An empty name, or one with a line break or tab (written as a character reference: XML turns
+/// them into spaces when raw), is refused under either naming convention.
+#[test]
+fn empty_names_and_names_with_line_breaks_or_tabs() {
+    for name in ["", "k&#10;", "a&#13;b", "a&#9;b"] {
+        for convention in ["structured", "flat"] {
+            let xml = with(r#"name="k""#, &format!(r#"name="{name}""#)).replace(
+                r#"variableNamingConvention="structured""#,
+                &format!(r#"variableNamingConvention="{convention}""#),
+            );
+            let fragment = if name.is_empty() { "is empty" } else { "tab" };
+            assert_refused(&xml, 9, fragment, "FMI 2.0 §2.2.9");
+        }
+    }
+    let (error, _) = refused(&with(r#"name="k""#, r#"name="""#));
+    assert!(error.to_string().contains("ScalarVariable 3"), "{error}");
+}
+
 #[test]
 fn an_input_aliasing_an_output() {
     assert_refused(
