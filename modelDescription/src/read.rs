@@ -28,8 +28,47 @@ pub(crate) struct Element {
 /// Deepest element the data model needs: fmiModelDescription/TypeDefinitions/SimpleType/Enumeration/Item.
 const MAX_STORED_DEPTH: usize = 5;
 
+/// A character XML 1.0 forbids (§2.2, production `Char`: only #x9, #xA, #xD, #x20-#xD7FF,
+/// #xE000-#xFFFD and #x10000-#x10FFFF), found in a text. quick-xml passes such characters
+/// through, raw and as character references, into names and values, where a control character
+/// reaches terminals and CSV headers.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct ForbiddenChar {
+    /// Byte offset of the character in the text searched.
+    pub offset: usize,
+    /// The character.
+    pub char: char,
+}
+
+impl std::fmt::Display for ForbiddenChar {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(
+            f,
+            "character U+{:04X} is not allowed in XML 1.0 (§2.2 Char)",
+            u32::from(self.char)
+        )
+    }
+}
+
+/// The first character of `text` that XML 1.0 forbids. Run on a whole document it finds the raw
+/// ones; run on an unescaped attribute value of a document without raw ones, it finds those
+/// written as character references (`&#1;`), which only the unescaped value shows.
+pub fn forbidden_xml_char(text: &str) -> Option<ForbiddenChar> {
+    // Surrogates cannot occur in a `str`, so below #x20 and the two non-characters are all.
+    text.char_indices()
+        .find(|&(_, c)| (c < ' ' && !matches!(c, '\t' | '\n' | '\r')) || matches!(c, '\u{FFFE}' | '\u{FFFF}'))
+        .map(|(offset, char)| ForbiddenChar { offset, char })
+}
+
 /// Parses `xml` into an element tree and returns the root element.
 pub(crate) fn parse_tree(xml: &str) -> Result<Element, ParseError> {
+    if let Some(bad) = forbidden_xml_char(xml) {
+        return Err(ParseError::at(
+            xml,
+            bad.offset,
+            ParseErrorKind::Xml(bad.to_string()),
+        ));
+    }
     // quick-xml skips a byte order mark without counting it in its positions, which put every
     // position three bytes early (an element in columns 1-3 on the line before). So the mark is
     // skipped here and its length added to each position: they are all offsets into `xml`.
@@ -134,7 +173,13 @@ fn element(xml: &str, start: &BytesStart<'_>, pos: usize) -> Result<Element, Par
         let value = attribute
             .normalized_value(XmlVersion::Implicit1_0)
             .map_err(|e| bad(e.to_string()))?;
-        attributes.push((attribute.key.into_inner().to_owned(), value.into_owned()));
+        let key = attribute.key.into_inner().to_owned();
+        // The document has no raw forbidden characters (checked first), so this one was
+        // written as a character reference.
+        if let Some(c) = forbidden_xml_char(&value) {
+            return Err(bad(format!("{key}: {c}, not even as a character reference")));
+        }
+        attributes.push((key, value.into_owned()));
     }
     Ok(Element {
         name,

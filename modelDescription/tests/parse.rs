@@ -331,3 +331,47 @@ fn deeply_nested_annotations_are_skipped_but_checked() {
     assert!(matches!(err.kind, ParseErrorKind::Xml(_)), "{err}");
     assert_eq!(err.line, 5, "{err}");
 }
+
+/// XML 1.0 allows no control character but tab, line feed and carriage return, neither raw nor
+/// as a character reference; they had reached variable names (and so terminals and CSV
+/// headers), and a NUL in a start tag made another element of it.
+#[test]
+fn characters_xml_forbids_are_refused_raw_and_as_references() {
+    let variable = |name: &str| {
+        document(&format!(
+            "    <ScalarVariable name=\"{name}\" valueReference=\"0\"><Real/></ScalarVariable>\n"
+        ))
+    };
+    // Raw: located at the character itself, after the `a` in column 27 of line 5.
+    for (name, code) in [("a\0b", "U+0000"), ("a\u{1}b", "U+0001"), ("a\u{1b}[2Jb", "U+001B"), ("a\u{FFFE}", "U+FFFE")] {
+        let err = parse_err(&variable(name));
+        assert!(matches!(err.kind, ParseErrorKind::Xml(_)), "{err}");
+        assert_eq!((err.line, err.column), (5, 28), "{name:?}: {err}");
+        assert!(err.to_string().contains(code), "{name:?}: {err}");
+    }
+    let err = parse_err(&document("    <ScalarVariable name=\"x\" valueReference=\"0\"><Real/><Annotations><Co\0Simulation/></Annotations></ScalarVariable>\n"));
+    assert_eq!((err.line, err.column), (5, 72), "{err}");
+    let err = parse_err(&HEAD.replace("<CoSimulation", "<Co\0Simulation"));
+    assert_eq!((err.line, err.column), (3, 6), "{err}");
+    // As references: located at the element.
+    for reference in ["&#27;", "&#1;", "&#x1F;", "&#xFFFF;", "&#0;"] {
+        let err = parse_err(&variable(&format!("a{reference}b")));
+        assert!(matches!(err.kind, ParseErrorKind::Xml(_)), "{err}");
+        assert_eq!((err.line, err.column), (5, 5), "{reference}: {err}");
+    }
+    // What XML allows still reads, referenced or raw.
+    let md = ModelDescription::from_xml(&variable("a&#9;&#x10000;\u{E000}&#xD7FF;b"))
+        .unwrap_or_else(|e| panic!("{e}"));
+    assert_eq!(md.model_variables[0].name, "a\t\u{10000}\u{E000}\u{D7FF}b");
+}
+
+/// The FMI 3.0 reader shares the element tree, so it refuses the same characters.
+#[test]
+fn fmi3_refuses_the_characters_xml_forbids() {
+    let xml = "<fmiModelDescription fmiVersion=\"3.0\" modelName=\"m\" instantiationToken=\"t\">\n<ModelVariables><Float64 name=\"a&#27;b\" valueReference=\"0\"/></ModelVariables></fmiModelDescription>";
+    let err = fmi3::Fmi3ModelDescription::from_xml(xml).unwrap_err();
+    assert_eq!((err.line, err.column), (2, 17), "{err}");
+    assert!(err.to_string().contains("U+001B"), "{err}");
+    let err = fmi3::Fmi3ModelDescription::from_xml(&xml.replace("&#27;", "\u{1}")).unwrap_err();
+    assert_eq!((err.line, err.column), (2, 33), "{err}");
+}

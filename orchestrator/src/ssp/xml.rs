@@ -109,6 +109,13 @@ pub(crate) fn parse(text: &str, file: &str) -> Result<Element, SspError> {
     // positions are offsets into the rest, which the lines are counted in.
     let text = text.strip_prefix('\u{feff}').unwrap_or(text);
     let lines = Lines::new(text);
+    if let Some(bad) = model_description::forbidden_xml_char(text) {
+        return Err(SspError::at(
+            file,
+            lines.line(bad.offset as u64),
+            format!("malformed XML: {bad}"),
+        ));
+    }
     let mut reader = Reader::from_str(text);
     reader.config_mut().check_end_names = true;
     let mut stack: Vec<Element> = Vec::new();
@@ -184,6 +191,13 @@ fn element(start: &BytesStart<'_>, line: usize, file: &str) -> Result<Element, S
             .normalized_value(XmlVersion::Implicit1_0)
             .map_err(|e| bad(e.to_string()))?;
         let key = attribute.key.into_inner().to_owned();
+        // The text has no raw forbidden characters (checked first), so this one was written
+        // as a character reference.
+        if let Some(c) = model_description::forbidden_xml_char(&value) {
+            return Err(bad(format!(
+                "{key}: {c}, not even as a character reference"
+            )));
+        }
         attributes.push((key, value.into_owned()));
     }
     Ok(Element {
@@ -239,5 +253,21 @@ mod tests {
         assert_eq!(err.origin.line, 3, "{err}");
         let err = parse("<root>\n<a>\n", "t.xml").expect_err("unclosed");
         assert!(err.message.contains("not closed"), "{err}");
+    }
+
+    /// XML 1.0 forbids control characters but tab, line feed and carriage return, raw and as
+    /// character references; they had reached component and connector names.
+    #[test]
+    fn characters_xml_forbids_are_refused_with_their_line() {
+        for bad in ["a\0b", "a\u{1}b", "a&#27;b", "a&#1;b", "a&#xFFFE;b"] {
+            let text = format!("<root>\n<c name=\"{bad}\"/>\n</root>\n");
+            let err = parse(&text, "t.ssd").expect_err(bad);
+            assert_eq!(err.origin.line, 2, "{bad:?}: {err}");
+            assert!(err.message.contains("not allowed in XML"), "{bad:?}: {err}");
+        }
+        let err = parse("<root>\n\n<Co\0mponent/></root>", "t.ssd").expect_err("NUL in a name");
+        assert_eq!(err.origin.line, 3, "{err}");
+        let root = parse("<root name=\"a&#9;&#x10000;b\"/>", "t.ssd").expect("allowed");
+        assert_eq!(root.attr("name"), Some("a\t\u{10000}b"));
     }
 }
