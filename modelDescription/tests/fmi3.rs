@@ -451,3 +451,40 @@ fn our_fmi3_descriptions_read_back_as_their_fmi2_descriptions() {
         );
     }
 }
+
+/// A scalar has one start value; more are refused at the element, at the first value beyond
+/// the count, before the rest are even read (75 million of them once made a 4 GB vector).
+#[test]
+fn a_scalar_start_with_more_than_one_value_is_refused() {
+    for (from, to) in [
+        (r#"valueReference="3" causality="parameter" variability="fixed" start="1""#, r#"valueReference="3" causality="parameter" variability="fixed" start="7 3""#),
+        (r#"valueReference="11" causality="input" start="false""#, r#"valueReference="11" causality="input" start="true false 1""#),
+    ] {
+        assert_eq!(MODEL3.matches(from).count(), 1, "{from}");
+        let xml = MODEL3.replace(from, to);
+        let error = Fmi3ModelDescription::from_xml(&xml).unwrap_err();
+        let line = MODEL3[..MODEL3.find(from).unwrap()].lines().count();
+        assert_eq!((error.line, error.column), (line, 5), "{error}");
+        assert!(error.to_string().contains("is a scalar"), "{error}");
+    }
+    // Too many for an array is refused the same way, the rest unread: the last value is no
+    // Float64 at all.
+    let xml = MODEL3.replace(r#"start="0 0""#, r#"start="0 0 0 x""#);
+    let error = Fmi3ModelDescription::from_xml(&xml).unwrap_err();
+    assert!(error.to_string().contains("more than 2 values"), "{error}");
+    assert!(error.to_string().contains("one per element of `w`"), "{error}");
+    // Two <Start> children on a scalar String.
+    let xml = MODEL3.replace(r#"<Start value="hello"/>"#, r#"<Start value="hello"/><Start value="again"/>"#);
+    let error = Fmi3ModelDescription::from_xml(&xml).unwrap_err();
+    assert!(error.to_string().contains("`label` is a scalar"), "{error}");
+    // Millions of values stop at the second.
+    let many = "1 ".repeat(5_000_000);
+    let xml = MODEL3.replace(
+        r#"valueReference="3" causality="parameter" variability="fixed" start="1""#,
+        &format!(r#"valueReference="3" causality="parameter" variability="fixed" start="{many}""#),
+    );
+    let started = std::time::Instant::now();
+    let error = Fmi3ModelDescription::from_xml(&xml).unwrap_err();
+    assert!(error.to_string().contains("is a scalar"), "{error}");
+    assert!(started.elapsed() < std::time::Duration::from_secs(5));
+}

@@ -277,21 +277,8 @@ fn variable(n: &Node<'_, '_>) -> Result<Fmi3Variable, ParseError> {
     } else {
         kind
     };
-    let start = match kind {
-        // Text values are <Start value="..."/> children, one per element.
-        Fmi3Type::String | Fmi3Type::Binary => n
-            .children_named("Start")
-            .map(|s| s.required_string("value").map(Fmi3Value::String))
-            .collect::<Result<_, _>>()?,
-        _ => match n.text("start") {
-            None => Vec::new(),
-            Some(raw) => raw
-                .split_whitespace()
-                .map(|item| value(n, "start", value_kind, item))
-                .collect::<Result<_, _>>()?,
-        },
-    };
-    let dimensions = n
+    let name = n.required_string("name")?;
+    let dimensions: Vec<Fmi3Dimension> = n
         .children_named("Dimension")
         .map(|d| {
             let dimension = Fmi3Dimension {
@@ -304,8 +291,32 @@ fn variable(n: &Node<'_, '_>) -> Result<Fmi3Variable, ParseError> {
             Ok(dimension)
         })
         .collect::<Result<_, ParseError>>()?;
+    // Elements of the variable, unknown while a structural parameter sizes it.
+    let count = dimensions
+        .iter()
+        .try_fold(1u64, |count, d| d.start.map(|s| count.saturating_mul(s)));
+    let start = match kind {
+        // Text values are <Start value="..."/> children, one per element.
+        Fmi3Type::String | Fmi3Type::Binary => start_values(
+            n,
+            &name,
+            count,
+            n.children_named("Start")
+                .map(|s| s.required_string("value").map(Fmi3Value::String)),
+        )?,
+        _ => match n.text("start") {
+            None => Vec::new(),
+            Some(raw) => start_values(
+                n,
+                &name,
+                count,
+                raw.split_whitespace()
+                    .map(|item| value(n, "start", value_kind, item)),
+            )?,
+        },
+    };
     Ok(Fmi3Variable {
-        name: n.required_string("name")?,
+        name,
         value_reference: n.required_u32("valueReference")?,
         description: n.string("description"),
         kind,
@@ -326,6 +337,34 @@ fn variable(n: &Node<'_, '_>) -> Result<Fmi3Variable, ParseError> {
         derivative: n.u32("derivative")?,
         dimensions,
     })
+}
+
+/// The start values of variable `name` with `count` elements, refused at the first one beyond
+/// them: a scalar has one, an array one per element. Counting them all first would build them
+/// all, and one scalar `start` of 75 million values made a 4 GB vector out of a 490 KB FMU.
+fn start_values(
+    n: &Node<'_, '_>,
+    name: &str,
+    count: Option<u64>,
+    values: impl Iterator<Item = Result<Fmi3Value, ParseError>>,
+) -> Result<Vec<Fmi3Value>, ParseError> {
+    let mut start = Vec::new();
+    for value in values {
+        if let Some(count) = count.filter(|&count| start.len() as u64 == count) {
+            return Err(n.error(ParseErrorKind::InvalidAttribute {
+                element: n.name().to_owned(),
+                attribute: "start".to_owned(),
+                value: format!("more than {count} values"),
+                expected: if n.element.children.iter().any(|c| c.name == "Dimension") {
+                    format!("{count} values (one per element of `{name}`)")
+                } else {
+                    format!("1 value (`{name}` is a scalar)")
+                },
+            }));
+        }
+        start.push(value?);
+    }
+    Ok(start)
 }
 
 fn model_structure(n: &Node<'_, '_>) -> Result<Fmi3ModelStructure, ParseError> {
