@@ -457,8 +457,14 @@ fn our_fmi3_descriptions_read_back_as_their_fmi2_descriptions() {
 #[test]
 fn a_scalar_start_with_more_than_one_value_is_refused() {
     for (from, to) in [
-        (r#"valueReference="3" causality="parameter" variability="fixed" start="1""#, r#"valueReference="3" causality="parameter" variability="fixed" start="7 3""#),
-        (r#"valueReference="11" causality="input" start="false""#, r#"valueReference="11" causality="input" start="true false 1""#),
+        (
+            r#"valueReference="3" causality="parameter" variability="fixed" start="1""#,
+            r#"valueReference="3" causality="parameter" variability="fixed" start="7 3""#,
+        ),
+        (
+            r#"valueReference="11" causality="input" start="false""#,
+            r#"valueReference="11" causality="input" start="true false 1""#,
+        ),
     ] {
         assert_eq!(MODEL3.matches(from).count(), 1, "{from}");
         let xml = MODEL3.replace(from, to);
@@ -472,9 +478,15 @@ fn a_scalar_start_with_more_than_one_value_is_refused() {
     let xml = MODEL3.replace(r#"start="0 0""#, r#"start="0 0 0 x""#);
     let error = Fmi3ModelDescription::from_xml(&xml).unwrap_err();
     assert!(error.to_string().contains("more than 2 values"), "{error}");
-    assert!(error.to_string().contains("one per element of `w`"), "{error}");
+    assert!(
+        error.to_string().contains("one per element of `w`"),
+        "{error}"
+    );
     // Two <Start> children on a scalar String.
-    let xml = MODEL3.replace(r#"<Start value="hello"/>"#, r#"<Start value="hello"/><Start value="again"/>"#);
+    let xml = MODEL3.replace(
+        r#"<Start value="hello"/>"#,
+        r#"<Start value="hello"/><Start value="again"/>"#,
+    );
     let error = Fmi3ModelDescription::from_xml(&xml).unwrap_err();
     assert!(error.to_string().contains("`label` is a scalar"), "{error}");
     // Millions of values stop at the second.
@@ -487,4 +499,52 @@ fn a_scalar_start_with_more_than_one_value_is_refused() {
     let error = Fmi3ModelDescription::from_xml(&xml).unwrap_err();
     assert!(error.to_string().contains("is a scalar"), "{error}");
     assert!(started.elapsed() < std::time::Duration::from_secs(5));
+}
+
+/// A finite Float32 value beyond the f32 range is refused like an Int8 of 300; the infinities,
+/// NaN and f32::MAX itself are values of the type.
+#[test]
+fn float32_values_beyond_its_range_are_refused() {
+    let from = r#"<Float32 name="uf" valueReference="4" causality="input" start="0"/>"#;
+    assert_eq!(MODEL3.matches(from).count(), 1);
+    let line = MODEL3[..MODEL3.find(from).unwrap()].lines().count();
+    for start in ["1e300", "3.5e38", "-3.5e38", "1 2"] {
+        let xml = MODEL3.replace(
+            from,
+            &from.replace(r#"start="0""#, &format!(r#"start="{start}""#)),
+        );
+        let error = Fmi3ModelDescription::from_xml(&xml).unwrap_err();
+        assert_eq!((error.line, error.column), (line, 5), "{start}: {error}");
+    }
+    for attribute in ["min", "max"] {
+        let xml = MODEL3.replace(
+            from,
+            &from.replace("/>", &format!(r#" {attribute}="1e39"/>"#)),
+        );
+        let error = Fmi3ModelDescription::from_xml(&xml).unwrap_err();
+        assert!(
+            error.to_string().contains("xs:float"),
+            "{attribute}: {error}"
+        );
+    }
+    for start in [
+        "3.4028235e38",
+        "-3.4028235e38",
+        "INF",
+        "-INF",
+        "NaN",
+        "1e-50",
+    ] {
+        let xml = MODEL3.replace(
+            from,
+            &from.replace(r#"start="0""#, &format!(r#"start="{start}""#)),
+        );
+        Fmi3ModelDescription::from_xml(&xml).unwrap_or_else(|e| panic!("{start}: {e}"));
+    }
+    // A Float64 holds what a Float32 does not.
+    let k = r#"valueReference="3" causality="parameter" variability="fixed" start="1""#;
+    Fmi3ModelDescription::from_xml(
+        &MODEL3.replace(k, &k.replace(r#"start="1""#, r#"start="1e300""#)),
+    )
+    .unwrap();
 }

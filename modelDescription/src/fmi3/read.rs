@@ -170,7 +170,17 @@ fn value(
 ) -> Result<Fmi3Value, ParseError> {
     let item = raw.trim();
     if kind.is_float() {
-        return parse::<f64>(n, attribute, raw, item, "xs:double").map(Fmi3Value::Float);
+        let v = parse::<f64>(n, attribute, raw, item, "xs:double")?;
+        // A finite value that a Float32 cannot hold (xs:float): the FMU would get infinity.
+        // Parsed as f32, not compared with f32::MAX, so that f32::MAX's own shortest text
+        // (3.4028235e38, a little above it) stays in range.
+        if kind == Fmi3Type::Float32
+            && v.is_finite()
+            && item.parse::<f32>().is_ok_and(f32::is_infinite)
+        {
+            return Err(n.invalid(attribute, raw, "xs:float"));
+        }
+        return Ok(Fmi3Value::Float(v));
     }
     if let Some((min, max)) = kind.integer_range() {
         let v = parse::<i128>(n, attribute, raw, item, kind.name())?;
