@@ -16,9 +16,7 @@ pub(crate) fn flat_name_problem(name: &str) -> Option<&'static str> {
     if name.is_empty() {
         Some("is empty, which neither naming convention allows")
     } else if name.contains('\r') || name.contains('\n') || name.contains('\t') {
-        Some(
-            "contains a carriage return, line feed or tab, which neither naming convention allows",
-        )
+        Some("contains a carriage return, line feed or tab, which neither naming convention allows")
     } else {
         None
     }

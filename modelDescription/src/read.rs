@@ -56,7 +56,9 @@ impl std::fmt::Display for ForbiddenChar {
 pub fn forbidden_xml_char(text: &str) -> Option<ForbiddenChar> {
     // Surrogates cannot occur in a `str`, so below #x20 and the two non-characters are all.
     text.char_indices()
-        .find(|&(_, c)| (c < ' ' && !matches!(c, '\t' | '\n' | '\r')) || matches!(c, '\u{FFFE}' | '\u{FFFF}'))
+        .find(|&(_, c)| {
+            (c < ' ' && !matches!(c, '\t' | '\n' | '\r')) || matches!(c, '\u{FFFE}' | '\u{FFFF}')
+        })
         .map(|(offset, char)| ForbiddenChar { offset, char })
 }
 
@@ -177,7 +179,9 @@ fn element(xml: &str, start: &BytesStart<'_>, pos: usize) -> Result<Element, Par
         // The document has no raw forbidden characters (checked first), so this one was
         // written as a character reference.
         if let Some(c) = forbidden_xml_char(&value) {
-            return Err(bad(format!("{key}: {c}, not even as a character reference")));
+            return Err(bad(format!(
+                "{key}: {c}, not even as a character reference"
+            )));
         }
         attributes.push((key, value.into_owned()));
     }

@@ -343,13 +343,20 @@ fn characters_xml_forbids_are_refused_raw_and_as_references() {
         ))
     };
     // Raw: located at the character itself, after the `a` in column 27 of line 5.
-    for (name, code) in [("a\0b", "U+0000"), ("a\u{1}b", "U+0001"), ("a\u{1b}[2Jb", "U+001B"), ("a\u{FFFE}", "U+FFFE")] {
+    for (name, code) in [
+        ("a\0b", "U+0000"),
+        ("a\u{1}b", "U+0001"),
+        ("a\u{1b}[2Jb", "U+001B"),
+        ("a\u{FFFE}", "U+FFFE"),
+    ] {
         let err = parse_err(&variable(name));
         assert!(matches!(err.kind, ParseErrorKind::Xml(_)), "{err}");
         assert_eq!((err.line, err.column), (5, 28), "{name:?}: {err}");
         assert!(err.to_string().contains(code), "{name:?}: {err}");
     }
-    let err = parse_err(&document("    <ScalarVariable name=\"x\" valueReference=\"0\"><Real/><Annotations><Co\0Simulation/></Annotations></ScalarVariable>\n"));
+    let err = parse_err(&document(
+        "    <ScalarVariable name=\"x\" valueReference=\"0\"><Real/><Annotations><Co\0Simulation/></Annotations></ScalarVariable>\n",
+    ));
     assert_eq!((err.line, err.column), (5, 72), "{err}");
     let err = parse_err(&HEAD.replace("<CoSimulation", "<Co\0Simulation"));
     assert_eq!((err.line, err.column), (3, 6), "{err}");
