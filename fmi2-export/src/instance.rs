@@ -72,7 +72,8 @@ pub struct Setup {
     pub stop_time: Option<f64>,
 }
 
-/// Communication time without drift: `anchor + n * h`, re-anchored only when the step size changes.
+/// Communication time: `anchor + n * h`, anchored at each communication point the master steps from
+/// (`Instance::do_step`), so that the FMU's time is the master's.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Clock {
     pub(crate) anchor: f64,
@@ -110,11 +111,13 @@ pub fn same_instant(a: f64, b: f64) -> bool {
     (a - b).abs() <= 1e-9 * a.abs().max(b.abs()).max(1.0)
 }
 
-/// Whether a master's communication point `tc` is the FMU's time `now` for a step of `h`:
-/// [`same_instant`], and never more than half the step apart, so that at large times (an epoch
-/// start of 1.7e9 s, where 1e-9 relative is 1.7 s) a skipped or repeated step is still caught.
-pub fn same_point(tc: f64, now: f64, h: f64) -> bool {
-    same_instant(tc, now) && (tc - now).abs() <= 0.5 * h
+/// Whether `a` and `b` are one instant for a step of `h`: a few ulps apart (the rounding of a
+/// master that adds up its steps, or computes `t0 + n h`), or [`same_instant`] and less than
+/// half the step apart, so that at large times (an epoch start of 1.7e9 s, where 1e-9 relative
+/// is 1.7 s) a skipped or repeated step, or a step past the stop time, is still caught.
+pub fn same_point(a: f64, b: f64, h: f64) -> bool {
+    let apart = (a - b).abs();
+    apart <= 8.0 * f64::EPSILON * a.abs().max(b.abs()) || (same_instant(a, b) && apart <= 0.5 * h)
 }
 
 /// The mutable part of an instance that an FMU state captures.
@@ -426,14 +429,17 @@ impl<M: CoSimModel> Instance<M> {
                 && !(tol.is_finite() && tol > 0.0)
             {
                 return Err(Fault::error(format!(
-                    "tolerance {tol} must be positive and finite"
+                    "tolerance {} must be positive and finite",
+                    Short(tol)
                 )));
             }
             if let Some(stop) = stop
                 && !(stop.is_finite() && stop >= start)
             {
                 return Err(Fault::error(format!(
-                    "stopTime {stop} must be finite and not before startTime {start}"
+                    "stopTime {} must be finite and not before startTime {}",
+                    Short(stop),
+                    Short(start)
                 )));
             }
             s.core.setup = Setup {
@@ -798,14 +804,6 @@ impl<M: CoSimModel> Instance<M> {
                 )));
             }
             let now = s.core.clock.now();
-            if now + h == now {
-                return Err(Fault::error(format!(
-                    "communicationStepSize {} is below the time resolution at t = {}: the step \
-                     would not advance time",
-                    Short(h),
-                    Short(now)
-                )));
-            }
             if !tc.is_finite() || !same_point(tc, now, h) {
                 return Err(Fault::error(format!(
                     "currentCommunicationPoint {} does not match the FMU time {}",
@@ -813,16 +811,28 @@ impl<M: CoSimModel> Instance<M> {
                     Short(now)
                 )));
             }
+            if tc + h == tc {
+                return Err(Fault::error(format!(
+                    "communicationStepSize {} is below the time resolution at t = {}: the step \
+                     would not advance time",
+                    Short(h),
+                    Short(tc)
+                )));
+            }
             if let Some(stop) = s.core.setup.stop_time
-                && now + h > stop
-                && !same_instant(now + h, stop)
+                && tc + h > stop
+                && !same_point(tc + h, stop, h)
             {
                 return Err(Fault::error(format!(
                     "step to {} would pass the stop time {}",
-                    Short(now + h),
+                    Short(tc + h),
                     Short(stop)
                 )));
             }
+            // The master's time is the FMU's from here on: a master that adds up its steps
+            // drifts from `anchor + n h` by an ulp per step or so, and is still right.
+            s.core.clock = Clock::at(tc);
+            let now = tc;
             let ctx = context(&s.core.setup, &s.resource_dir, &s.logger);
             let result = s.core.model.do_step(&mut s.core.values, now, h, &ctx);
             s.core.inputs_changed = false;

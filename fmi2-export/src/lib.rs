@@ -3,7 +3,7 @@
 //! A model crate describes its interface once as a [`ModelInfo`] table, implements the safe
 //! [`CoSimModel`] trait, and invokes [`export_fmu!`]. This crate supplies everything else: the 34
 //! `fmi2*` entry points, the state machine, value storage and get/set with per-variable rules,
-//! logging, the drift-free clock, FMU state and its serialization, the GUID and the
+//! logging, the clock of communication points, FMU state and its serialization, the GUID and the
 //! modelDescription.xml.
 //!
 //! Layers, from the C ABI inwards:

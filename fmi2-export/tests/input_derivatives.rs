@@ -280,3 +280,70 @@ fn a_model_that_holds_its_inputs_still_refuses() {
         log.lock().unwrap()
     );
 }
+
+// Communication points, with the simplest stepping model of these tests: masters that add up
+// their steps drift from `t0 + n h` by an ulp or so per step and must be accepted, while a gap,
+// a step back or a step past the stop time is refused even at an epoch-scale time.
+
+#[test]
+fn a_master_that_adds_up_its_steps_is_followed_even_at_an_epoch_start() {
+    let (c, log) = probe();
+    let t0 = 1.7e9;
+    assert_eq!(c.setup_experiment(None, t0, None), OK);
+    assert_eq!(c.enter_initialization_mode(), OK);
+    assert_eq!(c.exit_initialization_mode(), OK);
+    let mut t = t0;
+    for i in 0..20_000 {
+        assert_eq!(
+            c.do_step(t, 1e-3),
+            OK,
+            "step {i} at {t}: {:?}",
+            log.lock().unwrap().last()
+        );
+        t += 1e-3;
+    }
+    // Far from `t0 + n h` by now, and still a gap of half a second is refused.
+    assert!((t - (t0 + 20_000.0 * 1e-3)).abs() > 1e-6, "the sum drifted");
+    assert_eq!(c.do_step(t + 0.5, 1e-3), ERROR);
+    assert!(logged(&log, &["does not match the FMU time"]));
+}
+
+#[test]
+fn a_short_step_after_long_ones_and_a_remainder_step_to_the_stop_time_are_taken() {
+    let (c, log) = probe();
+    init(&c);
+    let mut t = 0.0;
+    for _ in 0..1000 {
+        assert_eq!(c.do_step(t, 0.1), OK);
+        t += 0.1;
+    }
+    assert_eq!(c.do_step(t, 1e-12), OK, "{:?}", log.lock().unwrap().last());
+
+    let (c, log) = probe();
+    assert_eq!(c.setup_experiment(None, 0.0, Some(100.0)), OK);
+    assert_eq!(c.enter_initialization_mode(), OK);
+    assert_eq!(c.exit_initialization_mode(), OK);
+    let mut t: f64 = 0.0;
+    while t < 100.0 {
+        let h = (100.0 - t).min(0.1);
+        assert_eq!(
+            c.do_step(t, h),
+            OK,
+            "at {t} by {h}: {:?}",
+            log.lock().unwrap().last()
+        );
+        t += h;
+    }
+}
+
+#[test]
+fn a_step_past_the_stop_time_is_refused_at_an_epoch_start() {
+    let (c, log) = probe();
+    let t0 = 1.7e9;
+    assert_eq!(c.setup_experiment(None, t0, Some(t0 + 1.0)), OK);
+    assert_eq!(c.enter_initialization_mode(), OK);
+    assert_eq!(c.exit_initialization_mode(), OK);
+    assert_eq!(c.do_step(t0, 1.0), OK);
+    assert_eq!(c.do_step(t0 + 1.0, 1.0), ERROR);
+    assert!(logged(&log, &["would pass the stop time"]));
+}

@@ -46,6 +46,7 @@ static LIVE_BYTES: AtomicU64 = AtomicU64::new(0);
 /// A share of [`MAX_LIVE_BYTES`], held by what owns an unpacked directory and given back when
 /// it is dropped (with the directory).
 #[derive(Debug, Default)]
+#[must_use = "dropping a reservation gives its bytes back while the files may still be on disk"]
 pub struct Reservation(u64);
 
 impl Reservation {
@@ -146,7 +147,13 @@ impl ExtractedFmu {
             dir,
             root,
             fmu,
-            resources_of: Some(Arc::clone(original)),
+            // A copy of a copy shares the first one's files too.
+            resources_of: Some(
+                original
+                    .resources_of
+                    .clone()
+                    .unwrap_or_else(|| Arc::clone(original)),
+            ),
             reservation,
         })
     }
@@ -346,31 +353,38 @@ pub fn extract_zip_into(
 }
 
 /// The text of `modelDescription.xml` in the FMU archive at `path`, read from the zip without
-/// unpacking anything else (describing an FMU need not write its resources to disk), with the
-/// archive checks and caps of [`ExtractedFmu::extract`].
+/// unpacking anything else (describing an FMU need not write its resources to disk). The archive
+/// and every entry pass the checks of [`ExtractedFmu::extract`] (names, duplicates, links, entry
+/// count), so an archive unpacking refuses is refused here too; the size cap applies to this
+/// entry.
 pub fn read_model_description_xml(
     path: &Path,
     limits: &ExtractLimits,
 ) -> Result<String, ImportError> {
     const ENTRY: &str = "modelDescription.xml";
     let mut zip = open_zip(path, limits)?;
-    let entry = match zip.by_name(ENTRY) {
-        Ok(entry) => entry,
-        Err(zip::result::ZipError::FileNotFound) => {
-            return Err(ImportError::Missing {
-                fmu: path.to_path_buf(),
-                entry: ENTRY.to_owned(),
-            });
+    // Every entry is checked as unpacking would check it, so that what is read here is what an
+    // unpacked FMU would hold, and an archive unpacking refuses is refused here too.
+    let mut paths = std::collections::HashSet::new();
+    let mut found = None;
+    for index in 0..zip.len() {
+        let entry = zip
+            .by_index(index)
+            .map_err(|source| zip_err(path, source))?;
+        let checked = check_entry(&entry, path, &mut paths)?;
+        if !checked.is_dir && checked.relative == Path::new(ENTRY) {
+            found = Some(index);
         }
-        Err(source) => return Err(zip_err(path, source)),
-    };
-    if entry.encrypted() {
-        return Err(unsafe_entry(
-            path,
-            ENTRY,
-            "encrypted entries are not allowed",
-        ));
     }
+    let Some(index) = found else {
+        return Err(ImportError::Missing {
+            fmu: path.to_path_buf(),
+            entry: ENTRY.to_owned(),
+        });
+    };
+    let entry = zip
+        .by_index(index)
+        .map_err(|source| zip_err(path, source))?;
     let mut bytes = Vec::new();
     entry
         .take(limits.max_total_bytes + 1)
@@ -393,6 +407,19 @@ pub fn read_model_description_xml(
 /// directory or a device.
 pub fn open_regular(path: &Path) -> io::Result<File> {
     use std::os::unix::fs::OpenOptionsExt;
+    let not_regular = |meta: &fs::Metadata| {
+        io::Error::new(
+            io::ErrorKind::InvalidInput,
+            format!("it is {}", what_it_is(meta)),
+        )
+    };
+    // Checked by path first, so that a device is not even opened; then again on what was
+    // opened, in case the path was swapped in between. Non-blocking has no effect on a regular
+    // file's reads.
+    let meta = fs::metadata(path)?;
+    if !meta.is_file() {
+        return Err(not_regular(&meta));
+    }
     let file = File::options()
         .read(true)
         .custom_flags(libc::O_NONBLOCK)
@@ -401,12 +428,17 @@ pub fn open_regular(path: &Path) -> io::Result<File> {
     if meta.is_file() {
         return Ok(file);
     }
-    let what = if meta.is_dir() {
-        "it is a directory, not a file"
+    Err(not_regular(&meta))
+}
+
+/// What a path that is not a regular file is, for messages: `a directory, not a file`, or
+/// `not a regular file (a FIFO, socket or device)`.
+pub fn what_it_is(meta: &fs::Metadata) -> &'static str {
+    if meta.is_dir() {
+        "a directory, not a file"
     } else {
-        "it is not a regular file (a FIFO, socket or device)"
-    };
-    Err(io::Error::new(io::ErrorKind::InvalidInput, what))
+        "not a regular file (a FIFO, socket or device)"
+    }
 }
 
 /// Opens `path` as a zip archive and checks the entry cap.
@@ -445,7 +477,7 @@ const DUPLICATE: &str = "the archive has more than one entry for this path, and 
 /// directory cannot be read this way.
 fn duplicate_name(path: &Path, start: u64, limits: &ExtractLimits) -> Option<String> {
     const SIGNATURE: [u8; 4] = [0x50, 0x4b, 0x01, 0x02];
-    let mut file = BufReader::new(File::open(path).ok()?);
+    let mut file = BufReader::new(open_regular(path).ok()?);
     io::Seek::seek(&mut file, io::SeekFrom::Start(start)).ok()?;
     let mut seen = std::collections::HashSet::new();
     // The entry cap bounds the scan (the directory may claim more records than the cap allows).
@@ -486,11 +518,12 @@ fn unpack<R: Read + io::Seek>(
     if declared > limits.max_total_bytes {
         return Err(too_large(fmu, limits));
     }
-    if LIVE_BYTES.load(Ordering::Acquire).saturating_add(declared) > MAX_LIVE_BYTES {
+    // Reserved before writing, so that archives unpacked at the same time (sweep workers) cannot
+    // all pass a check and then write; a dishonest archive's surplus is reserved as it comes.
+    let mut reservation = Reservation::default();
+    if !reservation.grow(declared) {
         return Err(too_much_live(fmu));
     }
-
-    let mut reservation = Reservation::default();
     let mut written: u64 = 0;
     // Names that differ only in spelling (`./a`, `a`, `a/`) unpack to one path: the first wins,
     // any later one is refused rather than merged or failing on an existing file.
@@ -499,38 +532,15 @@ fn unpack<R: Read + io::Seek>(
         let mut entry = archive
             .by_index(index)
             .map_err(|source| zip_err(fmu, source))?;
-        let name = String::from_utf8_lossy(entry.name_raw()).into_owned();
-        let relative =
-            safe_relative_path(&name).map_err(|reason| unsafe_entry(fmu, &name, reason))?;
-        if !paths.insert(relative.clone()) {
-            return Err(unsafe_entry(fmu, &name, DUPLICATE));
-        }
-        if entry.encrypted() {
-            return Err(unsafe_entry(
-                fmu,
-                &name,
-                "encrypted entries are not allowed",
-            ));
-        }
-        if entry.is_symlink() {
-            return Err(unsafe_entry(fmu, &name, "symbolic links are not allowed"));
-        }
-        let file_type = entry
-            .unix_mode()
-            .map(|mode| mode & S_IFMT)
-            .filter(|t| *t != 0);
+        let Checked {
+            name,
+            relative,
+            is_dir,
+        } = check_entry(&entry, fmu, &mut paths)?;
         let target = root.join(&relative);
-        let is_dir = entry.is_dir() || file_type == Some(S_IFDIR);
         if is_dir {
             fs::create_dir_all(&target).map_err(|source| extract_err(fmu, &name, source))?;
             continue;
-        }
-        if file_type.is_some_and(|t| t != S_IFREG) {
-            return Err(unsafe_entry(
-                fmu,
-                &name,
-                "only regular files and directories are allowed",
-            ));
         }
         if let Some(parent) = target.parent() {
             fs::create_dir_all(parent).map_err(|source| extract_err(fmu, &name, source))?;
@@ -547,10 +557,10 @@ fn unpack<R: Read + io::Seek>(
         if copied > budget {
             return Err(too_large(fmu, limits));
         }
-        if !reservation.grow(copied) {
+        written += copied;
+        if written > reservation.bytes() && !reservation.grow(written - reservation.bytes()) {
             return Err(too_much_live(fmu));
         }
-        written += copied;
     }
     Ok(reservation)
 }
@@ -589,6 +599,55 @@ fn too_much_live(fmu: &Path) -> ImportError {
                of an .ssp and the copies of once-per-process FMUs count together)",
         limit: MAX_LIVE_BYTES,
     }
+}
+
+/// An entry that passed [`check_entry`]: its name as stored, its path, whether a directory.
+struct Checked {
+    name: String,
+    relative: PathBuf,
+    is_dir: bool,
+}
+
+/// The checks every entry passes before anything of the archive is used: a safe relative path
+/// not seen before under another spelling (`paths`), not encrypted, and a regular file or a
+/// directory (no symbolic link, device or FIFO).
+fn check_entry<R: Read>(
+    entry: &zip::read::ZipFile<'_, R>,
+    fmu: &Path,
+    paths: &mut std::collections::HashSet<PathBuf>,
+) -> Result<Checked, ImportError> {
+    let name = String::from_utf8_lossy(entry.name_raw()).into_owned();
+    let relative = safe_relative_path(&name).map_err(|reason| unsafe_entry(fmu, &name, reason))?;
+    if !paths.insert(relative.clone()) {
+        return Err(unsafe_entry(fmu, &name, DUPLICATE));
+    }
+    if entry.encrypted() {
+        return Err(unsafe_entry(
+            fmu,
+            &name,
+            "encrypted entries are not allowed",
+        ));
+    }
+    if entry.is_symlink() {
+        return Err(unsafe_entry(fmu, &name, "symbolic links are not allowed"));
+    }
+    let file_type = entry
+        .unix_mode()
+        .map(|mode| mode & S_IFMT)
+        .filter(|t| *t != 0);
+    let is_dir = entry.is_dir() || file_type == Some(S_IFDIR);
+    if !is_dir && file_type.is_some_and(|t| t != S_IFREG) {
+        return Err(unsafe_entry(
+            fmu,
+            &name,
+            "only regular files and directories are allowed",
+        ));
+    }
+    Ok(Checked {
+        name,
+        relative,
+        is_dir,
+    })
 }
 
 fn zip_err(fmu: &Path, source: zip::result::ZipError) -> ImportError {

@@ -251,9 +251,9 @@ struct Pickup {
 }
 
 impl Pickup {
-    /// Whether a step starting at `t` is due to switch; the layer's clock is `start + n h`, so a pick-up time
-    /// given as such a point may come out a rounding error early or late: the tolerance is relative, as for the
-    /// controller's sample instants.
+    /// Whether a step starting at `t` is due to switch; `t` is the master's communication point, so a
+    /// pick-up time given as such a point may come out a rounding error early or late: the tolerance is
+    /// relative, as for the controller's sample instants.
     fn due(&self, t: f64) -> bool {
         t >= self.t - 1e-9 * self.t.abs().max(1.0)
     }
@@ -377,8 +377,10 @@ impl CoSimModel for HydraulicRobotFmu {
         // The layer already rejects non-finite sets; this guards against a store restored from elsewhere.
         if let Some(i) = u.iter().position(|v| !v.is_finite()) {
             return Err(ModelError::error(format!(
-                "input {} = {} at t = {t} s is not finite",
-                INPUT_NAMES[i], u[i]
+                "input {} = {} at t = {} s is not finite",
+                INPUT_NAMES[i],
+                u[i],
+                ode::Short(t)
             )));
         }
         // One comparison per step while nothing is pending (the common case).
@@ -391,7 +393,8 @@ impl CoSimModel for HydraulicRobotFmu {
         }
         let sim = &mut run.sim;
         sim.u = u;
-        // The layer's clock is drift-free (start + n h); follow it rather than accumulate t += h here.
+        // The layer's clock is the master's communication point; follow it rather than
+        // accumulate t += h here.
         sim.t = t;
         sim.step(h).map_err(|e| {
             ModelError::error(format!(
@@ -404,7 +407,8 @@ impl CoSimModel for HydraulicRobotFmu {
         if let Some(i) = non_finite(&sim.x) {
             return Err(ModelError::error(format!(
                 "plant state component {i} became {} at t = {} s",
-                sim.x[i], sim.t
+                sim.x[i],
+                ode::Short(sim.t)
             )));
         }
         write_outputs(values, &sim.outputs());

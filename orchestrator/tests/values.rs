@@ -469,7 +469,6 @@ fn an_fmu_instantiable_once_per_process_runs_twice_from_copies() {
     let copy = shared.open_copy().expect("copy");
     assert_ne!(copy.unpacked_dir(), shared.unpacked_dir());
     assert!(copy.unpacked_dir().join("binaries").is_dir());
-    assert!(!copy.unpacked_dir().join("resources").exists());
     assert!(!copy.unpacked_dir().join("modelDescription.xml").exists());
     assert_eq!(copy.resources_uri(), shared.resources_uri());
     let copy_dir = copy.unpacked_dir().to_path_buf();

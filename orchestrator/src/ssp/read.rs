@@ -402,11 +402,10 @@ fn osp_annotations(owner: &Element) -> Vec<&Element> {
 
 /// Why `path`, which is not a regular file, cannot be read as one (a FIFO or a device would
 /// block or stream for ever; a directory is a likely typo).
-fn not_a_file(path: &Path) -> &'static str {
+fn not_a_file(path: &Path) -> String {
     match std::fs::metadata(path) {
-        Err(_) => "does not exist",
-        Ok(meta) if meta.is_dir() => "is a directory, not a file",
-        Ok(_) => "is not a regular file (a FIFO, socket or device)",
+        Err(_) => "does not exist".to_owned(),
+        Ok(meta) => format!("is {}", fmi2_import::what_it_is(&meta)),
     }
 }
 
