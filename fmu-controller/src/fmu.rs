@@ -65,7 +65,7 @@ pub use table::{INFO, defaults, vr};
 
 use fmi2_export::Short;
 use fmi2_export::fmi2_sys::fmi2Status;
-use fmi2_export::instance::same_instant;
+use fmi2_export::instance::same_point;
 use fmi2_export::logging::Category;
 use fmi2_export::{
     CoSimModel, Context, ModelError, ModelInfo, StateError, StateReader, StateWriter, Values,
@@ -262,7 +262,11 @@ impl CoSimModel for AdaptiveControllerFmu {
     ) -> Result<(), ModelError> {
         let k = self.next_sample;
         let t_k = self.sample_time(k);
-        let at_sample = same_instant(t, t_k);
+        let ts = self.controller.config.ts;
+        // Instants match within a few ulps, or 1e-9 relative and half the shorter of the step
+        // and Ts: at an epoch-scale time 1e-9 alone is 1.7 s, which took every point for a sample.
+        let same = |a: f64, b: f64| same_point(a, b, h.min(ts));
+        let at_sample = same(t, t_k);
         if !at_sample && t > t_k {
             return Err(ModelError::error(format!(
                 "communication point t = {} lies past the sample at t_k = {} that was never taken",
@@ -270,7 +274,6 @@ impl CoSimModel for AdaptiveControllerFmu {
                 Short(t_k)
             )));
         }
-        let ts = self.controller.config.ts;
         // The next sample instant this step must not pass.
         let next = if at_sample {
             self.sample_time(k + 1)
@@ -278,7 +281,7 @@ impl CoSimModel for AdaptiveControllerFmu {
             t_k
         };
         let end = t + h;
-        let samples = if end <= next || same_instant(end, next) {
+        let samples = if end <= next || same(end, next) {
             u64::from(at_sample)
         } else {
             // A longer step is a whole number of samples from a sample instant: each runs with the inputs held.
@@ -287,7 +290,7 @@ impl CoSimModel for AdaptiveControllerFmu {
                 && n_end.is_finite()
                 && n_end < u64::MAX as f64
                 && n_end as u64 > k + 1
-                && same_instant(end, self.sample_time(n_end as u64));
+                && same(end, self.sample_time(n_end as u64));
             if !aligned {
                 return Err(ModelError::error(format!(
                     "communication step from t = {} to {} (h = {}) skips the sample at t_k = {} \

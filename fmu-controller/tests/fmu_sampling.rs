@@ -43,8 +43,9 @@ fn run_against_library(scheme: &str, m: u32, samples: u64, t0: f64) {
     }
     let t_end = host.fmu.time();
     let expected_end = t0 + samples as f64 * TS;
+    // The steps are added up, as many masters do: a few ulps of the time per step.
     assert!(
-        (t_end - expected_end).abs() < 1e-12,
+        (t_end - expected_end).abs() < 1e-12 * expected_end.abs().max(1.0),
         "{t_end} vs {expected_end}"
     );
 }
@@ -65,6 +66,9 @@ fn step_dividing_ts_holds_between_samples_and_matches_the_library() {
 #[test]
 fn sample_grid_and_trajectory_clock_start_at_the_start_time() {
     run_against_library("modgeo_GMV", 2, 300, 1.5);
+    // At an epoch-scale start, where 1e-9 relative is 1.7 s, a point between samples is not
+    // taken for one.
+    run_against_library("modgeo_GMV", 4, 20, 1.7e9);
 }
 
 #[test]
