@@ -72,8 +72,9 @@ pub struct Setup {
     pub stop_time: Option<f64>,
 }
 
-/// Communication time: `anchor + n * h`, anchored at each communication point the master steps from
-/// (`Instance::do_step`), so that the FMU's time is the master's.
+/// Communication time without drift: `anchor + n * h`, re-anchored when the step size changes, or
+/// at the master's communication point when that has drifted a quarter step away
+/// (`Instance::do_step`).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Clock {
     pub(crate) anchor: f64,
@@ -804,24 +805,39 @@ impl<M: CoSimModel> Instance<M> {
                 )));
             }
             let now = s.core.clock.now();
-            if !tc.is_finite() || !same_point(tc, now, h) {
+            // Judged against the longer of this step and the one before: a short step after
+            // long ones (a remainder to the stop time) comes from a time added up over those.
+            let span = h.max(s.core.clock.h);
+            if !tc.is_finite() || !same_point(tc, now, span) {
                 return Err(Fault::error(format!(
                     "currentCommunicationPoint {} does not match the FMU time {}",
                     Short(tc),
                     Short(now)
                 )));
             }
-            if tc + h == tc {
+            // The clock stays `anchor + n h`, so that masters that add up their steps and masters
+            // that compute `t0 + n h` give the FMU the same times (results equal bit for bit);
+            // only a master whose sum has drifted a quarter step away (at epoch-scale times) is
+            // followed, before its drift could reach the half step the check allows.
+            let now = if (tc - now).abs() > 0.25 * span {
+                s.core.clock = Clock::at(tc);
+                tc
+            } else {
+                now
+            };
+            if now + h == now {
                 return Err(Fault::error(format!(
                     "communicationStepSize {} is below the time resolution at t = {}: the step \
                      would not advance time",
                     Short(h),
-                    Short(tc)
+                    Short(now)
                 )));
             }
+            // The master's own end of the step: a remainder step ends exactly at the stop time in
+            // its arithmetic, whatever the FMU's clock says.
             if let Some(stop) = s.core.setup.stop_time
                 && tc + h > stop
-                && !same_point(tc + h, stop, h)
+                && !same_point(tc + h, stop, span)
             {
                 return Err(Fault::error(format!(
                     "step to {} would pass the stop time {}",
@@ -829,10 +845,6 @@ impl<M: CoSimModel> Instance<M> {
                     Short(stop)
                 )));
             }
-            // The master's time is the FMU's from here on: a master that adds up its steps
-            // drifts from `anchor + n h` by an ulp per step or so, and is still right.
-            s.core.clock = Clock::at(tc);
-            let now = tc;
             let ctx = context(&s.core.setup, &s.resource_dir, &s.logger);
             let result = s.core.model.do_step(&mut s.core.values, now, h, &ctx);
             s.core.inputs_changed = false;
