@@ -251,9 +251,9 @@ struct Pickup {
 }
 
 impl Pickup {
-    /// Whether a step starting at `t` is due to switch; `t` is the master's communication point, so a
-    /// pick-up time given as such a point may come out a rounding error early or late: the tolerance is
-    /// relative, as for the controller's sample instants.
+    /// Whether a step starting at `t` is due to switch; the layer's clock is `start + n h`, so a pick-up time
+    /// given as such a point may come out a rounding error early or late: the tolerance is relative, as for the
+    /// controller's sample instants.
     fn due(&self, t: f64) -> bool {
         t >= self.t - 1e-9 * self.t.abs().max(1.0)
     }
@@ -393,8 +393,8 @@ impl CoSimModel for HydraulicRobotFmu {
         }
         let sim = &mut run.sim;
         sim.u = u;
-        // The layer's clock is the master's communication point; follow it rather than
-        // accumulate t += h here.
+        // The layer's clock is drift-free (start + n h); follow it rather than accumulate t += h
+        // here.
         sim.t = t;
         sim.step(h).map_err(|e| {
             ModelError::error(format!(
