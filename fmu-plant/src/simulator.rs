@@ -96,7 +96,7 @@ impl PlantSimulator {
             Err(err) => {
                 if let ode::OdeError::StepSizeUnderflow { t }
                 | ode::OdeError::NonFinite { t }
-                | ode::OdeError::TooManySteps { t } = err
+                | ode::OdeError::TooManySteps { t, .. } = err
                 {
                     self.t = t;
                 }

@@ -185,7 +185,10 @@ impl<const N: usize> Dopri5<N> {
 
         loop {
             if stats.steps + stats.rejected >= self.max_steps {
-                return Err(OdeError::TooManySteps { t });
+                return Err(OdeError::TooManySteps {
+                    t,
+                    limit: self.max_steps,
+                });
             }
             h = h.min(self.h_max);
             let h_proposed = h;

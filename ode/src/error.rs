@@ -16,10 +16,13 @@ pub enum OdeError {
         /// Time reached.
         t: f64,
     },
-    /// The step budget of one call was used up.
+    /// The step budget of one call was used up (RK4: it would have been, checked before the
+    /// first step).
     TooManySteps {
         /// Time reached.
         t: f64,
+        /// The budget: the solver's `max_steps`, so that the message says what to raise.
+        limit: u64,
     },
     /// The interval is empty in the wrong direction, not finite, or a solver setting is invalid.
     InvalidInput,
@@ -51,8 +54,12 @@ impl fmt::Display for OdeError {
             OdeError::NonFinite { t } => {
                 write!(f, "non-finite state or derivative at t = {}", Short(*t))
             }
-            OdeError::TooManySteps { t } => {
-                write!(f, "too many steps, stopped at t = {}", Short(*t))
+            OdeError::TooManySteps { t, limit } => {
+                write!(
+                    f,
+                    "too many steps (more than {limit}), stopped at t = {}",
+                    Short(*t)
+                )
             }
             OdeError::InvalidInput => {
                 write!(
@@ -74,10 +81,11 @@ mod tests {
     fn times_are_written_short() {
         assert_eq!(
             OdeError::TooManySteps {
-                t: 4.516962934391918e-300
+                t: 4.516962934391918e-300,
+                limit: 100_000
             }
             .to_string(),
-            "too many steps, stopped at t = 4.516962934391918e-300"
+            "too many steps (more than 100000), stopped at t = 4.516962934391918e-300"
         );
         assert_eq!(Short(0.002).to_string(), "0.002");
         assert_eq!(Short(0.0).to_string(), "0");

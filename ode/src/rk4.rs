@@ -57,7 +57,10 @@ impl<const N: usize> Rk4<N> {
         let ratio = (t1 - t0) / self.h_max;
         let n = (ratio * (1.0 - COUNT_SLACK)).ceil().max(1.0);
         if n > self.max_steps as f64 {
-            return Err(OdeError::TooManySteps { t: t0 });
+            return Err(OdeError::TooManySteps {
+                t: t0,
+                limit: self.max_steps,
+            });
         }
         let h = (t1 - t0) / n;
         let n = n as u64;

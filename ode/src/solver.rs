@@ -52,7 +52,7 @@ impl<const N: usize> Solver<N> {
             Err(err) => {
                 if let OdeError::StepSizeUnderflow { t: reached }
                 | OdeError::NonFinite { t: reached }
-                | OdeError::TooManySteps { t: reached } = err
+                | OdeError::TooManySteps { t: reached, .. } = err
                 {
                     *t = reached;
                 }

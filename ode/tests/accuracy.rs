@@ -288,7 +288,7 @@ fn failures_are_reported_not_hidden() {
     let t = match err {
         OdeError::StepSizeUnderflow { t }
         | OdeError::NonFinite { t }
-        | OdeError::TooManySteps { t } => t,
+        | OdeError::TooManySteps { t, .. } => t,
         OdeError::InvalidInput => panic!("wrong error {err}"),
     };
     // It stops at the singularity (possibly a rounding error beyond it), not at t1, ...
@@ -324,7 +324,10 @@ fn failures_are_reported_not_hidden() {
     let started = std::time::Instant::now();
     assert_eq!(
         rk.integrate(&Oscillator { omega: 10.0 }, 0.0, 1e9, &mut x),
-        Err(OdeError::TooManySteps { t: 0.0 })
+        Err(OdeError::TooManySteps {
+            t: 0.0,
+            limit: 1_000_000
+        })
     );
     assert!(started.elapsed().as_secs() < 1);
     assert_eq!(x, [1.0, 0.0]);
