@@ -36,6 +36,11 @@ pub enum ParseErrorKind {
     /// Sorted by position; the [`ParseError`]'s line and column are those of the first.
     #[error("{}", list_problems(.0))]
     Invalid(Vec<LocatedProblem>),
+    /// The document breaks the standard's schema in a way the reader would otherwise have to
+    /// guess around (a section given twice, two type elements for one variable, text outside the
+    /// root element, ...); the text says what and what the schema allows.
+    #[error("{0}")]
+    Schema(String),
     /// The description uses a feature this importer does not support (an FMI 3.0 clock, a
     /// `Binary` variable, an array sized by a structural parameter, …); the text names it.
     #[error("{0}")]

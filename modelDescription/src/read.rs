@@ -118,8 +118,31 @@ pub(crate) fn parse_tree(xml: &str) -> Result<Element, ParseError> {
             // `check_end_names` guarantees the end tag matches the top of the stack.
             Event::End(_) => stack.pop(),
             Event::Eof => break,
-            // Text, comments, processing instructions, the declaration and entity references
-            // carry nothing modelDescription.xml needs.
+            // Text outside the root element is not XML (a document is one element with
+            // markup around it); inside, it carries nothing modelDescription.xml needs.
+            Event::Text(text) if stack.is_empty() && skipped_depth == 0 => {
+                let raw = text.into_inner();
+                let lead = raw.len() - raw.trim_ascii_start().len();
+                if lead == raw.len() {
+                    None
+                } else {
+                    let where_ = if root.is_some() { "after" } else { "before" };
+                    return Err(ParseError::at(
+                        xml,
+                        pos + lead,
+                        ParseErrorKind::Xml(format!("text {where_} the root element")),
+                    ));
+                }
+            }
+            Event::CData(_) if stack.is_empty() && skipped_depth == 0 => {
+                return Err(ParseError::at(
+                    xml,
+                    pos,
+                    ParseErrorKind::Xml("CDATA outside the root element".to_owned()),
+                ));
+            }
+            // Comments, processing instructions, the declaration and entity references carry
+            // nothing modelDescription.xml needs.
             _ => None,
         };
         if let Some(done) = finished {
@@ -320,16 +343,49 @@ impl<'x, 'e> Node<'x, 'e> {
         self.parsed(attribute, what)
     }
 
-    /// The one type element (`Real`, `Integer`, …) of a `SimpleType` or `ScalarVariable`.
+    /// The one type element (`Real`, `Integer`, …) of a `SimpleType` or `ScalarVariable`. A
+    /// second one is an error: which of them the FMU means cannot be told.
     fn type_child(&self) -> Result<Node<'x, 'e>, ParseError> {
-        self.children()
-            .find(|c| TYPE_CHOICE.split('|').any(|k| k == c.name()))
-            .ok_or_else(|| {
-                self.error(ParseErrorKind::MissingElement {
-                    parent: self.element.name.clone(),
-                    child: TYPE_CHOICE.to_owned(),
-                })
+        let mut types = self
+            .children()
+            .filter(|c| TYPE_CHOICE.split('|').any(|k| k == c.name()));
+        let first = types.next().ok_or_else(|| {
+            self.error(ParseErrorKind::MissingElement {
+                parent: self.element.name.clone(),
+                child: TYPE_CHOICE.to_owned(),
             })
+        })?;
+        if let Some(second) = types.next() {
+            return Err(second.error(ParseErrorKind::Schema(format!(
+                "<{}> has a second type element <{}> after <{}>; the schema allows one",
+                self.element.name,
+                second.name(),
+                first.name()
+            ))));
+        }
+        Ok(first)
+    }
+
+    /// Refuses a second child of each of `names`: the readers take the first (`child`), and a
+    /// second `<ModelVariables>` would otherwise be ignored without a word.
+    pub(crate) fn at_most_once(&self, names: &[&str]) -> Result<(), ParseError> {
+        for (i, child) in self.element.children.iter().enumerate() {
+            if names.contains(&child.name.as_str())
+                && self.element.children[..i]
+                    .iter()
+                    .any(|c| c.name == child.name)
+            {
+                return Err(ParseError::at(
+                    self.xml,
+                    child.pos,
+                    ParseErrorKind::Schema(format!(
+                        "<{}> is given a second time in <{}>; the schema allows one",
+                        child.name, self.element.name
+                    )),
+                ));
+            }
+        }
+        Ok(())
     }
 
     /// A whitespace-separated list attribute.
@@ -507,6 +563,17 @@ fn read(xml: &str) -> Result<(ModelDescription, SourceMap), ParseError> {
     if !(fmi_version == "2.0" || fmi_version.starts_with("2.0.")) {
         return Err(root.error(ParseErrorKind::UnsupportedVersion(fmi_version)));
     }
+    root.at_most_once(&[
+        "ModelExchange",
+        "CoSimulation",
+        "UnitDefinitions",
+        "TypeDefinitions",
+        "LogCategories",
+        "DefaultExperiment",
+        "VendorAnnotations",
+        "ModelVariables",
+        "ModelStructure",
+    ])?;
     let md = ModelDescription {
         fmi_version,
         model_name: root.required_string("modelName")?,
@@ -713,6 +780,7 @@ fn scalar_variable(n: &Node<'_, '_>) -> Result<ScalarVariable, ParseError> {
 }
 
 fn model_structure(n: &Node<'_, '_>) -> Result<ModelStructure, ParseError> {
+    n.at_most_once(&["Outputs", "Derivatives", "InitialUnknowns"])?;
     Ok(ModelStructure {
         outputs: list_of(n, "Outputs", "Unknown", unknown)?,
         derivatives: list_of(n, "Derivatives", "Unknown", unknown)?,

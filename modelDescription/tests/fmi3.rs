@@ -548,3 +548,56 @@ fn float32_values_beyond_its_range_are_refused() {
     )
     .unwrap();
 }
+
+/// What the schema allows once, or one way, is refused when given twice or both ways, with the
+/// position of the surplus element: a reader taking the first would silently ignore the rest.
+#[test]
+fn schema_breaches_are_refused_where_they_are() {
+    let twice = refused(&MODEL3.replace(
+        "  <ModelStructure>",
+        "  <ModelVariables/>\n  <ModelStructure>",
+    ));
+    assert!(
+        twice.contains("<ModelVariables> is given a second time") && twice.starts_with("line 53,"),
+        "{twice}"
+    );
+    let both = refused(&with_variables(
+        r#"    <UInt64 name="size" valueReference="42" causality="structuralParameter" variability="fixed" start="3"/>
+    <Float64 name="a" valueReference="43" causality="output"><Dimension start="3" valueReference="42"/></Float64>"#,
+    ));
+    assert!(
+        both.contains("both start=\"3\" and valueReference=\"42\"") && both.starts_with("line 53,"),
+        "{both}"
+    );
+    let output = refused(&MODEL3.replace(
+        r#"<Output valueReference="2" dependencies=""/>"#,
+        r#"<Output valueReference="999" dependencies=""/>"#,
+    ));
+    assert!(
+        output.contains("valueReference names value reference 999, which no variable has")
+            && output.starts_with("line 54,"),
+        "{output}"
+    );
+    let dependency = refused(&MODEL3.replace(
+        r#"<Output valueReference="5" dependencies="4"/>"#,
+        r#"<Output valueReference="5" dependencies="4 777"/>"#,
+    ));
+    assert!(
+        dependency.contains("dependencies names value reference 777")
+            && dependency.starts_with("line 55,"),
+        "{dependency}"
+    );
+    let trailing = refused(&format!("{MODEL3}garbage\n"));
+    assert!(
+        trailing.contains("text after the root element"),
+        "{trailing}"
+    );
+    let leading = refused(&MODEL3.replacen("<fmiModelDescription", "x <fmiModelDescription", 1));
+    assert!(
+        leading.contains("text before the root element"),
+        "{leading}"
+    );
+    // Whitespace and comments around the root are fine.
+    ScalarView::from_xml_checked(&format!("{MODEL3}\n<!-- end -->\n  \n"))
+        .unwrap_or_else(|e| panic!("{e}"));
+}

@@ -382,3 +382,50 @@ fn fmi3_refuses_the_characters_xml_forbids() {
     let err = fmi3::Fmi3ModelDescription::from_xml(&xml.replace("&#27;", "\u{1}")).unwrap_err();
     assert_eq!((err.line, err.column), (2, 33), "{err}");
 }
+
+/// FMI 2.0: a section given twice, a variable with two type elements and text outside the root
+/// are refused at the surplus element (the reader would take the first and drop the rest).
+#[test]
+fn schema_breaches_are_refused_where_they_are() {
+    let base = fixture("dahlquist.xml");
+    let twice = parse_err(&base.replace(
+        "  <ModelStructure>",
+        "  <ModelVariables/>\n  <ModelStructure>",
+    ));
+    assert!(
+        matches!(twice.kind, ParseErrorKind::Schema(_))
+            && twice
+                .to_string()
+                .contains("<ModelVariables> is given a second time")
+            && twice.line == 12,
+        "{twice}"
+    );
+    let two_types = parse_err(&base.replace(
+        r#"<Real start="1"/></ScalarVariable>"#,
+        r#"<Real start="1"/><Integer start="1"/></ScalarVariable>"#,
+    ));
+    assert!(
+        two_types
+            .to_string()
+            .contains("a second type element <Integer> after <Real>")
+            && two_types.line == 8,
+        "{two_types}"
+    );
+    let outputs =
+        parse_err(&base.replace("  </ModelStructure>", "    <Outputs/>\n  </ModelStructure>"));
+    assert!(
+        outputs
+            .to_string()
+            .contains("<Outputs> is given a second time"),
+        "{outputs}"
+    );
+    let trailing = parse_err(&format!("{base}</fmiModelDescription>"));
+    assert!(trailing.to_string().contains("malformed XML"), "{trailing}");
+    let text = parse_err(&format!("{base}trailing words"));
+    assert!(
+        text.to_string().contains("text after the root element"),
+        "{text}"
+    );
+    let cdata = parse_err(&format!("{base}<![CDATA[x]]>"));
+    assert!(cdata.to_string().contains("CDATA outside"), "{cdata}");
+}

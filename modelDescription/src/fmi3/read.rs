@@ -54,6 +54,18 @@ pub(crate) fn read(xml: &str) -> Result<(Fmi3ModelDescription, Positions), Parse
     if !(fmi_version == "3.0" || fmi_version.starts_with("3.0.")) {
         return Err(root.error(ParseErrorKind::UnsupportedVersion(fmi_version)));
     }
+    root.at_most_once(&[
+        "ModelExchange",
+        "CoSimulation",
+        "ScheduledExecution",
+        "UnitDefinitions",
+        "TypeDefinitions",
+        "LogCategories",
+        "DefaultExperiment",
+        "Annotations",
+        "ModelVariables",
+        "ModelStructure",
+    ])?;
     let model_identifier = |name: &'static str| {
         root.child(name)
             .map(|n| n.required_string("modelIdentifier"))
@@ -102,6 +114,9 @@ pub(crate) fn read(xml: &str) -> Result<(Fmi3ModelDescription, Positions), Parse
             Some(ms) => model_structure(&ms)?,
         },
     };
+    if let Some(ms) = root.child("ModelStructure") {
+        known_references(&ms, &md)?;
+    }
     let mut positions = Positions {
         root: tree.pos,
         ..Positions::default()
@@ -298,6 +313,13 @@ fn variable(n: &Node<'_, '_>) -> Result<Fmi3Variable, ParseError> {
             if dimension.start.is_none() && dimension.value_reference.is_none() {
                 return Err(d.missing_attribute("start"));
             }
+            if let (Some(start), Some(vr)) = (dimension.start, dimension.value_reference) {
+                // The size is fixed or a structural parameter's, not both (FMI 3.0 §2.4.7.4).
+                return Err(d.error(ParseErrorKind::Schema(format!(
+                    "<Dimension> has both start=\"{start}\" and valueReference=\"{vr}\"; \
+                     it is sized by one of them"
+                ))));
+            }
             Ok(dimension)
         })
         .collect::<Result<_, ParseError>>()?;
@@ -388,6 +410,36 @@ fn model_structure(n: &Node<'_, '_>) -> Result<Fmi3ModelStructure, ParseError> {
         initial_unknowns: list("InitialUnknown")?,
         event_indicators: list("EventIndicator")?,
     })
+}
+
+/// Every value reference of the model structure (an unknown and its dependencies) must be a
+/// variable's: the view drops what it cannot map, and a dependency lost that way would hide a
+/// direct feedthrough from the master's loop analysis.
+fn known_references(ms: &Node<'_, '_>, md: &Fmi3ModelDescription) -> Result<(), ParseError> {
+    let known: std::collections::HashSet<u32> = md
+        .model_variables
+        .iter()
+        .map(|v| v.value_reference)
+        .collect();
+    for u in ms.children() {
+        let unknown = unknown(&u)?;
+        let missing = std::iter::once(("valueReference", unknown.value_reference))
+            .chain(
+                unknown
+                    .dependencies
+                    .iter()
+                    .flatten()
+                    .map(|&vr| ("dependencies", vr)),
+            )
+            .find(|(_, vr)| !known.contains(vr));
+        if let Some((attribute, vr)) = missing {
+            return Err(u.error(ParseErrorKind::Schema(format!(
+                "<{}> {attribute} names value reference {vr}, which no variable has",
+                u.name()
+            ))));
+        }
+    }
+    Ok(())
 }
 
 fn unknown(n: &Node<'_, '_>) -> Result<Fmi3Unknown, ParseError> {

@@ -150,8 +150,32 @@ pub(crate) fn parse(text: &str, file: &str) -> Result<Element, SspError> {
             // `check_end_names` guarantees that the end tag closes the top of the stack.
             Event::End(_) => stack.pop(),
             Event::Eof => break,
-            // Text, comments, CDATA, processing instructions and the declaration carry nothing
-            // an SSD or SSV needs.
+            // Text outside the root element is not XML; inside, it carries nothing an SSD or
+            // SSV needs.
+            Event::Text(text) if stack.is_empty() && skipped_depth == 0 => {
+                let raw = text.into_inner();
+                let lead = raw.len() - raw.trim_ascii_start().len();
+                if lead == raw.len() {
+                    None
+                } else {
+                    let where_ = if root.is_some() { "after" } else { "before" };
+                    let at = reader.buffer_position() - (raw.len() - lead) as u64;
+                    return Err(SspError::at(
+                        file,
+                        lines.line(at),
+                        format!("malformed XML: text {where_} the root element"),
+                    ));
+                }
+            }
+            Event::CData(_) if stack.is_empty() && skipped_depth == 0 => {
+                return Err(SspError::at(
+                    file,
+                    line,
+                    "malformed XML: CDATA outside the root element".to_owned(),
+                ));
+            }
+            // Comments, CDATA inside elements, processing instructions and the declaration
+            // carry nothing an SSD or SSV needs.
             _ => None,
         };
         if let Some(done) = finished {
@@ -253,6 +277,26 @@ mod tests {
         assert_eq!(err.origin.line, 3, "{err}");
         let err = parse("<root>\n<a>\n", "t.xml").expect_err("unclosed");
         assert!(err.message.contains("not closed"), "{err}");
+    }
+
+    /// Text outside the root element is not XML; it had been read past without a word.
+    #[test]
+    fn text_outside_the_root_is_refused_with_its_line() {
+        let err = parse("<root/>\n\nleftover\n", "t.ssd").expect_err("text after");
+        assert_eq!(err.origin.line, 3, "{err}");
+        assert!(err.message.contains("text after the root element"), "{err}");
+        let err = parse("x<root/>", "t.ssd").expect_err("text before");
+        assert!(
+            err.message.contains("text before the root element"),
+            "{err}"
+        );
+        let err = parse("<root/><![CDATA[x]]>", "t.ssd").expect_err("CDATA after");
+        assert!(err.message.contains("CDATA outside"), "{err}");
+        parse(
+            "\n<!-- c -->\n<root>text <![CDATA[x]]></root>\n \n",
+            "t.ssd",
+        )
+        .expect("whitespace");
     }
 
     /// XML 1.0 forbids control characters but tab, line feed and carriage return, raw and as
