@@ -1,9 +1,11 @@
 //! `cargo xtask <command>`: the project's automation, in Rust so it needs nothing but cargo.
 //!
-//! - `fmu`: build the FMU crates (profile `fmu-release`: stripped) and write
-//!   `target/fmu/{HydraulicRobot,AdaptiveController}.fmu` plus `target/fmu/paper.ssp` (the paper's
-//!   system with both FMUs inside). Fails if an FMU's modelDescription.xml differs from the committed
-//!   `modelDescription/generated/<Model>.xml`; `fmu --bless` rewrites the committed copies instead.
+//! - `fmu`: build the FMU crates (profile `fmu-release`: stripped) and write the five FMUs to
+//!   `target/fmu/`, the systems `{paper,split,openloop,split_paper}.ssp` with their FMUs inside, and
+//!   the FMI 3.0 plant, controller and voltage source with `paper.ssp` and `openloop.ssp` to
+//!   `target/fmu/fmi3/`. Fails if an FMU's modelDescription.xml differs from the committed
+//!   `modelDescription/generated/<Model>.xml` (`fmi3/<Model>.xml`); `fmu --bless` rewrites the
+//!   committed copies instead.
 //! - `paper`: `fmu`, then the paper's experiments through the orchestrator (results table, CSV, plots).
 //! - `cosim`: `fmu`, then the co-simulation study of the split plant (every master scheme against
 //!   the monolithic reference; writes docs/COSIM.md and its figures).

@@ -19,8 +19,9 @@
 //!   system name parameters `<component>.<variable>` (after the prefix). Values are `ssv:Real`,
 //!   `ssv:Integer`, `ssv:Boolean`, `ssv:String`, and `ssv:Enumeration` when its value is a number
 //!   (kept as [`Value::Integer`](crate::Value::Integer)); the sized SSP 2.0 types (`Float64`, `Int32`, ...) map to
-//!   `Real`/`Integer`. The `unit` attribute of a value is not interpreted (SSP units of parameter
-//!   values, defined in `ssc:Units`, are not read): the value is taken in the variable's own unit.
+//!   `Real`/`Integer`. A Real value's `unit` is converted into the variable's own unit: through the
+//!   set's or the SSD's `ssc:Units`, or the FMU's display units; a unit with no conversion to the
+//!   variable's is an error.
 //!   Bindings are applied in document order: system bindings first, then the
 //!   component's own, so a later value for the same variable overrides an earlier one.
 //! - `ssd:DefaultExperiment` `startTime`/`stopTime`, and the base step from either the OSP

@@ -248,7 +248,7 @@ pub fn invariant_broken(from: &str, to: &str) -> Option<&'static str> {
         );
     }
     if to == "orchestrator" && !ORCHESTRATOR_USERS.contains(&from) {
-        return Some("only paper and xtask depend on the orchestrator");
+        return Some("only paper, hydroarm-py and xtask depend on the orchestrator");
     }
     None
 }

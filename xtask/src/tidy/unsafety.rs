@@ -1,4 +1,4 @@
-//! Rule `unsafe`: `unsafe` lives in listed modules of two crates, and every use says why it is sound.
+//! Rule `unsafe`: `unsafe` lives in listed modules of the crates in [`ALLOWED_UNSAFE`], and every use says why it is sound.
 //!
 //! - A crate not in [`ALLOWED_UNSAFE`]: every library and binary root has `#![forbid(unsafe_code)]`
 //!   (the compiler then rejects any `unsafe` and any `allow(unsafe_code)` below it).
