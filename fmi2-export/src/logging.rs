@@ -150,6 +150,17 @@ impl Logger {
         }
     }
 
+    /// The same host callbacks, name and categories, without a Rust sink (for messages about an
+    /// instance that cannot be reached through it).
+    pub(crate) fn detached(&self) -> Logger {
+        Logger {
+            host: self.host,
+            instance_name: self.instance_name.clone(),
+            enabled: self.enabled,
+            sink: None,
+        }
+    }
+
     /// The instance name as given to `fmi2Instantiate`.
     pub fn instance_name(&self) -> &str {
         self.instance_name.to_str().unwrap_or("")

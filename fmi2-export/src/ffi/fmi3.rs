@@ -115,7 +115,7 @@ pub unsafe fn instantiate_co_simulation<M: CoSimModel>(
             logging_on != 0,
         );
         match Instance::<M>::new(logger, token, resource_dir) {
-            Ok(inst) => Box::into_raw(Box::new(inst.through(Api::Fmi3))).cast(),
+            Ok(inst) => super::Slot::into_raw(inst.through(Api::Fmi3)),
             Err(msg) => fail(
                 &status_logger,
                 msg.replacen("wrong GUID", "wrong instantiationToken", 1),
@@ -189,9 +189,11 @@ pub unsafe fn enter_initialization_mode<M: CoSimModel>(
     let stop = (stop_defined != 0).then_some(stop);
     // SAFETY: instance contract forwarded.
     unsafe {
-        with::<M>(c, |inst| match inst.setup_experiment(tol, start, stop) {
-            fmi2Status::fmi2OK => inst.enter_initialization_mode(),
-            failed => failed,
+        with::<M>(c, "fmi3EnterInitializationMode", |inst| {
+            match inst.setup_experiment(tol, start, stop) {
+                fmi2Status::fmi2OK => inst.enter_initialization_mode(),
+                failed => failed,
+            }
         })
     }
 }
@@ -203,7 +205,7 @@ pub unsafe fn enter_initialization_mode<M: CoSimModel>(
 pub unsafe fn refuse<M: CoSimModel>(c: fmi3Instance, function: &str, what: &str) -> c_int {
     // SAFETY: instance contract forwarded.
     unsafe {
-        with::<M>(c, |inst| {
+        with::<M>(c, function, |inst| {
             let fault = Fault::error(format!(
                 "{what} is not supported by {}",
                 M::INFO.model_identifier
@@ -297,7 +299,7 @@ macro_rules! getter {
         ) -> c_int {
             // SAFETY: instance and array contracts forwarded from the host.
             unsafe {
-                with::<M>(c, |inst| {
+                with::<M>(c, $fname, |inst| {
                     let (Some(vrs), Some($out)) = (slice(vr, n), slice_mut(value, n_values)) else {
                         return null_argument(inst, $fname, "valueReferences or values");
                     };
@@ -328,7 +330,7 @@ macro_rules! setter {
         ) -> c_int {
             // SAFETY: instance and array contracts forwarded from the host.
             unsafe {
-                with::<M>(c, |inst| {
+                with::<M>(c, $fname, |inst| {
                     let (Some(vrs), Some($vals)) = (slice(vr, n), slice(value, n_values)) else {
                         return null_argument(inst, $fname, "valueReferences or values");
                     };
@@ -417,7 +419,7 @@ pub unsafe fn no_such_type<M: CoSimModel>(
     let kind = if set { Func::Set } else { Func::Get };
     // SAFETY: instance and array contracts forwarded.
     unsafe {
-        with::<M>(c, |inst| {
+        with::<M>(c, kind.name_in(Api::Fmi3), |inst| {
             let Some(vrs) = slice(vr, n) else {
                 return null_argument(inst, kind.name_in(Api::Fmi3), "valueReferences");
             };
@@ -454,7 +456,7 @@ pub unsafe fn do_step<M: CoSimModel>(
 ) -> c_int {
     // SAFETY: instance and out-pointer contracts forwarded.
     unsafe {
-        with::<M>(c, |inst| {
+        with::<M>(c, "fmi3DoStep", |inst| {
             let (Some(event), Some(terminate), Some(early), Some(last)) = (
                 event_handling_needed.as_mut(),
                 terminate_simulation.as_mut(),

@@ -11,8 +11,10 @@ use crate::instance::{Fault, Instance};
 use crate::logging::{HostLogger, Logger};
 use crate::machine::Func;
 use fmi2_sys::*;
+use std::cell::UnsafeCell;
 use std::ffi::{CStr, CString, c_char, c_int};
 use std::panic::{AssertUnwindSafe, catch_unwind};
+use std::sync::atomic::{AtomicBool, Ordering};
 
 pub mod fmi3;
 
@@ -48,7 +50,74 @@ pub(crate) fn call_logger(logger: &Logger, status: fmi2Status, category: &CStr, 
     }
 }
 
-/// Runs `f` on the instance behind `c` with panics caught; NULL is `fmi2Error`.
+/// What an `fmi2Component` (and an `fmi3Instance`) points to: the instance, and whether a call is
+/// running on it.
+///
+/// FMI allows one call at a time per instance. A host that makes a second one anyway, from another
+/// thread or from inside a callback of the first (its logger calling `fmi2Reset`), would otherwise
+/// get a second `&mut` to the instance: undefined behaviour, in practice a corrupted model. With
+/// the flag the second call is refused with `fmi2Error` and never touches the instance, so the
+/// flag and the refusal's logger live beside it, and the instance sits in an `UnsafeCell`: a
+/// shared borrow of the slot is then sound while a call holds the instance.
+pub(crate) struct Slot<M: CoSimModel> {
+    busy: AtomicBool,
+    /// Whether a refused call has been logged: once per instance, since the host's logger may
+    /// itself be what calls again (each refusal would log, re-enter and recurse).
+    refusal_logged: AtomicBool,
+    /// A copy of the instance's logger at instantiation, without a Rust sink.
+    logger: Logger,
+    /// Whether the host is an FMI 3.0 one (the refusal then names the `fmi3` function).
+    fmi3: bool,
+    instance: UnsafeCell<Instance<M>>,
+}
+
+impl<M: CoSimModel> Slot<M> {
+    /// Boxes `instance` into the pointer handed to the host.
+    pub(crate) fn into_raw(instance: Instance<M>) -> fmi2Component {
+        let logger = instance.logger().detached();
+        let fmi3 = instance.api() == crate::machine::Api::Fmi3;
+        Box::into_raw(Box::new(Slot {
+            busy: AtomicBool::new(false),
+            refusal_logged: AtomicBool::new(false),
+            logger,
+            fmi3,
+            instance: UnsafeCell::new(instance),
+        }))
+        .cast()
+    }
+
+    /// Marks the instance busy; `false` (after logging the first time) if a call already is.
+    fn enter(&self, function: &str) -> bool {
+        if self
+            .busy
+            .compare_exchange(false, true, Ordering::Acquire, Ordering::Relaxed)
+            .is_ok()
+        {
+            return true;
+        }
+        if !self.refusal_logged.swap(true, Ordering::Relaxed) {
+            let function = match function.strip_prefix("fmi2") {
+                Some(rest) if self.fmi3 => format!("fmi3{rest}"),
+                _ => function.to_owned(),
+            };
+            self.logger.log(
+                fmi2Status::fmi2Error,
+                crate::logging::Category::StatusError,
+                &format!(
+                    "{function}: refused, another call on this instance is still running (from                      another thread, or from inside one of its callbacks); FMI allows one call                      at a time per instance (logged once)"
+                ),
+            );
+        }
+        false
+    }
+
+    fn leave(&self) {
+        self.busy.store(false, Ordering::Release);
+    }
+}
+
+/// Runs `f` on the instance behind `c` with panics caught; NULL, and a call while another runs on
+/// the same instance (see [`Slot`]), are `fmi2Error`.
 ///
 /// Every borrow of the instance is created from the raw pointer `c` itself: one for `f`, and, if
 /// `f` panicked, a fresh one to record the fault. The second is never derived from the first (the
@@ -57,21 +126,27 @@ pub(crate) fn call_logger(logger: &Logger, status: fmi2Status, category: &CStr, 
 ///
 /// # Safety
 /// `c` is NULL or a pointer returned by [`instantiate`] or [`fmi3::instantiate_co_simulation`]
-/// for the same `M` and not yet freed, and no other call on the same instance runs concurrently
-/// (FMI 2.0 and FMI 3.0 require that of the host).
+/// for the same `M` and not yet freed.
 pub(crate) unsafe fn with<M: CoSimModel>(
     c: fmi2Component,
+    function: &str,
     f: impl FnOnce(&mut Instance<M>) -> fmi2Status,
 ) -> c_int {
-    let ptr = c.cast::<Instance<M>>();
+    let ptr = c.cast::<Slot<M>>();
     if ptr.is_null() {
         return ERROR;
     }
+    // SAFETY: non-NULL, and by the caller's contract a live slot of `M`; only shared access is
+    // taken to it (the flag is atomic, the instance behind an `UnsafeCell`).
+    let slot = unsafe { &*ptr };
+    if !slot.enter(function) {
+        return ERROR;
+    }
     let result = catch_unwind(AssertUnwindSafe(|| {
-        // SAFETY: non-NULL, and by the caller's contract a live, unaliased instance of `M`.
-        f(unsafe { &mut *ptr })
+        // SAFETY: `enter` made this call the only one holding the instance until `leave`.
+        f(unsafe { &mut *slot.instance.get() })
     }));
-    match result {
+    let status = match result {
         Ok(status) => status as c_int,
         Err(panic) => {
             let what = panic
@@ -79,15 +154,17 @@ pub(crate) unsafe fn with<M: CoSimModel>(
                 .map(|s| s.to_string())
                 .or_else(|| panic.downcast_ref::<String>().cloned())
                 .unwrap_or_else(|| "unknown panic".into());
-            // SAFETY: as above; the borrow given to `f` ended when the closure unwound, and this
-            // one is derived from `ptr`, not from it.
-            let inst = unsafe { &mut *ptr };
+            // SAFETY: still this call's alone; the borrow given to `f` ended when the closure
+            // unwound, and this one is derived from the cell, not from it.
+            let inst = unsafe { &mut *slot.instance.get() };
             inst.fail(
                 "internal error",
                 Fault::error(format!("a panic was caught: {what}")),
             ) as c_int
         }
-    }
+    };
+    slot.leave();
+    status
 }
 
 /// Views a C array as a slice; `None` if it is NULL with `n > 0`.
@@ -207,7 +284,7 @@ pub unsafe fn instantiate<M: CoSimModel>(
             None => None,
         };
         match Instance::<M>::new(logger, guid, resource_dir) {
-            Ok(inst) => Box::into_raw(Box::new(inst)).cast(),
+            Ok(inst) => Slot::into_raw(inst),
             Err(msg) => {
                 let logger = Logger::new(callbacks, CString::new(name).unwrap_or_default(), true);
                 logger.log(
@@ -222,7 +299,9 @@ pub unsafe fn instantiate<M: CoSimModel>(
     result.unwrap_or(std::ptr::null_mut())
 }
 
-/// `fmi2FreeInstance` (and `fmi3FreeInstance`); NULL is a no-op.
+/// `fmi2FreeInstance` (and `fmi3FreeInstance`); NULL is a no-op. While another call runs on the
+/// instance (from inside its callback, or another thread) the instance is not freed but left
+/// alone: freeing it would pull it from under that call.
 ///
 /// # Safety
 /// `c` is NULL or a live instance of `M`, not used again afterwards.
@@ -230,9 +309,14 @@ pub unsafe fn free_instance<M: CoSimModel>(c: fmi2Component) {
     if c.is_null() {
         return;
     }
-    // SAFETY: created by Box::into_raw in `instantiate` or `fmi3::instantiate_co_simulation`;
-    // the host gives up the pointer here.
-    let boxed = unsafe { Box::from_raw(c.cast::<Instance<M>>()) };
+    let ptr = c.cast::<Slot<M>>();
+    // SAFETY: a live slot by the caller's contract; shared access only, as in `with`.
+    if !unsafe { &*ptr }.enter("fmi2FreeInstance") {
+        return;
+    }
+    // SAFETY: created by Box::into_raw in `Slot::into_raw`; the host gives up the pointer here,
+    // and `enter` made this the only call holding it.
+    let boxed = unsafe { Box::from_raw(ptr) };
     // A panic in a model's Drop must not unwind into the host; the memory is released either way.
     let _ = catch_unwind(AssertUnwindSafe(move || drop(boxed)));
 }
@@ -249,7 +333,7 @@ pub unsafe fn set_debug_logging<M: CoSimModel>(
 ) -> c_int {
     // SAFETY: instance contract forwarded; `categories` valid for n elements by the standard.
     unsafe {
-        with::<M>(c, |inst| {
+        with::<M>(c, "fmi2SetDebugLogging", |inst| {
             let Some(cats) = slice(categories, n) else {
                 return null_argument(
                     inst,
@@ -297,7 +381,11 @@ pub unsafe fn setup_experiment<M: CoSimModel>(
     let tol = (tolerance_defined != 0).then_some(tolerance);
     let stop = (stop_defined != 0).then_some(stop);
     // SAFETY: instance contract forwarded.
-    unsafe { with::<M>(c, |inst| inst.setup_experiment(tol, start, stop)) }
+    unsafe {
+        with::<M>(c, "fmi2SetupExperiment", |inst| {
+            inst.setup_experiment(tol, start, stop)
+        })
+    }
 }
 
 /// `fmi2EnterInitializationMode`.
@@ -306,7 +394,11 @@ pub unsafe fn setup_experiment<M: CoSimModel>(
 /// `c` is NULL or a live instance of `M`.
 pub unsafe fn enter_initialization_mode<M: CoSimModel>(c: fmi2Component) -> c_int {
     // SAFETY: instance contract forwarded.
-    unsafe { with::<M>(c, |inst| inst.enter_initialization_mode()) }
+    unsafe {
+        with::<M>(c, "fmi2EnterInitializationMode", |inst| {
+            inst.enter_initialization_mode()
+        })
+    }
 }
 
 /// `fmi2ExitInitializationMode`.
@@ -315,7 +407,11 @@ pub unsafe fn enter_initialization_mode<M: CoSimModel>(c: fmi2Component) -> c_in
 /// `c` is NULL or a live instance of `M`.
 pub unsafe fn exit_initialization_mode<M: CoSimModel>(c: fmi2Component) -> c_int {
     // SAFETY: instance contract forwarded.
-    unsafe { with::<M>(c, |inst| inst.exit_initialization_mode()) }
+    unsafe {
+        with::<M>(c, "fmi2ExitInitializationMode", |inst| {
+            inst.exit_initialization_mode()
+        })
+    }
 }
 
 /// `fmi2Terminate`.
@@ -324,7 +420,7 @@ pub unsafe fn exit_initialization_mode<M: CoSimModel>(c: fmi2Component) -> c_int
 /// `c` is NULL or a live instance of `M`.
 pub unsafe fn terminate<M: CoSimModel>(c: fmi2Component) -> c_int {
     // SAFETY: instance contract forwarded.
-    unsafe { with::<M>(c, |inst| inst.terminate()) }
+    unsafe { with::<M>(c, "fmi2Terminate", |inst| inst.terminate()) }
 }
 
 /// `fmi2Reset`.
@@ -333,7 +429,7 @@ pub unsafe fn terminate<M: CoSimModel>(c: fmi2Component) -> c_int {
 /// `c` is NULL or a live instance of `M`.
 pub unsafe fn reset<M: CoSimModel>(c: fmi2Component) -> c_int {
     // SAFETY: instance contract forwarded.
-    unsafe { with::<M>(c, |inst| inst.reset()) }
+    unsafe { with::<M>(c, "fmi2Reset", |inst| inst.reset()) }
 }
 
 macro_rules! getter {
@@ -345,7 +441,7 @@ macro_rules! getter {
         pub unsafe fn $name<M: CoSimModel>(c: fmi2Component, vr: *const fmi2ValueReference, n: usize, value: *mut $cty) -> c_int {
             // SAFETY: instance and array contracts forwarded from the host.
             unsafe {
-                with::<M>(c, |inst| {
+                with::<M>(c, $fname, |inst| {
                     let (Some(vrs), Some(out)) = (slice(vr, n), slice_mut(value, n)) else {
                         return null_argument(inst, $fname, "vr or value (with nvr > 0)");
                     };
@@ -388,7 +484,7 @@ pub unsafe fn get_string<M: CoSimModel>(
 ) -> c_int {
     // SAFETY: instance and array contracts forwarded.
     unsafe {
-        with::<M>(c, |inst| {
+        with::<M>(c, "fmi2GetString", |inst| {
             let (Some(vrs), false) = (slice(vr, n), value.is_null() && n > 0) else {
                 return null_argument(inst, "fmi2GetString", "vr or value (with nvr > 0)");
             };
@@ -409,7 +505,7 @@ pub unsafe fn set_real<M: CoSimModel>(
 ) -> c_int {
     // SAFETY: instance and array contracts forwarded.
     unsafe {
-        with::<M>(c, |inst| {
+        with::<M>(c, "fmi2SetReal", |inst| {
             let (Some(vrs), Some(vals)) = (slice(vr, n), slice(value, n)) else {
                 return null_argument(inst, "fmi2SetReal", "vr or value (with nvr > 0)");
             };
@@ -430,7 +526,7 @@ pub unsafe fn set_integer<M: CoSimModel>(
 ) -> c_int {
     // SAFETY: instance and array contracts forwarded.
     unsafe {
-        with::<M>(c, |inst| {
+        with::<M>(c, "fmi2SetInteger", |inst| {
             let (Some(vrs), Some(vals)) = (slice(vr, n), slice(value, n)) else {
                 return null_argument(inst, "fmi2SetInteger", "vr or value (with nvr > 0)");
             };
@@ -451,7 +547,7 @@ pub unsafe fn set_boolean<M: CoSimModel>(
 ) -> c_int {
     // SAFETY: instance and array contracts forwarded.
     unsafe {
-        with::<M>(c, |inst| {
+        with::<M>(c, "fmi2SetBoolean", |inst| {
             let (Some(vrs), Some(vals)) = (slice(vr, n), slice(value, n)) else {
                 return null_argument(inst, "fmi2SetBoolean", "vr or value (with nvr > 0)");
             };
@@ -473,7 +569,7 @@ pub unsafe fn set_string<M: CoSimModel>(
 ) -> c_int {
     // SAFETY: instance and array contracts forwarded.
     unsafe {
-        with::<M>(c, |inst| {
+        with::<M>(c, "fmi2SetString", |inst| {
             let (Some(vrs), false) = (slice(vr, n), value.is_null() && n > 0) else {
                 return null_argument(inst, "fmi2SetString", "vr or value (with nvr > 0)");
             };
@@ -494,7 +590,7 @@ pub unsafe fn set_string<M: CoSimModel>(
 pub unsafe fn get_fmu_state<M: CoSimModel>(c: fmi2Component, s: *mut fmi2FMUstate) -> c_int {
     // SAFETY: instance and slot contracts forwarded.
     unsafe {
-        with::<M>(c, |inst| {
+        with::<M>(c, "fmi2GetFMUstate", |inst| {
             let Some(slot) = s.as_mut() else {
                 return null_argument(inst, Func::GetFmuState.name_in(inst.api()), "FMUstate");
             };
@@ -515,7 +611,7 @@ pub unsafe fn get_fmu_state<M: CoSimModel>(c: fmi2Component, s: *mut fmi2FMUstat
 /// `c` is NULL or a live instance of `M`; `s` is only compared, never dereferenced.
 pub unsafe fn set_fmu_state<M: CoSimModel>(c: fmi2Component, s: fmi2FMUstate) -> c_int {
     // SAFETY: instance contract forwarded.
-    unsafe { with::<M>(c, |inst| inst.set_fmu_state(s)) }
+    unsafe { with::<M>(c, "fmi2SetFMUstate", |inst| inst.set_fmu_state(s)) }
 }
 
 /// `fmi2FreeFMUstate`: frees `*s` and sets it to NULL; a NULL `s` or `*s` is ignored.
@@ -525,7 +621,7 @@ pub unsafe fn set_fmu_state<M: CoSimModel>(c: fmi2Component, s: fmi2FMUstate) ->
 pub unsafe fn free_fmu_state<M: CoSimModel>(c: fmi2Component, s: *mut fmi2FMUstate) -> c_int {
     // SAFETY: instance and slot contracts forwarded.
     unsafe {
-        with::<M>(c, |inst| {
+        with::<M>(c, "fmi2FreeFMUstate", |inst| {
             let Some(slot) = s.as_mut() else {
                 return fmi2Status::fmi2OK;
             };
@@ -552,7 +648,7 @@ pub unsafe fn serialized_fmu_state_size<M: CoSimModel>(
 ) -> c_int {
     // SAFETY: instance and output contracts forwarded.
     unsafe {
-        with::<M>(c, |inst| {
+        with::<M>(c, "fmi2SerializedFMUstateSize", |inst| {
             let Some(size) = size.as_mut() else {
                 return null_argument(
                     inst,
@@ -584,7 +680,7 @@ pub unsafe fn serialize_fmu_state<M: CoSimModel>(
 ) -> c_int {
     // SAFETY: instance and buffer contracts forwarded.
     unsafe {
-        with::<M>(c, |inst| {
+        with::<M>(c, "fmi2SerializeFMUstate", |inst| {
             let Some(out) = slice_mut(buf.cast::<u8>(), size) else {
                 return null_argument(inst, Func::SerializeFmuState.name_in(inst.api()), "buffer");
             };
@@ -606,7 +702,7 @@ pub unsafe fn deserialize_fmu_state<M: CoSimModel>(
 ) -> c_int {
     // SAFETY: instance, buffer and slot contracts forwarded.
     unsafe {
-        with::<M>(c, |inst| {
+        with::<M>(c, "fmi2DeSerializeFMUstate", |inst| {
             let (Some(bytes), Some(slot)) = (slice(buf.cast::<u8>(), size), s.as_mut()) else {
                 return null_argument(
                     inst,
@@ -644,7 +740,7 @@ pub unsafe fn set_real_input_derivatives<M: CoSimModel>(
     }
     // SAFETY: instance and array contracts forwarded.
     unsafe {
-        with::<M>(c, |inst| {
+        with::<M>(c, "fmi2SetRealInputDerivatives", |inst| {
             let (Some(vrs), Some(orders), Some(vals)) =
                 (slice(vr, n), slice(order, n), slice(value, n))
             else {
@@ -692,7 +788,7 @@ pub unsafe fn unsupported<M: CoSimModel>(c: fmi2Component, what: Unsupported) ->
         Unsupported::CancelStep => (Func::CancelStep, "fmi2CancelStep"),
     };
     // SAFETY: instance contract forwarded.
-    unsafe { with::<M>(c, |inst| inst.unsupported(func, text)) }
+    unsafe { with::<M>(c, text, |inst| inst.unsupported(func, text)) }
 }
 
 /// `fmi2DoStep`.
@@ -706,7 +802,7 @@ pub unsafe fn do_step<M: CoSimModel>(
     _no_set_prior: fmi2Boolean,
 ) -> c_int {
     // SAFETY: instance contract forwarded.
-    unsafe { with::<M>(c, |inst| inst.do_step(t, h)) }
+    unsafe { with::<M>(c, "fmi2DoStep", |inst| inst.do_step(t, h)) }
 }
 
 fn status_kind_name(kind: c_int) -> &'static str {
@@ -729,7 +825,11 @@ pub unsafe fn get_status<M: CoSimModel>(
     _value: *mut c_int,
 ) -> c_int {
     // SAFETY: instance contract forwarded.
-    unsafe { with::<M>(c, |inst| inst.status_not_available(status_kind_name(kind))) }
+    unsafe {
+        with::<M>(c, "fmi2GetStatus", |inst| {
+            inst.status_not_available(status_kind_name(kind))
+        })
+    }
 }
 
 /// `fmi2GetRealStatus`: `fmi2LastSuccessfulTime` is supported.
@@ -743,7 +843,7 @@ pub unsafe fn get_real_status<M: CoSimModel>(
 ) -> c_int {
     // SAFETY: instance and output contracts forwarded.
     unsafe {
-        with::<M>(c, |inst| {
+        with::<M>(c, "fmi2GetRealStatus", |inst| {
             if kind != FMI2_LAST_SUCCESSFUL_TIME {
                 return inst.status_not_available(status_kind_name(kind));
             }
@@ -771,7 +871,11 @@ pub unsafe fn get_integer_status<M: CoSimModel>(
     _value: *mut fmi2Integer,
 ) -> c_int {
     // SAFETY: instance contract forwarded.
-    unsafe { with::<M>(c, |inst| inst.status_not_available(status_kind_name(kind))) }
+    unsafe {
+        with::<M>(c, "fmi2GetIntegerStatus", |inst| {
+            inst.status_not_available(status_kind_name(kind))
+        })
+    }
 }
 
 /// `fmi2GetBooleanStatus`: `fmi2Terminated` is supported.
@@ -785,7 +889,7 @@ pub unsafe fn get_boolean_status<M: CoSimModel>(
 ) -> c_int {
     // SAFETY: instance and output contracts forwarded.
     unsafe {
-        with::<M>(c, |inst| {
+        with::<M>(c, "fmi2GetBooleanStatus", |inst| {
             if kind != FMI2_TERMINATED {
                 return inst.status_not_available(status_kind_name(kind));
             }
@@ -813,7 +917,11 @@ pub unsafe fn get_string_status<M: CoSimModel>(
     _value: *mut fmi2String,
 ) -> c_int {
     // SAFETY: instance contract forwarded.
-    unsafe { with::<M>(c, |inst| inst.status_not_available(status_kind_name(kind))) }
+    unsafe {
+        with::<M>(c, "fmi2GetStringStatus", |inst| {
+            inst.status_not_available(status_kind_name(kind))
+        })
+    }
 }
 
 /// A safe in-process host for the shims above, for the conformance kit and tests.
@@ -1027,7 +1135,7 @@ pub mod host {
         /// a Rust log sink).
         pub fn from_instance(inst: Instance<M>) -> Self {
             Component {
-                c: Box::into_raw(Box::new(inst)).cast(),
+                c: Slot::into_raw(inst),
                 _log: None,
                 _m: PhantomData,
             }
@@ -1081,7 +1189,7 @@ pub mod host {
             // SAFETY: `c` is the live instance this component owns; no shim runs during `f` (the
             // component is neither Send nor Sync, and `f` gets no access to it), so this shared
             // borrow is the only reference while it lives.
-            f(unsafe { &*self.c.cast::<Instance<M>>() })
+            f(unsafe { &*(*self.c.cast::<Slot<M>>()).instance.get() })
         }
 
         /// The machine state.
