@@ -37,6 +37,8 @@ pub struct VariableInfo {
 /// `Arc` of it, so the FMU's resources stay on disk while any instance exists.
 pub struct Fmu {
     path: PathBuf,
+    /// What messages call it (see [`Fmu::shown`]).
+    shown: PathBuf,
     description: ModelDescription,
     model_identifier: String,
     /// Built once; used only while a system is built, never per step.
@@ -183,6 +185,7 @@ pub fn single_fmu_system(path: &Path) -> Result<SystemSpec, FmuError> {
         components: vec![ComponentSpec {
             name,
             source: path.to_path_buf(),
+            shown_as: None,
             parameters: Vec::new(),
             decimation: 1,
             origin: Origin::default(),
@@ -210,9 +213,16 @@ impl Fmu {
     /// instance needs it ([`library`](Self::library)): the master of isolated components never
     /// runs the FMU's code.
     pub fn open_unloaded(path: &Path) -> Result<Arc<Fmu>, FmuError> {
+        Self::open_unloaded_as(path, None)
+    }
+
+    /// [`open_unloaded`](Self::open_unloaded), named `shown` in messages (an FMU unpacked from an
+    /// `.ssp`: `archive.ssp!/resources/X.fmu`, not its temporary path).
+    pub fn open_unloaded_as(path: &Path, shown: Option<&str>) -> Result<Arc<Fmu>, FmuError> {
+        let shown = shown.map_or_else(|| path.to_path_buf(), PathBuf::from);
         let (extracted, description, view) = read_model(path)?;
         let unsupported = |reason: String| FmuError::Unsupported {
-            fmu: path.to_path_buf(),
+            fmu: shown.clone(),
             reason,
         };
         let Some(co_simulation) = &description.co_simulation else {
@@ -242,6 +252,7 @@ impl Fmu {
         };
         Ok(Arc::new(Fmu {
             path: path.to_path_buf(),
+            shown,
             description,
             model_identifier,
             by_name,
@@ -259,6 +270,7 @@ impl Fmu {
         let extracted = ExtractedFmu::binaries_copy(&self.extracted)?;
         Ok(Arc::new(Fmu {
             path: self.path.clone(),
+            shown: self.shown.clone(),
             description: self.description.clone(),
             model_identifier: self.model_identifier.clone(),
             by_name: self.by_name.clone(),
@@ -306,6 +318,12 @@ impl Fmu {
     /// The `.fmu` file.
     pub fn path(&self) -> &Path {
         &self.path
+    }
+
+    /// What messages call the FMU: its [`path`](Self::path), or `archive.ssp!/resources/X.fmu`
+    /// for one unpacked from an archive ([`ComponentSpec::shown_as`](crate::ComponentSpec)).
+    pub fn shown(&self) -> &Path {
+        &self.shown
     }
 
     /// The parsed model description.

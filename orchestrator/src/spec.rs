@@ -75,6 +75,10 @@ pub struct ComponentSpec {
     pub name: String,
     /// The .fmu file (absolute, or relative to the current directory).
     pub source: PathBuf,
+    /// How messages name the FMU when `source` is not a name the user knows:
+    /// `archive.ssp!/resources/X.fmu` for one unpacked from an `.ssp` into a temporary directory
+    /// (which is gone when the message is read). `None`: `source` itself.
+    pub shown_as: Option<String>,
     /// Start values to apply before initialization, in order (a later value of the same
     /// variable wins).
     pub parameters: Vec<ParameterSpec>,
@@ -211,6 +215,7 @@ mod tests {
                 .map(|(i, &decimation)| ComponentSpec {
                     name: format!("c{i}"),
                     source: "c.fmu".into(),
+                    shown_as: None,
                     parameters: Vec::new(),
                     decimation,
                     origin: Default::default(),

@@ -315,6 +315,7 @@ fn errors_from_a_spec_name_file_and_line() {
             ComponentSpec {
                 name: "src".to_owned(),
                 source: write_fmu(dir.path(), Model::Source),
+                shown_as: None,
                 parameters: vec![],
                 decimation: 1,
                 origin: origin(3),
@@ -323,6 +324,7 @@ fn errors_from_a_spec_name_file_and_line() {
             ComponentSpec {
                 name: "gain".to_owned(),
                 source: write_fmu(dir.path(), Model::Gain),
+                shown_as: None,
                 parameters: vec![orchestrator::spec::ParameterSpec::new(
                     "k",
                     Value::Real(2.0),
@@ -353,6 +355,7 @@ fn errors_from_a_spec_name_file_and_line() {
     let missing = SystemSpec {
         components: vec![ComponentSpec {
             source: dir.path().join("missing.fmu"),
+            shown_as: None,
             ..spec.components[0].clone()
         }],
         connections: vec![],

@@ -224,6 +224,7 @@ fn write_chain_ssd(dir: &Path, k: f64, algorithm: Option<orchestrator::Algorithm
     let component = |name: &str, model: Model, parameters| ComponentSpec {
         name: name.to_owned(),
         source: write_fmu(dir, model),
+        shown_as: None,
         parameters,
         decimation: 1,
         origin: Origin::default(),
@@ -1035,4 +1036,52 @@ fn help_texts_say_what_is_supported() {
     // Strings are recorded (quoted), so --help must not say they are left out.
     assert!(!run.contains("except String"), "{run}");
     assert!(run.contains("Strings are written quoted"), "{run}");
+}
+
+/// An FMU inside an `.ssp` runs from a temporary directory that is gone when the user reads the
+/// message, so a failure names it inside the archive (`chain.ssp!/gain.fmu`), not by that path.
+#[test]
+fn a_failure_in_an_archive_names_the_fmu_inside_it() {
+    use std::io::Write as _;
+    let dir = tempfile::tempdir().expect("dir");
+    write_chain_ssd(dir.path(), 2.0, None);
+    let file = fs::File::create(dir.path().join("chain.ssp")).expect("create");
+    let mut zip = zip::ZipWriter::new(file);
+    let ssd = fs::read(dir.path().join("chain.ssd")).expect("ssd");
+    let mut entries = vec![("SystemStructure.ssd".to_owned(), ssd)];
+    for entry in fs::read_dir(dir.path()).expect("dir") {
+        let path = entry.expect("entry").path();
+        if path.extension().is_some_and(|e| e == "fmu") {
+            let name = path
+                .file_name()
+                .expect("name")
+                .to_string_lossy()
+                .into_owned();
+            entries.push((name, fs::read(&path).expect("fmu")));
+        }
+    }
+    for (name, contents) in &entries {
+        zip.start_file(name.as_str(), zip::write::SimpleFileOptions::default())
+            .expect("entry");
+        zip.write_all(contents).expect("write");
+    }
+    zip.finish().expect("finish");
+    let output = orchestrator(
+        &[
+            "run",
+            "chain.ssp",
+            "--param",
+            "g1.fail_at=0.2",
+            "-o",
+            "out.csv",
+            "--quiet",
+        ],
+        dir.path(),
+    );
+    assert_eq!(output.status.code(), Some(3), "{}", stderr(&output));
+    let message = stderr(&output);
+    assert!(
+        message.contains("[FMU chain.ssp!/gain.fmu]") && !message.contains("hydroarm-ssp-"),
+        "{message}"
+    );
 }

@@ -347,6 +347,7 @@ fn write_mixed_ssd(dir: &Path, algorithm: Option<Algorithm>) -> PathBuf {
     let component = |name: &str, source: &PathBuf, parameters: Vec<(&str, Value)>| ComponentSpec {
         name: name.to_owned(),
         source: source.clone(),
+        shown_as: None,
         parameters: parameters
             .into_iter()
             .map(|(n, v)| orchestrator::spec::ParameterSpec::new(n, v, Origin::default()))

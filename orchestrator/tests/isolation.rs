@@ -854,6 +854,7 @@ fn a_system_file_places_a_component_in_its_own_process() {
         components: vec![ComponentSpec {
             name: "victim".to_owned(),
             source: victim,
+            shown_as: None,
             parameters: vec![
                 (
                     "action".to_owned(),
@@ -1014,6 +1015,7 @@ fn one_of_two_overlapped_hosts_crashing_ends_the_run_cleanly() {
     let component = |name: &str, parameters: Vec<(String, Value, Origin)>| ComponentSpec {
         name: name.to_owned(),
         source: victim.clone(),
+        shown_as: None,
         parameters: parameters
             .into_iter()
             .map(|(variable, value, origin)| ParameterSpec::new(variable, value, origin))
@@ -1087,6 +1089,7 @@ fn a_sweep_over_a_hosted_fmu_records_a_crashing_run_as_failed_and_goes_on() {
         components: vec![ComponentSpec {
             name: "victim".to_owned(),
             source: write_victim(dir.path()),
+            shown_as: None,
             parameters: vec![],
             decimation: 1,
             origin: Origin::default(),

@@ -715,6 +715,11 @@ fn archives_unpack_and_resolve_inside() {
         archive.spec.components[0].origin.file,
         format!("{}!/SystemStructure.ssd", ssp.display())
     );
+    // Messages name an FMU inside the archive, not by its temporary path.
+    assert_eq!(
+        archive.spec.components[0].shown_as.as_deref(),
+        Some(format!("{}!/resources/PIController.fmu", ssp.display()).as_str())
+    );
     let (spec, kept) = read_system(&ssp).expect("read_system .ssp");
     let kept = kept.expect("an archive is kept alive");
     assert_eq!(spec, kept.spec);
@@ -725,6 +730,7 @@ fn archives_unpack_and_resolve_inside() {
     let (spec, kept) = read_system(&data("pi.ssd")).expect("read_system .ssd");
     assert!(kept.is_none());
     assert_eq!(spec.components.len(), 2);
+    assert!(spec.components.iter().all(|c| c.shown_as.is_none()));
     // An unpacked SSP: a directory with SystemStructure.ssd at its root.
     let unpacked_dir = workspace();
     fs::copy(
@@ -803,6 +809,7 @@ fn write_then_read_round_trips() {
     let component = |name: &str, decimation: u32, parameters: Vec<ParameterSpec>| ComponentSpec {
         name: name.to_owned(),
         source: base.join(format!("resources/{name}.fmu")),
+        shown_as: None,
         parameters,
         decimation,
         origin: Origin::default(),

@@ -22,6 +22,7 @@ fn spec(dir: &Path) -> SystemSpec {
     let component = |name: &str, model: Model, parameters| ComponentSpec {
         name: name.to_owned(),
         source: write_fmu(dir, model),
+        shown_as: None,
         parameters,
         decimation: 1,
         origin: Origin::default(),

@@ -254,6 +254,7 @@ fn unit_mismatch_in_a_system_file_names_the_file_and_line() {
             ComponentSpec {
                 name: "src".to_owned(),
                 source: write_fmu(dir.path(), "src", Some("kPa"), None),
+                shown_as: None,
                 parameters: vec![],
                 decimation: 1,
                 origin: origin(3),
@@ -262,6 +263,7 @@ fn unit_mismatch_in_a_system_file_names_the_file_and_line() {
             ComponentSpec {
                 name: "dst".to_owned(),
                 source: write_fmu(dir.path(), "dst", None, Some("deg")),
+                shown_as: None,
                 parameters: vec![],
                 decimation: 1,
                 origin: origin(5),

@@ -173,6 +173,7 @@ fn component(name: &str, path: &Path) -> ComponentSpec {
     ComponentSpec {
         name: name.to_owned(),
         source: path.to_path_buf(),
+        shown_as: None,
         parameters: Vec::new(),
         decimation: 1,
         origin: Origin::default(),

@@ -373,6 +373,7 @@ fn read_component(
         spec: ComponentSpec {
             name: name.to_owned(),
             source,
+            shown_as: place.archive.is_some().then_some(label),
             parameters,
             decimation: 1,
             origin: Origin {

@@ -78,7 +78,9 @@ impl SweepSystem {
             let fmu = match opened.get(&key) {
                 Some(fmu) => Arc::clone(fmu),
                 None => {
-                    let fmu = Fmu::open(&component.source)?;
+                    let fmu =
+                        Fmu::open_unloaded_as(&component.source, component.shown_as.as_deref())?;
+                    fmu.load()?;
                     opened.insert(key, Arc::clone(&fmu));
                     fmu
                 }

@@ -69,6 +69,8 @@ impl From<&Arc<Fmu>> for FmuSource {
 struct ComponentDecl {
     name: String,
     source: FmuSource,
+    /// [`ComponentSpec::shown_as`](crate::ComponentSpec).
+    shown_as: Option<String>,
     decimation: u32,
     origin: Option<Origin>,
 }
@@ -190,6 +192,7 @@ impl SystemBuilder {
             builder.components.push(ComponentDecl {
                 name: component.name.clone(),
                 source: FmuSource::Path(component.source.clone()),
+                shown_as: component.shown_as.clone(),
                 decimation: component.decimation,
                 origin: Some(component.origin.clone()),
             });
@@ -218,6 +221,7 @@ impl SystemBuilder {
         self.components.push(ComponentDecl {
             name: name.to_owned(),
             source: fmu.into(),
+            shown_as: None,
             decimation: 1,
             origin: None,
         });
@@ -389,8 +393,8 @@ impl SystemBuilder {
                         Some(fmu) => Arc::clone(fmu),
                         None => {
                             // Loaded below only if an in-process instance needs it.
-                            let fmu =
-                                Fmu::open_unloaded(path).map_err(|source| BuildError::Fmu {
+                            let fmu = Fmu::open_unloaded_as(path, decl.shown_as.as_deref())
+                                .map_err(|source| BuildError::Fmu {
                                     component: decl.name.clone(),
                                     origin: decl.origin.clone(),
                                     source,
@@ -425,7 +429,7 @@ impl SystemBuilder {
                             &format!(
                                 "{} can be instantiated only once per process and another \
                                  instance has it; this one runs from a copy of its own",
-                                fmu.path().display()
+                                fmu.shown().display()
                             ),
                         );
                         claim = copy.claim();
@@ -459,7 +463,7 @@ impl SystemBuilder {
                 },
                 source => BuildError::Instantiate {
                     component: decl.name.clone(),
-                    fmu: fmu.path().to_path_buf(),
+                    fmu: fmu.shown().to_path_buf(),
                     origin: decl.origin.clone(),
                     source,
                 },

@@ -544,7 +544,7 @@ impl System {
                 let fmu = self.components[c].slave.fmu();
                 StepError::Discard {
                     component: self.components[c].slave.name().to_owned(),
-                    fmu: fmu.path().to_path_buf(),
+                    fmu: fmu.shown().to_path_buf(),
                     fmi3: fmu.is_fmi3(),
                     time: self.clock.time(tick),
                     last_successful_time,
@@ -588,7 +588,7 @@ impl System {
         let slave = &self.components[c].slave;
         StepError::Fmi {
             component: slave.name().to_owned(),
-            fmu: slave.fmu().path().to_path_buf(),
+            fmu: slave.fmu().shown().to_path_buf(),
             time: self.clock.time(tick),
             source,
         }
