@@ -10,7 +10,7 @@ use crate::record::Recorder;
 use crate::spec::ExperimentSpec;
 use crate::spec::Value;
 use crate::system::{Clock, Coupling, CouplingOptions, CouplingReport, InitPlan, Plan, System};
-use crate::watchdog::{self, AbortHook, Call, ExitGuard, Watchdog};
+use crate::watchdog::{self, AbortHook, Call, ExitGuard, InterruptWatch, Watchdog};
 
 /// Ticks per loop between two polls of the interrupt when nothing is recorded: small enough
 /// that a stop request is seen within milliseconds even with slow FMUs, large enough that the
@@ -419,16 +419,54 @@ impl Simulation {
             on_abort: self.on_abort.clone(),
         };
         let _exit_guard = ExitGuard::arm(context.clone());
+        let thread_error = |path: &str, source| crate::error::RecordError::Io {
+            path: path.into(),
+            source,
+        };
+        let hosts: Vec<_> = self
+            .system
+            .components
+            .iter()
+            .enumerate()
+            .filter_map(|(c, component)| {
+                let canceller = component.slave.canceller()?;
+                Some((c, component.slave.name().to_owned(), canceller))
+            })
+            .collect();
+        let interrupt_watch = match &self.interrupt {
+            Some(interrupt) if !hosts.is_empty() => Some(
+                InterruptWatch::start(interrupt.clone(), context.clone(), hosts)
+                    .map_err(|source| thread_error("interrupt-watch thread", source))?,
+            ),
+            _ => None,
+        };
         let _watchdog = match self.call_timeout {
-            Some(timeout) => Some(Watchdog::start(context, timeout).map_err(|source| {
-                crate::error::RecordError::Io {
-                    path: "call-watchdog thread".into(),
-                    source,
-                }
-            })?),
+            Some(timeout) => Some(
+                Watchdog::start(context, timeout)
+                    .map_err(|source| thread_error("call-watchdog thread", source))?,
+            ),
             None => None,
         };
-        let outcome = self.run_to_end(recorder, progress);
+        let mut outcome = self.run_to_end(recorder, progress);
+        if let Some(watch) = &interrupt_watch
+            && let killed = watch.killed()
+            && !killed.is_empty()
+            && let Err(OrchestratorError::Step(_)) = &outcome
+            && let Some(signal) = self.interrupt.as_ref().and_then(Interrupt::requested)
+        {
+            // The call failed because the interrupt killed its host: the run was interrupted.
+            crate::error::note(format_args!(
+                "note: the host of {} was killed: its call had not returned {} s after {}",
+                killed
+                    .iter()
+                    .map(|name| format!("`{name}`"))
+                    .collect::<Vec<_>>()
+                    .join(", "),
+                watchdog::INTERRUPT_GRACE.as_secs(),
+                Interrupt::signal_name(signal)
+            ));
+            outcome = Err(self.interrupted(signal));
+        }
         let finished = recorder.finish();
         let summary = match outcome {
             Ok(summary) => summary,

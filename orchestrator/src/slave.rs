@@ -216,6 +216,15 @@ impl Slave {
         matches!(self.part_ref(), PartRef::Hosted(_))
     }
 
+    /// What ends a hosted instance's call from another thread (see
+    /// [`watchdog::InterruptWatch`](crate::watchdog)); `None` in process, where nothing can.
+    pub(crate) fn canceller(&self) -> Option<crate::remote::client::Canceller> {
+        match self.part_ref() {
+            PartRef::Hosted(hosted) => hosted.canceller(),
+            PartRef::Local(_) | PartRef::Local3(_) => None,
+        }
+    }
+
     /// The call timeout of a hosted instance (none for an in-process one: see
     /// [`Simulation::set_call_timeout`](crate::Simulation::set_call_timeout)).
     pub fn set_call_timeout(&mut self, timeout: Option<std::time::Duration>) {

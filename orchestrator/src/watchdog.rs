@@ -235,6 +235,90 @@ impl Drop for Watchdog {
     }
 }
 
+/// How long after an interrupt a hosted call may still run before its host is killed: a step
+/// that ends by then ends the run in order, as in process.
+pub(crate) const INTERRUPT_GRACE: Duration = Duration::from_secs(1);
+
+/// After an interrupt, ends the hosted call the run is stuck in: in process a call that does
+/// not return can only be left by a second signal (which exits at once and leaves the unpacked
+/// files behind), but a hosted one can be ended by killing its host. The run then fails that
+/// call, and [`Simulation::run`](crate::Simulation::run) reports the interrupt with every
+/// completed row, terminates the other components and cleans up. Stopped and joined on drop,
+/// before the run's hosts can be reaped.
+pub(crate) struct InterruptWatch {
+    stop: Arc<AtomicBool>,
+    /// The components whose hosts it killed, once it did.
+    killed: Arc<std::sync::Mutex<Vec<String>>>,
+    thread: Option<JoinHandle<()>>,
+}
+
+impl InterruptWatch {
+    /// Watches `interrupt` for a run whose hosted components are `hosts` (index, name, canceller):
+    /// [`INTERRUPT_GRACE`] after it is requested, the host of the component whose call is in
+    /// flight (every host, when call tracking does not say which) is killed.
+    pub(crate) fn start(
+        interrupt: crate::interrupt::Interrupt,
+        context: Context,
+        hosts: Vec<(usize, String, crate::remote::client::Canceller)>,
+    ) -> std::io::Result<Self> {
+        let stop = Arc::new(AtomicBool::new(false));
+        let killed = Arc::new(std::sync::Mutex::new(Vec::new()));
+        let (stopped, record) = (Arc::clone(&stop), Arc::clone(&killed));
+        let thread = std::thread::Builder::new()
+            .name("interrupt-watch".to_owned())
+            .spawn(move || {
+                let mut since = None;
+                while !stopped.load(Ordering::Relaxed) {
+                    std::thread::park_timeout(Duration::from_millis(20));
+                    if interrupt.requested().is_none() {
+                        continue;
+                    }
+                    let since = *since.get_or_insert_with(Instant::now);
+                    if since.elapsed() < INTERRUPT_GRACE || stopped.load(Ordering::Relaxed) {
+                        continue;
+                    }
+                    // With call tracking the word names the component in flight: only its
+                    // host is killed, and none if it runs in process (killing hosts would not
+                    // end that call). Without, every host is.
+                    let word = context.calls.word();
+                    let busy = ((word >> CALL_BITS) & COMPONENT_MASK) as usize;
+                    let named = busy < context.components.len();
+                    let mut names = record.lock().unwrap_or_else(|p| p.into_inner());
+                    for (c, name, canceller) in &hosts {
+                        if !named || *c == busy {
+                            canceller.cancel();
+                            names.push(name.clone());
+                        }
+                    }
+                    return;
+                }
+            })?;
+        Ok(Self {
+            stop,
+            killed,
+            thread: Some(thread),
+        })
+    }
+
+    /// The components whose hosts were killed (empty if none was).
+    pub(crate) fn killed(&self) -> Vec<String> {
+        self.killed
+            .lock()
+            .unwrap_or_else(|p| p.into_inner())
+            .clone()
+    }
+}
+
+impl Drop for InterruptWatch {
+    fn drop(&mut self) {
+        self.stop.store(true, Ordering::Relaxed);
+        if let Some(thread) = self.thread.take() {
+            thread.thread().unpark();
+            let _ = thread.join();
+        }
+    }
+}
+
 /// Makes an FMU's `exit()` during the run end the process with status 3 after a report (see the
 /// module documentation); removed on drop.
 pub(crate) struct ExitGuard {

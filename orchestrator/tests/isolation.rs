@@ -1146,3 +1146,77 @@ fn a_sweep_over_a_hosted_fmu_records_a_crashing_run_as_failed_and_goes_on() {
         "{message}"
     );
 }
+
+/// Ctrl-C while a hosted FMU hangs in a step, without a call timeout: in process only a second
+/// signal ends such a run (at once, leaving the unpacked files), but a host can be killed. One
+/// second after the signal the master kills the host of the hung component and ends the run as
+/// interrupted (exit 130), with every completed row in `.partial` and nothing left behind.
+#[test]
+fn an_interrupt_ends_a_run_whose_hosted_fmu_hangs() {
+    let (mut server, address) = serve_in(1, &[], None);
+    let remote = format!("victim={address}");
+    for placement in [
+        vec!["--isolate", "all", "--local-link", "shm"],
+        vec!["--isolate", "all", "--local-link", "socket"],
+        vec!["--remote", remote.as_str()],
+    ] {
+        let dir = tempfile::tempdir().expect("dir");
+        write_victim(dir.path());
+        let mut list = args(&["run", "victim.fmu", "-o", "out.csv", "--quiet"]);
+        list.extend(placement.iter().map(|s| (*s).to_owned()));
+        list.extend(act(Action::Hang, 100));
+        let mut master = command(dir.path(), &list)
+            .stderr(Stdio::piped())
+            .spawn()
+            .expect("spawn run");
+        let mut pipe = master.stderr.take().expect("stderr");
+        let message = std::thread::spawn(move || {
+            let mut text = String::new();
+            let _ = std::io::Read::read_to_string(&mut pipe, &mut text);
+            text
+        });
+        // The rows are buffered while the run hangs (they reach the file when it ends): wait
+        // until the victim has had ample time to reach its hang.
+        let partial = dir.path().join("out.csv.partial");
+        std::thread::sleep(Duration::from_millis(1500));
+        let signalled = Instant::now();
+        let status = Command::new("kill")
+            .args(["-INT", &master.id().to_string()])
+            .status()
+            .expect("kill");
+        assert!(status.success());
+        // Before, the run waited for the hung call for ever (a second signal was needed).
+        let status = loop {
+            if let Some(status) = master.try_wait().expect("wait") {
+                break status;
+            }
+            if signalled.elapsed() > Duration::from_secs(15) {
+                let _ = master.kill();
+                let _ = master.wait();
+                panic!("{placement:?}: the run did not end after SIGINT");
+            }
+            std::thread::sleep(Duration::from_millis(20));
+        };
+        let message = message.join().expect("stderr");
+        assert_eq!(status.code(), Some(130), "{placement:?}: {message}");
+        for part in [
+            "the host of `victim` was killed",
+            "1 s after SIGINT",
+            "interrupted by SIGINT",
+        ] {
+            assert!(
+                message.contains(part),
+                "{placement:?}: `{part}` missing in {message}"
+            );
+        }
+        assert_eq!(rows(&partial).len(), 100, "{placement:?}");
+        assert!(!dir.path().join("out.csv").exists());
+        assert!(
+            leftovers(dir.path()).is_empty(),
+            "{placement:?}: {:?}",
+            leftovers(dir.path())
+        );
+    }
+    let _ = server.kill();
+    let _ = server.wait();
+}

@@ -44,6 +44,30 @@ enum Peer {
     Remote(String),
 }
 
+/// A way to end, from another thread, a call that a hosted component does not return from: kill
+/// its local host (through a pidfd, which names that process and no later one with its pid) or
+/// shut a remote one's socket down. The blocked read then ends and reports the host lost.
+#[derive(Debug)]
+pub(crate) enum Canceller {
+    /// The local host process.
+    Process(std::os::fd::OwnedFd),
+    /// The socket to a remote host.
+    Socket(Stream),
+}
+
+impl Canceller {
+    /// Ends the host's current call (the host is gone or cut off afterwards).
+    pub(crate) fn cancel(&self) {
+        // Already ended is as good.
+        match self {
+            Self::Process(pidfd) => {
+                let _ = rustix::process::pidfd_send_signal(pidfd, rustix::process::Signal::KILL);
+            }
+            Self::Socket(stream) => stream.shutdown(),
+        }
+    }
+}
+
 /// The connection: socket, buffers, the host process.
 struct Connection {
     input: BufReader<Input>,
@@ -366,6 +390,26 @@ pub struct FmuInfo<'a> {
 }
 
 impl HostedInstance {
+    /// A [`Canceller`] of this instance's host; `None` if it is already lost or none can be
+    /// had (no pidfd).
+    pub(crate) fn canceller(&self) -> Option<Canceller> {
+        if self.conn.lost.is_some() {
+            return None;
+        }
+        match &self.conn.peer {
+            Peer::Local(child) => {
+                let pid = rustix::process::Pid::from_raw(i32::try_from(child.id()).ok()?)?;
+                rustix::process::pidfd_open(pid, rustix::process::PidfdFlags::empty())
+                    .ok()
+                    .map(Canceller::Process)
+            }
+            Peer::Remote(_) => match &self.conn.output {
+                Output::Socket(stream) => stream.try_clone().ok().map(Canceller::Socket),
+                Output::Shm(_) => None,
+            },
+        }
+    }
+
     /// Starts (or connects to) a host for `placement`, loads the FMU there and instantiates it
     /// under `name`. `placement` must not be [`Placement::InProcess`].
     pub fn start(
