@@ -967,11 +967,18 @@ struct ExitHooks {
     hooks: Vec<(u64, std::thread::ThreadId, ExitFn)>,
 }
 
+// A process-wide list, not a thread-local one: glibc's `exit()` runs the exiting thread's
+// thread-local destructors before the `atexit` handlers, so a thread-local list is gone by then.
 static EXIT_HOOKS: Mutex<ExitHooks> = Mutex::new(ExitHooks {
     next: 0,
     hooks: Vec::new(),
 });
 static EXIT_HANDLER: std::sync::Once = std::sync::Once::new();
+
+/// How long `exit()` waits for the list while another thread holds it. The lock is only held to
+/// push or take out one entry (a hook is dropped after the lock is released), so the wait is
+/// microseconds; the bound only keeps a pathological holder from hanging the exit.
+const EXIT_LOCK_PATIENCE: std::time::Duration = std::time::Duration::from_secs(1);
 
 impl ExitHook {
     /// Installs `hook` for the calling thread (and, once per process, the `atexit` handler
@@ -993,28 +1000,51 @@ impl ExitHook {
 
 impl Drop for ExitHook {
     fn drop(&mut self) {
-        let mut hooks = EXIT_HOOKS.lock().unwrap_or_else(|p| p.into_inner());
-        hooks.hooks.retain(|(id, _, _)| *id != self.id);
+        let removed = {
+            let mut hooks = EXIT_HOOKS.lock().unwrap_or_else(|p| p.into_inner());
+            hooks
+                .hooks
+                .iter()
+                .position(|(id, _, _)| *id == self.id)
+                .map(|at| hooks.hooks.swap_remove(at))
+        };
+        // Dropped outside the lock: whatever the hook holds is not freed while `exit()` waits.
+        drop(removed);
     }
 }
 
 /// The `atexit` handler: runs the exiting thread's latest hook, then `_exit` with its status.
 /// Returns (and lets `exit()` go on) when the thread has no hook, for example when `main`
 /// returns normally.
+///
+/// The list is waited for while another thread holds it (up to [`EXIT_LOCK_PATIENCE`]). A
+/// single `try_lock`, as before, found it held about once in a hundred sweeps of two workers
+/// (the other one installing or removing its hook), and the FMU's `exit(0)` then passed for a
+/// success.
 extern "C" fn run_exit_hooks() {
     let me = std::thread::current().id();
-    // `try_lock`: a thread that exits while another holds the lock must not hang in exit().
-    let status = match EXIT_HOOKS.try_lock() {
-        Ok(hooks) => hooks
+    let started = std::time::Instant::now();
+    let hooks = loop {
+        match EXIT_HOOKS.try_lock() {
+            Ok(hooks) => break Some(hooks),
+            Err(std::sync::TryLockError::Poisoned(poisoned)) => break Some(poisoned.into_inner()),
+            Err(std::sync::TryLockError::WouldBlock) if started.elapsed() < EXIT_LOCK_PATIENCE => {
+                std::thread::yield_now();
+            }
+            Err(std::sync::TryLockError::WouldBlock) => break None,
+        }
+    };
+    let status = hooks.and_then(|hooks| {
+        // The latest of this thread: entries are pushed in order, but removal swaps.
+        hooks
             .hooks
             .iter()
-            .rev()
-            .find(|(_, thread, _)| *thread == me)
+            .filter(|(_, thread, _)| *thread == me)
+            .max_by_key(|(id, _, _)| *id)
             .map(|(_, _, hook)| {
                 std::panic::catch_unwind(std::panic::AssertUnwindSafe(hook)).unwrap_or(3)
-            }),
-        Err(_) => None,
-    };
+            })
+    });
     if let Some(status) = status {
         exit_immediately(status);
     }

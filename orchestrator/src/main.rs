@@ -397,13 +397,12 @@ fn run(args: &RunArgs) -> Result<(), Failure> {
         Err(error) => {
             let mut failure = Failure::from(error);
             if rows == 0
-                && let Some(path) = &partial
+                && let Some(csv) = csv
             {
                 // The run never started (a refused start value, a --record pattern matching
                 // nothing, a failed initialization): a header-only or empty `.partial` file
                 // holds no result, only clutter.
-                drop(csv);
-                let _ = std::fs::remove_file(path);
+                csv.discard();
                 return Err(failure);
             }
             if let Some(path) = &partial {

@@ -11,6 +11,7 @@
 
 use std::fs::{File, OpenOptions, TryLockError};
 use std::io;
+use std::os::unix::fs::MetadataExt as _;
 use std::path::{Path, PathBuf};
 
 use thiserror::Error;
@@ -238,6 +239,17 @@ pub fn partial_path(target: &Path) -> PathBuf {
     target.with_file_name(name)
 }
 
+/// Locks `file`, opened at `path`; `None` (the lock released again) if `path` no longer names
+/// it, because the run that held the lock moved or removed it in between.
+fn lock_if_still_at(file: File, path: &Path) -> Result<Option<File>, TryLockError> {
+    file.try_lock()?;
+    let opened = file.metadata().map_err(TryLockError::Error)?;
+    let here = std::fs::metadata(path).ok();
+    Ok(here
+        .is_some_and(|m| (m.dev(), m.ino()) == (opened.dev(), opened.ino()))
+        .then_some(file))
+}
+
 /// The open, locked `.partial` file of one target; [`ResultFile::commit`] renames it into place.
 ///
 /// Dropping it without `commit` leaves the `.partial` file (with whatever was written) on disk:
@@ -259,24 +271,40 @@ impl ResultFile {
             path: partial.clone(),
             source,
         };
-        // Not truncated on open: a second run must not wipe the first one's rows before it
-        // finds the lock taken.
-        let file = OpenOptions::new()
-            .write(true)
-            .create(true)
-            .truncate(false)
-            .open(&partial)
-            .map_err(io)?;
-        match file.try_lock() {
-            Ok(()) => {}
-            Err(TryLockError::WouldBlock) => {
+        // The lock is taken on what was opened, which may no longer be `partial` by the time
+        // the lock is had: the run that held it renamed it onto the target (commit) or removed
+        // it, then let go. Truncating that file wiped a committed result. So the locked file
+        // must still be the one at the path (the same device and inode), else open again: only
+        // a lock holder moves or removes the file, so once it matches it stays.
+        let mut attempts = 0;
+        let file = loop {
+            // Not truncated on open: a second run must not wipe the first one's rows before it
+            // finds the lock taken.
+            let file = OpenOptions::new()
+                .write(true)
+                .create(true)
+                .truncate(false)
+                .open(&partial)
+                .map_err(io)?;
+            match lock_if_still_at(file, &partial) {
+                Ok(Some(file)) => break file,
+                Ok(None) => {}
+                Err(TryLockError::WouldBlock) => {
+                    return Err(OutputError::Locked {
+                        target: target.to_path_buf(),
+                        partial,
+                    });
+                }
+                Err(TryLockError::Error(source)) => return Err(io(source)),
+            }
+            attempts += 1;
+            if attempts == 8 {
                 return Err(OutputError::Locked {
                     target: target.to_path_buf(),
                     partial,
                 });
             }
-            Err(TryLockError::Error(source)) => return Err(io(source)),
-        }
+        };
         file.set_len(0).map_err(io)?;
         Ok(Self {
             target: target.to_path_buf(),
@@ -311,6 +339,8 @@ impl ResultFile {
 
     /// Renames the partial file onto the target (atomically replacing an older result), then
     /// releases the lock.
+    ///
+    /// Removing a `.partial` that holds nothing is [`ResultFile::discard`].
     pub fn commit(self) -> Result<PathBuf, OutputError> {
         self.file.sync_data().map_err(|source| OutputError::Io {
             path: self.partial.clone(),
@@ -322,6 +352,13 @@ impl ResultFile {
         })?;
         Ok(self.target)
     }
+
+    /// Removes the `.partial` file (it holds no result), then releases the lock: removed after
+    /// the release, another run could have taken the lock and the path in between, and lost
+    /// its file.
+    pub fn discard(self) {
+        let _ = std::fs::remove_file(&self.partial);
+    }
 }
 
 #[cfg(test)]
@@ -329,6 +366,32 @@ mod tests {
     use std::io::Write;
 
     use super::*;
+
+    /// A run that opened `.partial` just before the run holding it committed it (renamed it
+    /// onto the target) gets the lock on the committed file: it must notice and not truncate it.
+    #[test]
+    fn a_lock_won_on_a_moved_file_is_given_up() {
+        let dir = tempfile::tempdir().unwrap();
+        let target = dir.path().join("out.csv");
+        let mut first = ResultFile::create(&target, &Inputs::default()).unwrap();
+        first.file().write_all(b"result\n").unwrap();
+        let opened_early = File::options()
+            .write(true)
+            .open(partial_path(&target))
+            .unwrap();
+        first.commit().unwrap();
+        assert!(
+            lock_if_still_at(opened_early, &partial_path(&target))
+                .unwrap()
+                .is_none()
+        );
+        // A second run then starts on a fresh `.partial`, and the result is untouched.
+        let second = ResultFile::create(&target, &Inputs::default()).unwrap();
+        assert_eq!(std::fs::read(&target).unwrap(), b"result\n");
+        second.discard();
+        assert!(!partial_path(&target).exists());
+        assert_eq!(std::fs::read(&target).unwrap(), b"result\n");
+    }
 
     #[test]
     fn commit_renames_and_a_dropped_file_stays_partial() {

@@ -514,6 +514,15 @@ impl CsvRecorder {
         &self.partial
     }
 
+    /// Removes the `.partial` file of a run that holds no result (it never started), before
+    /// the lock on it is released (see [`ResultFile::discard`]).
+    pub fn discard(mut self) {
+        if let Some(file) = self.file.take() {
+            lock(&self.pending).file = None;
+            file.discard();
+        }
+    }
+
     /// Whether [`Recorder::complete`] moved the file into place.
     pub fn is_complete(&self) -> bool {
         self.file.is_none()

@@ -283,7 +283,10 @@ pub(crate) fn sweep(args: &SweepArgs) -> Result<(), Failure> {
         .output
         .clone()
         .unwrap_or_else(|| PathBuf::from(format!("{}_sweep.csv", stem(&args.system))));
-    if output.exists() && !args.resume {
+    // An empty summary is what a sweep that failed before its first row leaves (the lock below
+    // creates the file): nothing to resume or to protect.
+    let written = |path: &Path| std::fs::metadata(path).is_ok_and(|m| m.len() > 0);
+    if written(&output) && !args.resume {
         return Err(bad_input(format!(
             "{} exists: add --resume to continue that sweep, or remove it",
             output.display()
@@ -300,22 +303,28 @@ pub(crate) fn sweep(args: &SweepArgs) -> Result<(), Failure> {
             .map_err(|e| bad_input(format!("{}: --step {step}: {e}", args.system.display())))?;
     }
     check_outputs(args, &output, &spec)?;
+    // Held for the whole sweep: a second sweep (or a --resume of this one) writing the same
+    // summary interleaved its rows with this one's, and both exited 0.
+    let _summary_lock = lock_summary(&output, args.resume)?;
     if let Some(dir) = &args.series_dir {
         std::fs::create_dir_all(dir)
             .map_err(|e| bad_input(format!("--series-dir {}: {e}", dir.display())))?;
     }
     let config = args.timing.config(spec.experiment.algorithm);
     let call_timeout = crate::cli_common::timeout_seconds("--call-timeout", args.call_timeout)?;
-    let system = SweepSystem::open(spec, config)
+    let mut system = SweepSystem::open(spec, config)
         .map_err(Failure::from)?
         .call_timeout(call_timeout);
+    if let Some(archive) = &_archive {
+        system = system.remove_on_abort(archive.dir());
+    }
     // A misspelt name would fail every run (exit 3): refused once, before the first.
     system
         .check_names(sets.first(), &metrics, &args.record)
         .map_err(bad_input)?;
     crate::cli_common::started_uninterrupted(&interrupt, "opening the system")?;
     let sweep_settings = settings(args, &system, &zipped);
-    let resuming = args.resume && output.exists();
+    let resuming = args.resume && written(&output);
     if resuming {
         check_resume(&output, &sweep_settings)?;
         match orchestrator::sweep::summary::drop_incomplete_line(&output) {
@@ -456,6 +465,41 @@ pub(crate) fn sweep(args: &SweepArgs) -> Result<(), Failure> {
 /// Refuses, before the first run, outputs that would overwrite an input (the system, its FMUs
 /// and parameter files, the --sets file) or each other, or that cannot be written (see
 /// [`orchestrator::output::check_target`]).
+/// Locks the summary `path` (creating it empty if missing) for this sweep; refused while another
+/// sweep holds it, and, without `resume`, if another sweep wrote it since the check for it.
+fn lock_summary(path: &Path, resume: bool) -> Result<std::fs::File, Failure> {
+    let file = std::fs::OpenOptions::new()
+        .write(true)
+        .create(true)
+        .truncate(false)
+        .open(path)
+        .map_err(|e| bad_input(format!("cannot open {}: {e}", path.display())))?;
+    match file.try_lock() {
+        Ok(()) => {}
+        Err(std::fs::TryLockError::WouldBlock) => {
+            return Err(Failure {
+                code: 1,
+                message: format!(
+                    "{} is being written by another sweep (it is locked); wait for it or \
+                     choose another --output",
+                    path.display()
+                ),
+            });
+        }
+        Err(std::fs::TryLockError::Error(e)) => {
+            return Err(bad_input(format!("cannot lock {}: {e}", path.display())));
+        }
+    }
+    let written = file.metadata().map(|m| m.len() > 0).unwrap_or(false);
+    if written && !resume {
+        return Err(bad_input(format!(
+            "{} exists: add --resume to continue that sweep, or remove it",
+            path.display()
+        )));
+    }
+    Ok(file)
+}
+
 fn check_outputs(args: &SweepArgs, summary: &Path, spec: &SystemSpec) -> Result<(), Failure> {
     let mut inputs = system_inputs(&args.system, Some(spec));
     if let Some(sets) = &args.sets {

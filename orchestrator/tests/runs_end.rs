@@ -665,3 +665,154 @@ fn a_types_platform_other_than_default_is_refused_as_bad_input() {
         assert!(!dir.path().join("out.csv.partial").exists());
     }
 }
+
+/// An FMU's `exit()` in one run of a sweep ends the sweep with exit 3 (never 0), names the
+/// component and the call (sweep runs track their calls), and removes the unpacked FMUs: the
+/// process ends without unwinding, so only the abort hook can.
+#[test]
+fn an_fmu_calling_exit_in_a_sweep_ends_it_with_3_and_leaves_nothing() {
+    let dir = tempfile::tempdir().expect("dir");
+    write_victim(dir.path());
+    let sets: String = std::iter::once("victim.action,victim.act_at\n".to_owned())
+        .chain((0..40).map(|i| {
+            let action = if i == 25 {
+                Action::Exit
+            } else {
+                Action::Nothing
+            };
+            format!("{},10\n", action as i32)
+        }))
+        .collect();
+    fs::write(dir.path().join("sets.csv"), sets).expect("sets");
+    let list = args(&[
+        "sweep",
+        "victim.fmu",
+        "--sets",
+        "sets.csv",
+        "--metric",
+        "final(victim.y)",
+        "-j",
+        "2",
+        "-o",
+        "summary.csv",
+        "--quiet",
+    ]);
+    let output = run(dir.path(), &list);
+    let message = stderr(&output);
+    assert_eq!(
+        output.status.code(),
+        Some(3),
+        "{message} {}",
+        fs::read_to_string(dir.path().join("summary.csv")).unwrap_or_default()
+    );
+    assert!(
+        message.contains("exit()")
+            && message.contains("fmi2DoStep of component `victim`")
+            && !message.contains("set_call_tracking"),
+        "{message}"
+    );
+    assert!(
+        leftovers(dir.path()).is_empty(),
+        "{:?}",
+        leftovers(dir.path())
+    );
+}
+
+/// `--resume` skips finished runs by their number and values: a summary whose first of three
+/// identical sets finished runs the other two (keyed on the values alone, all three counted as
+/// done, and the sweep reported success with two runs missing).
+#[test]
+fn resume_runs_every_repeated_set_that_has_no_row() {
+    let dir = tempfile::tempdir().expect("dir");
+    write_victim(dir.path());
+    fs::write(
+        dir.path().join("sets.csv"),
+        "victim.act_at\n-1\n-1\n-1\n7\n",
+    )
+    .expect("sets");
+    let sweep = |extra: &[&str]| {
+        let mut list = args(&[
+            "sweep",
+            "victim.fmu",
+            "--sets",
+            "sets.csv",
+            "--metric",
+            "final(victim.y)",
+            "-j",
+            "1",
+            "-o",
+            "summary.csv",
+            "--quiet",
+        ]);
+        list.extend(extra.iter().map(|s| (*s).to_owned()));
+        run(dir.path(), &list)
+    };
+    let output = sweep(&[]);
+    assert_eq!(output.status.code(), Some(0), "{}", stderr(&output));
+    let summary = dir.path().join("summary.csv");
+    let full = fs::read_to_string(&summary).expect("summary");
+    // What a sweep killed after its first run leaves: the header and run 0.
+    let first_two: String = full.lines().take(2).map(|l| format!("{l}\n")).collect();
+    fs::write(&summary, first_two).expect("cut");
+    let output = sweep(&["--resume"]);
+    assert_eq!(output.status.code(), Some(0), "{}", stderr(&output));
+    let text = fs::read_to_string(&summary).expect("summary");
+    let mut runs: Vec<&str> = text
+        .lines()
+        .skip(1)
+        .map(|l| l.split(',').next().expect("run"))
+        .collect();
+    runs.sort_unstable();
+    assert_eq!(runs, ["0", "1", "2", "3"], "{text}");
+}
+
+/// A second sweep on a summary that a running sweep writes is refused (exit 1), with or without
+/// `--resume`: both had written into it, interleaving rows, and exited 0.
+#[test]
+fn a_summary_being_written_is_refused_to_a_second_sweep() {
+    let dir = tempfile::tempdir().expect("dir");
+    write_victim(dir.path());
+    let list = |resume: bool| {
+        let mut list = args(&[
+            "sweep",
+            "victim.fmu",
+            "--grid",
+            "victim.sleep_us=3000,3001,3002,3003,3004,3005",
+            "--metric",
+            "final(victim.y)",
+            "-j",
+            "1",
+            "-o",
+            "summary.csv",
+            "--quiet",
+        ]);
+        if resume {
+            list.push("--resume".to_owned());
+        }
+        list
+    };
+    let mut first = command(dir.path(), &list(false)).spawn().expect("spawn");
+    let summary = dir.path().join("summary.csv");
+    let started = Instant::now();
+    while fs::metadata(&summary).map_or(0, |m| m.len()) == 0 {
+        assert!(started.elapsed() < Duration::from_secs(30), "no summary");
+        std::thread::sleep(Duration::from_millis(10));
+    }
+    for resume in [false, true] {
+        let output = run(dir.path(), &list(resume));
+        let message = stderr(&output);
+        if first.try_wait().expect("wait").is_some() {
+            panic!("the first sweep ended too early for the test: {message}");
+        }
+        let expected = if resume {
+            (Some(1), "being written by another sweep")
+        } else {
+            (Some(2), "exists: add --resume")
+        };
+        assert_eq!(output.status.code(), expected.0, "{message}");
+        assert!(message.contains(expected.1), "{message}");
+    }
+    assert!(first.wait().expect("first ends").success());
+    let text = fs::read_to_string(&summary).expect("summary");
+    assert_eq!(text.lines().count(), 1 + 6, "{text}");
+}

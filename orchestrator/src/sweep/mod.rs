@@ -51,6 +51,9 @@ pub struct SweepSystem {
     log: Arc<dyn LogSink>,
     /// The longest one call of a hosted component may take (see [`SweepSystem::call_timeout`]).
     call_timeout: Option<std::time::Duration>,
+    /// What a process that must end without unwinding (an FMU's `exit()`) removes: the unpacked
+    /// FMUs, and what [`SweepSystem::remove_on_abort`] adds.
+    temporary: Vec<PathBuf>,
 }
 
 impl std::fmt::Debug for SweepSystem {
@@ -87,6 +90,12 @@ impl SweepSystem {
             };
             fmus.push(fmu);
         }
+        let mut temporary: Vec<PathBuf> = Vec::new();
+        for fmu in &fmus {
+            if !temporary.iter().any(|dir| dir == fmu.unpacked_dir()) {
+                temporary.push(fmu.unpacked_dir().to_path_buf());
+            }
+        }
         Ok(Self {
             spec,
             fmus,
@@ -95,7 +104,16 @@ impl SweepSystem {
                 level: LogLevel::Error,
             }),
             call_timeout: None,
+            temporary,
         })
+    }
+
+    /// Also removes `dir` (an unpacked system archive) if the process has to end without
+    /// unwinding, as when an FMU calls `exit()` during a run (the unpacked FMUs are removed then
+    /// anyway).
+    pub fn remove_on_abort(mut self, dir: &Path) -> Self {
+        self.temporary.push(dir.to_path_buf());
+        self
     }
 
     /// The longest one FMU call of a component in a host process may take: a call that takes
@@ -664,6 +682,16 @@ fn attempt(
             if let Some(interrupt) = &options.interrupt {
                 simulation.set_interrupt(interrupt.clone());
             }
+            // An FMU's exit() is reported with its component and call, and the process then
+            // ends (status 3) without unwinding: the hook removes what the sweep unpacked.
+            simulation.set_call_tracking(true);
+            let temporary = system.temporary.clone();
+            simulation.set_abort_hook(Arc::new(move |_message: &str| {
+                for dir in &temporary {
+                    // Best effort: the process is ending.
+                    let _ = std::fs::remove_dir_all(dir);
+                }
+            }));
             let result = simulation.run(&mut recorder);
             (result, Some(simulation.system_mut().take()))
         },
@@ -874,7 +902,7 @@ pub fn run_to_summary(
     let pending: Vec<(usize, ParameterSet)> = sets
         .iter()
         .enumerate()
-        .filter(|(_, set)| !done.contains(&summary::key(set)))
+        .filter(|(i, set)| !done.contains(&summary::key(*i, set)))
         .map(|(i, set)| (i, set.clone()))
         .collect();
     let mut report = SweepReport {

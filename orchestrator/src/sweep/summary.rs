@@ -128,9 +128,18 @@ impl SummaryWriter {
     }
 }
 
-/// The parameter values of every finished run in an existing summary (rows of any status but
-/// `interrupted`), for `--resume`; the columns are found by the parameter names.
-pub fn finished(path: &Path, parameters: &[String]) -> Result<HashSet<Vec<String>>, SummaryError> {
+/// The run number and parameter values of every finished run in an existing summary (rows of
+/// any status but `interrupted`), for `--resume`; the columns are found by their names. The
+/// number is part of the key: a sweep may run the same values more than once (repeated rows of
+/// a `--sets` file), and keyed on the values alone, one finished run had skipped its twins.
+pub fn finished(
+    path: &Path,
+    parameters: &[String],
+) -> Result<HashSet<(usize, Vec<String>)>, SummaryError> {
+    if std::fs::metadata(path).is_ok_and(|m| m.len() == 0) {
+        // Created by a sweep that wrote no row yet.
+        return Ok(HashSet::new());
+    }
     let mut reader = csv::Reader::from_path(path).map_err(|e| error(path, e.to_string()))?;
     let headers = reader
         .headers()
@@ -149,18 +158,32 @@ pub fn finished(path: &Path, parameters: &[String]) -> Result<HashSet<Vec<String
         .map(|p| position(p))
         .collect::<Result<_, _>>()?;
     let status = position("status")?;
+    let run = position("run")?;
     let mut done = HashSet::new();
     for record in reader.records() {
         let record = record.map_err(|e| error(path, e.to_string()))?;
         if record.get(status).is_none_or(|s| s == "interrupted") {
             continue;
         }
-        done.insert(
+        let number = record
+            .get(run)
+            .and_then(|r| r.parse().ok())
+            .ok_or_else(|| {
+                error(
+                    path,
+                    format!(
+                        "row {:?}: `run` is not a run number",
+                        record.position().map(csv::Position::line)
+                    ),
+                )
+            })?;
+        done.insert((
+            number,
             columns
                 .iter()
                 .map(|&c| record.get(c).unwrap_or_default().to_owned())
                 .collect(),
-        );
+        ));
     }
     Ok(done)
 }
@@ -188,7 +211,7 @@ pub fn drop_incomplete_line(path: &Path) -> Result<Option<String>, SummaryError>
     Ok(Some(dropped))
 }
 
-/// The key [`finished`] uses for a set.
-pub fn key(set: &ParameterSet) -> Vec<String> {
-    set.values.iter().map(|(_, v)| v.clone()).collect()
+/// The key [`finished`] uses for set number `run`.
+pub fn key(run: usize, set: &ParameterSet) -> (usize, Vec<String>) {
+    (run, set.values.iter().map(|(_, v)| v.clone()).collect())
 }
