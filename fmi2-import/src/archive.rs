@@ -80,13 +80,66 @@ impl Drop for Reservation {
     }
 }
 
-/// An FMU unpacked into a temporary directory, which is removed when this value is dropped.
+/// A temporary directory, removed on drop by the process that created it and by no other.
+///
+/// A child forked from that process (Python's `multiprocessing`, `os.fork`) inherits the value;
+/// a plain `TempDir` dropped there (the child rebinding a variable, or exiting) removed the
+/// parent's unpacked FMUs while the parent still ran from them.
+#[derive(Debug)]
+pub struct ScratchDir {
+    /// `None` once closed.
+    dir: Option<TempDir>,
+    owner: u32,
+}
+
+impl ScratchDir {
+    /// A fresh directory `<prefix>XXXXXX` inside `parent`.
+    pub fn new_in(prefix: &str, parent: &Path) -> std::io::Result<Self> {
+        let dir = tempfile::Builder::new().prefix(prefix).tempdir_in(parent)?;
+        Ok(Self {
+            dir: Some(dir),
+            owner: std::process::id(),
+        })
+    }
+
+    /// The directory.
+    pub fn path(&self) -> &Path {
+        self.dir.as_ref().map_or(Path::new(""), TempDir::path)
+    }
+
+    /// Removes the directory now (in the process that created it), reporting what the drop
+    /// would ignore.
+    pub fn close(mut self) -> std::io::Result<()> {
+        match self.dir.take() {
+            Some(dir) if std::process::id() == self.owner => dir.close(),
+            Some(dir) => {
+                let _ = dir.keep();
+                Ok(())
+            }
+            None => Ok(()),
+        }
+    }
+}
+
+impl Drop for ScratchDir {
+    fn drop(&mut self) {
+        if let Some(dir) = self.dir.take()
+            && std::process::id() != self.owner
+        {
+            // Another process's directory: leave it.
+            let _ = dir.keep();
+        }
+    }
+}
+
+/// An FMU unpacked into a temporary directory, which is removed when this value is dropped (by
+/// the process that unpacked it, see [`ScratchDir`]).
 ///
 /// A library loaded from it stays usable after the drop (Linux keeps the mapping), but the FMU's
 /// `resources/` directory disappears, so drop this only after the instances are gone.
 #[derive(Debug)]
 pub struct ExtractedFmu {
-    dir: TempDir,
+    dir: ScratchDir,
     /// Canonical path of `dir`, so that derived paths and the resource URI are absolute.
     root: PathBuf,
     fmu: PathBuf,
@@ -298,16 +351,13 @@ impl ExtractedFmu {
 
 /// A fresh `hydroarm-fmu-*` directory in `parent` for the FMU `fmu`, and its canonical path (so
 /// that derived paths and the resource URI are absolute).
-fn fresh_dir(fmu: &Path, parent: &Path) -> Result<(TempDir, PathBuf), ImportError> {
+fn fresh_dir(fmu: &Path, parent: &Path) -> Result<(ScratchDir, PathBuf), ImportError> {
     let dir_err = |source| ImportError::Extract {
         fmu: fmu.to_path_buf(),
         entry: format!("<temporary directory in {}>", parent.display()),
         source,
     };
-    let dir = tempfile::Builder::new()
-        .prefix("hydroarm-fmu-")
-        .tempdir_in(parent)
-        .map_err(dir_err)?;
+    let dir = ScratchDir::new_in("hydroarm-fmu-", parent).map_err(dir_err)?;
     let root = fs::canonicalize(dir.path()).map_err(dir_err)?;
     Ok((dir, root))
 }
@@ -720,7 +770,29 @@ fn safe_relative_path(name: &str) -> Result<PathBuf, &'static str> {
 
 #[cfg(test)]
 mod tests {
-    use super::safe_relative_path;
+
+    /// What a forked child sees: a directory of another process, which its drop must leave
+    /// (a child dropping an inherited system removed the parent's unpacked FMUs).
+    #[test]
+    fn a_scratch_dir_is_removed_by_its_own_process_only() {
+        let parent = tempfile::tempdir().unwrap();
+        let mine = ScratchDir::new_in("t-", parent.path()).unwrap();
+        let kept = mine.path().to_path_buf();
+        let mut inherited = ScratchDir::new_in("t-", parent.path()).unwrap();
+        let theirs = inherited.path().to_path_buf();
+        inherited.owner = std::process::id().wrapping_add(1);
+        drop(inherited);
+        assert!(theirs.is_dir(), "another process's directory was removed");
+        drop(mine);
+        assert!(!kept.exists(), "this process's directory stayed");
+        let mut closed = ScratchDir::new_in("t-", parent.path()).unwrap();
+        closed.owner = std::process::id().wrapping_add(1);
+        let path = closed.path().to_path_buf();
+        closed.close().unwrap();
+        assert!(path.is_dir());
+    }
+
+    use super::{ScratchDir, safe_relative_path};
     use std::path::PathBuf;
 
     #[test]

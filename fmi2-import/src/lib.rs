@@ -62,8 +62,8 @@ mod library;
 mod logger;
 
 pub use archive::{
-    ExtractLimits, ExtractedFmu, MAX_LIVE_BYTES, Reservation, extract_zip_into, open_regular,
-    read_model_description_xml, what_it_is,
+    ExtractLimits, ExtractedFmu, MAX_LIVE_BYTES, Reservation, ScratchDir, extract_zip_into,
+    open_regular, read_model_description_xml, what_it_is,
 };
 pub use error::{FmiError, ImportError};
 pub use fmi2_sys::fmi2Status;

@@ -9,8 +9,7 @@
 use std::fs;
 use std::path::Path;
 
-use fmi2_import::{ExtractLimits, ImportError, Reservation, extract_zip_into};
-use tempfile::TempDir;
+use fmi2_import::{ExtractLimits, ImportError, Reservation, ScratchDir, extract_zip_into};
 
 use super::SspError;
 use super::read::{Place, parse_ssd, read_text};
@@ -29,7 +28,8 @@ const ROOT_SSD: &str = "SystemStructure.ssd";
 /// have been loaded.
 #[derive(Debug)]
 pub struct SspArchive {
-    dir: TempDir,
+    /// Removed on drop by this process only (a forked child's drop must not remove it).
+    dir: ScratchDir,
     /// The system, with sources resolved inside the unpacked archive.
     pub spec: SystemSpec,
     /// Its share of the process's budget of unpacked bytes (`fmi2_import::MAX_LIVE_BYTES`),
@@ -50,9 +50,7 @@ impl SspArchive {
 pub fn read_ssp(path: &Path) -> Result<SspArchive, SspError> {
     let label = path.display().to_string();
     let err = |message: String| SspError::at(&label, 0, message);
-    let dir = tempfile::Builder::new()
-        .prefix("hydroarm-ssp-")
-        .tempdir()
+    let dir = ScratchDir::new_in("hydroarm-ssp-", &std::env::temp_dir())
         .map_err(|e| err(format!("cannot create a temporary directory: {e}")))?;
     // Canonical, so that every resolved source is absolute and free of symlinks.
     let root = fs::canonicalize(dir.path())
