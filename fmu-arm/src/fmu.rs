@@ -85,7 +85,7 @@ const ARM_PARAMETERS: [Variable; 4] = [
         .display("deg")
         .describe("Initial angle of joint 2; the arm starts at rest"),
     Variable::real_parameter("solver.rtol", UNNUMBERED, 1e-9)
-        .range(1e-14, 1e-2)
+        .range(robot_fmi::solver::RTOL_MIN, robot_fmi::solver::RTOL_MAX)
         .describe("Relative tolerance of dopri5 when the host sets no tolerance (the host's tolerance wins)"),
 ];
 
@@ -163,7 +163,7 @@ impl CoSimModel for ArmFmu {
         let mut params = robot_fmi::robot_params(values, vr::ROBOT);
         params.arm = params.arm.with_payload(values.real(vr::PAYLOAD));
         let q0 = [values.real(vr::Q0[0]), values.real(vr::Q0[1])];
-        let rtol = ctx.tolerance.unwrap_or(values.real(vr::RTOL));
+        let rtol = robot_fmi::solver::relative_tolerance(ctx, values.real(vr::RTOL));
         let sim = ArmSimulator::new(params, rtol, ctx.start_time, at_rest(q0));
         write_outputs(values, &sim);
         self.sim = Some(sim);

@@ -135,7 +135,7 @@ const DRIVE_PARAMETERS: [Variable; 4] = [
         .display("deg")
         .describe("Initial angle of joint 2; the drive starts holding the arm at rest there"),
     Variable::real_parameter("solver.rtol", UNNUMBERED, 1e-9)
-        .range(1e-14, 1e-2)
+        .range(robot_fmi::solver::RTOL_MIN, robot_fmi::solver::RTOL_MAX)
         .describe("Relative tolerance of dopri5 when the host sets no tolerance (the host's tolerance wins)"),
 ];
 
@@ -245,7 +245,7 @@ impl CoSimModel for HydraulicDriveFmu {
                 "the static equilibrium at q0 has a non-finite state component {i}; check the parameters"
             )));
         }
-        let rtol = ctx.tolerance.unwrap_or(values.real(vr::RTOL));
+        let rtol = robot_fmi::solver::relative_tolerance(ctx, values.real(vr::RTOL));
         let sim = DriveSimulator::new(params, rtol, ctx.start_time, x0);
         write_outputs(values, &sim, &input_q(values));
         self.sim = Some(sim);

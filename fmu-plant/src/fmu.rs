@@ -170,7 +170,7 @@ const PLANT_PARAMETERS: [Variable; 8] = [
     Variable::enum_parameter("solver", UNNUMBERED, "Integrator", solver_item::DOPRI5)
         .describe("Integrator of the plant between communication points"),
     Variable::real_parameter("solver.rtol", UNNUMBERED, 1e-9)
-        .range(1e-14, 1e-2)
+        .range(robot_fmi::solver::RTOL_MIN, robot_fmi::solver::RTOL_MAX)
         .describe("Relative tolerance of dopri5 when the host sets no tolerance (the host's tolerance wins)"),
     Variable::real_parameter("solver.h_max", UNNUMBERED, 1e-4)
         .unit("s")
@@ -272,12 +272,10 @@ impl HydraulicRobotFmu {
 }
 
 /// The integrator the parameters and the host's tolerance ask for.
-fn solver_choice(values: &Values, tolerance: Option<f64>) -> Result<SolverChoice, ModelError> {
+fn solver_choice(values: &Values, tolerance: f64) -> Result<SolverChoice, ModelError> {
     let item = values.integer(vr::SOLVER);
     match decode_item(&SOLVER_ITEMS, item) {
-        Some(Integrator::Dopri5) => Ok(SolverChoice::Dopri5 {
-            rtol: tolerance.unwrap_or(values.real(vr::RTOL)),
-        }),
+        Some(Integrator::Dopri5) => Ok(SolverChoice::Dopri5 { rtol: tolerance }),
         Some(Integrator::Rk4) => Ok(SolverChoice::Rk4 {
             h_max: values.real(vr::H_MAX),
         }),
@@ -352,7 +350,8 @@ impl CoSimModel for HydraulicRobotFmu {
                 x0[i]
             )));
         }
-        let solver = solver_choice(values, ctx.tolerance)?;
+        let rtol = robot_fmi::solver::relative_tolerance(ctx, values.real(vr::RTOL));
+        let solver = solver_choice(values, rtol)?;
         let sim = PlantSimulator::new(robot, solver, ctx.start_time, x0);
         write_outputs(values, &sim.outputs());
         self.running = Some(Running {

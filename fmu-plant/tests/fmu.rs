@@ -750,3 +750,44 @@ fn initial_outputs_change_only_with_the_knowns_they_declare() {
     // The equilibrium moves with the robot's parameters, the payload and q0.
     assert!(moved > 100, "only {moved} output changes");
 }
+
+/// A host tolerance outside `solver.rtol`'s range is brought into it with a warning, instead of
+/// failing at the first step (1e300); one that is not a positive number is refused by
+/// `fmi2SetupExperiment` itself.
+#[test]
+fn a_host_tolerance_out_of_range_is_clamped_with_a_warning() {
+    for (host, used) in [
+        (1e300, robot_fmi::solver::RTOL_MAX),
+        (1e-300, robot_fmi::solver::RTOL_MIN),
+    ] {
+        let (mut inst, log) = instance();
+        assert_eq!(
+            inst.setup_experiment(Some(host), 0.0, None),
+            fmi2Status::fmi2OK
+        );
+        assert_eq!(inst.enter_initialization_mode(), fmi2Status::fmi2OK);
+        assert_eq!(inst.exit_initialization_mode(), fmi2Status::fmi2OK);
+        assert_eq!(
+            inst.model().solver(),
+            Some(SolverChoice::Dopri5 { rtol: used }),
+            "{host}"
+        );
+        assert!(
+            log.lock()
+                .unwrap()
+                .iter()
+                .any(|m| m.contains("outside") && m.contains("integrating at rtol")),
+            "{host}: {:?}",
+            log.lock().unwrap()
+        );
+        assert_eq!(inst.do_step(0.0, 2e-3), fmi2Status::fmi2OK, "{host}");
+    }
+    for host in [0.0, -1.0, f64::NAN, f64::INFINITY] {
+        let (mut inst, _) = instance();
+        assert_eq!(
+            inst.setup_experiment(Some(host), 0.0, None),
+            fmi2Status::fmi2Error,
+            "{host}"
+        );
+    }
+}

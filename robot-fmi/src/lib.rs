@@ -8,6 +8,7 @@
 //!   [`RobotParams`](robot_model::RobotParams) ([`robot_params`]).
 //! - [`units`]: the unit declarations both FMUs use ([`UNITS`]).
 //! - [`run_state`]: the FMU-state record of a running simulator (the split plant's FMUs).
+//! - [`solver`]: the integrator's relative tolerance, from the host or `solver.rtol`.
 //!
 //! An FMU's table is assembled from these blocks and its own with [`fmi2_export::concat()`] and numbered with
 //! [`fmi2_export::table::numbered`]; [`first_vr`] finds the block in it.
@@ -15,6 +16,7 @@
 
 pub mod params;
 pub mod run_state;
+pub mod solver;
 pub mod units;
 
 pub use params::{
