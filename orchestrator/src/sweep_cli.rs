@@ -303,9 +303,6 @@ pub(crate) fn sweep(args: &SweepArgs) -> Result<(), Failure> {
             .map_err(|e| bad_input(format!("{}: --step {step}: {e}", args.system.display())))?;
     }
     check_outputs(args, &output, &spec)?;
-    // Held for the whole sweep: a second sweep (or a --resume of this one) writing the same
-    // summary interleaved its rows with this one's, and both exited 0.
-    let _summary_lock = lock_summary(&output, args.resume)?;
     if let Some(dir) = &args.series_dir {
         std::fs::create_dir_all(dir)
             .map_err(|e| bad_input(format!("--series-dir {}: {e}", dir.display())))?;
@@ -323,6 +320,10 @@ pub(crate) fn sweep(args: &SweepArgs) -> Result<(), Failure> {
         .check_names(sets.first(), &metrics, &args.record)
         .map_err(bad_input)?;
     crate::cli_common::started_uninterrupted(&interrupt, "opening the system")?;
+    // Held for the whole sweep: a second sweep (or a --resume of this one) writing the same
+    // summary interleaved its rows with this one's, and both exited 0. Taken once the sweep is
+    // known to start, since it creates the file.
+    let _summary_lock = lock_summary(&output, args.resume)?;
     let sweep_settings = settings(args, &system, &zipped);
     let resuming = args.resume && written(&output);
     if resuming {
