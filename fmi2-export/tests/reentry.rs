@@ -137,7 +137,12 @@ fn refusals(host: &Host) -> usize {
         .lock()
         .unwrap()
         .iter()
-        .filter(|m| m.contains("refused, another call on this instance is still running"))
+        .filter(|m| {
+            m.contains(
+                "refused, another call on this instance is still running (from another thread, \
+                 or from inside one of its callbacks); FMI allows one call at a time per instance",
+            )
+        })
         .count()
 }
 

@@ -960,7 +960,7 @@ pub struct ExitHook {
     id: u64,
 }
 
-type ExitFn = Box<dyn Fn() -> i32 + Send>;
+type ExitFn = Arc<dyn Fn() -> i32 + Send + Sync>;
 
 struct ExitHooks {
     next: u64,
@@ -976,14 +976,14 @@ static EXIT_HOOKS: Mutex<ExitHooks> = Mutex::new(ExitHooks {
 static EXIT_HANDLER: std::sync::Once = std::sync::Once::new();
 
 /// How long `exit()` waits for the list while another thread holds it. The lock is only held to
-/// push or take out one entry (a hook is dropped after the lock is released), so the wait is
-/// microseconds; the bound only keeps a pathological holder from hanging the exit.
+/// push, take out or clone one entry (a hook is run and dropped after the lock is released), so
+/// the wait is microseconds; the bound only keeps a pathological holder from hanging the exit.
 const EXIT_LOCK_PATIENCE: std::time::Duration = std::time::Duration::from_secs(1);
 
 impl ExitHook {
     /// Installs `hook` for the calling thread (and, once per process, the `atexit` handler
     /// that runs it).
-    pub fn install(hook: Box<dyn Fn() -> i32 + Send>) -> Self {
+    pub fn install(hook: Box<dyn Fn() -> i32 + Send + Sync>) -> Self {
         EXIT_HANDLER.call_once(|| {
             // SAFETY: `run_exit_hooks` is a plain `extern "C" fn()` that never unwinds (panics
             // are caught), so libc may call it from `exit()` in any thread.
@@ -993,7 +993,9 @@ impl ExitHook {
         let mut hooks = EXIT_HOOKS.lock().unwrap_or_else(|p| p.into_inner());
         let id = hooks.next;
         hooks.next += 1;
-        hooks.hooks.push((id, std::thread::current().id(), hook));
+        hooks
+            .hooks
+            .push((id, std::thread::current().id(), Arc::from(hook)));
         Self { id }
     }
 }
@@ -1034,17 +1036,18 @@ extern "C" fn run_exit_hooks() {
             Err(std::sync::TryLockError::WouldBlock) => break None,
         }
     };
-    let status = hooks.and_then(|hooks| {
-        // The latest of this thread: entries are pushed in order, but removal swaps.
+    // The latest of this thread (entries are pushed in order, but removal swaps), taken out of
+    // the lock before it runs: another thread's exit() must not wait for this one's report.
+    let hook = hooks.and_then(|hooks| {
         hooks
             .hooks
             .iter()
             .filter(|(_, thread, _)| *thread == me)
             .max_by_key(|(id, _, _)| *id)
-            .map(|(_, _, hook)| {
-                std::panic::catch_unwind(std::panic::AssertUnwindSafe(hook)).unwrap_or(3)
-            })
+            .map(|(_, _, hook)| Arc::clone(hook))
     });
+    let status = hook
+        .map(|hook| std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| hook())).unwrap_or(3));
     if let Some(status) = status {
         exit_immediately(status);
     }

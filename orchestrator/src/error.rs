@@ -60,6 +60,24 @@ pub enum FmuError {
     Load(FmiError),
 }
 
+impl FmuError {
+    /// The same error naming the FMU `shown` (see [`ComponentSpec::shown_as`](crate::ComponentSpec))
+    /// where it names the file.
+    pub(crate) fn shown_as(self, shown: &std::path::Path) -> Self {
+        match self {
+            Self::ModelDescription { source, .. } => Self::ModelDescription {
+                fmu: shown.to_path_buf(),
+                source,
+            },
+            Self::Unsupported { reason, .. } => Self::Unsupported {
+                fmu: shown.to_path_buf(),
+                reason,
+            },
+            other => other,
+        }
+    }
+}
+
 /// Turning a system description into a runnable [`System`](crate::System).
 #[derive(Debug, thiserror::Error)]
 pub enum BuildError {

@@ -220,7 +220,8 @@ impl Fmu {
     /// `.ssp`: `archive.ssp!/resources/X.fmu`, not its temporary path).
     pub fn open_unloaded_as(path: &Path, shown: Option<&str>) -> Result<Arc<Fmu>, FmuError> {
         let shown = shown.map_or_else(|| path.to_path_buf(), PathBuf::from);
-        let (extracted, description, view) = read_model(path)?;
+        let (extracted, description, view) =
+            read_model(path).map_err(|error| error.shown_as(&shown))?;
         let unsupported = |reason: String| FmuError::Unsupported {
             fmu: shown.clone(),
             reason,
@@ -245,7 +246,7 @@ impl Fmu {
         let fmi3 = match view {
             None => None,
             Some(view) => Some(Fmi3Parts {
-                routes: Arc::new(routes_of(&view, path)?),
+                routes: Arc::new(routes_of(&view, &shown)?),
                 view,
                 library: OnceLock::new(),
             }),
@@ -367,7 +368,7 @@ impl Fmu {
     pub fn fmi3_library(&self) -> Result<&Arc<Fmi3Library>, FmuError> {
         let Some(parts) = &self.fmi3 else {
             return Err(FmuError::Unsupported {
-                fmu: self.path.clone(),
+                fmu: self.shown.clone(),
                 reason: "not an FMI 3.0 FMU".to_owned(),
             });
         };
@@ -379,7 +380,7 @@ impl Fmu {
         let version = library.version();
         if !version.starts_with("3.") {
             return Err(FmuError::Unsupported {
-                fmu: self.path.clone(),
+                fmu: self.shown.clone(),
                 reason: format!("fmi3GetVersion() returned \"{version}\", expected \"3.0\""),
             });
         }
@@ -397,7 +398,7 @@ impl Fmu {
     pub fn library(&self) -> Result<&Arc<Fmi2Library>, FmuError> {
         if self.is_fmi3() {
             return Err(FmuError::Unsupported {
-                fmu: self.path.clone(),
+                fmu: self.shown.clone(),
                 reason: "an FMI 3.0 FMU has no FMI 2.0 library".to_owned(),
             });
         }
@@ -409,7 +410,7 @@ impl Fmu {
         let version = library.version();
         if !version.starts_with("2.") {
             return Err(FmuError::Unsupported {
-                fmu: self.path.clone(),
+                fmu: self.shown.clone(),
                 reason: format!("fmi2GetVersion() returned \"{version}\", expected \"2.0\""),
             });
         }

@@ -157,6 +157,18 @@ impl std::fmt::Debug for Simulation {
     }
 }
 
+/// The component whose FMU call `error` is (a step, or the recorder's read of a value).
+fn failed_component(error: &OrchestratorError) -> Option<&str> {
+    match error {
+        OrchestratorError::Step(StepError::Fmi { component, .. })
+        | OrchestratorError::Record(crate::error::RecordError::Step(StepError::Fmi {
+            component,
+            ..
+        })) => Some(component),
+        _ => None,
+    }
+}
+
 impl Simulation {
     /// Checks the timing and prepares the algorithm's tick plan and the propagation order of
     /// initialization (Gauss-Seidel may report an algebraic loop).
@@ -448,10 +460,11 @@ impl Simulation {
             None => None,
         };
         let mut outcome = self.run_to_end(recorder, progress);
-        if let Some(watch) = &interrupt_watch
-            && let killed = watch.killed()
-            && !killed.is_empty()
-            && let Err(OrchestratorError::Step(_)) = &outcome
+        let killed = interrupt_watch
+            .map(InterruptWatch::disarm)
+            .unwrap_or_default();
+        if let Err(error) = &outcome
+            && failed_component(error).is_some_and(|c| killed.iter().any(|k| k == c))
             && let Some(signal) = self.interrupt.as_ref().and_then(Interrupt::requested)
         {
             // The call failed because the interrupt killed its host: the run was interrupted.

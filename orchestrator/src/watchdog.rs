@@ -243,8 +243,9 @@ pub(crate) const INTERRUPT_GRACE: Duration = Duration::from_secs(1);
 /// not return can only be left by a second signal (which exits at once and leaves the unpacked
 /// files behind), but a hosted one can be ended by killing its host. The run then fails that
 /// call, and [`Simulation::run`](crate::Simulation::run) reports the interrupt with every
-/// completed row, terminates the other components and cleans up. Stopped and joined on drop,
-/// before the run's hosts can be reaped.
+/// completed row, terminates the other components and cleans up. It watches the stepping only:
+/// the run disarms it (drops it, which joins the thread) before it finishes the recorder and
+/// terminates the FMUs, and before the run's hosts can be reaped.
 pub(crate) struct InterruptWatch {
     stop: Arc<AtomicBool>,
     /// The components whose hosts it killed, once it did.
@@ -253,9 +254,12 @@ pub(crate) struct InterruptWatch {
 }
 
 impl InterruptWatch {
-    /// Watches `interrupt` for a run whose hosted components are `hosts` (index, name, canceller):
-    /// [`INTERRUPT_GRACE`] after it is requested, the host of the component whose call is in
-    /// flight (every host, when call tracking does not say which) is killed.
+    /// Watches `interrupt` for a run whose hosted components are `hosts` (index, name, canceller).
+    /// Once it is requested, a call word (see [`CallTracker`]) that stays the same for
+    /// [`INTERRUPT_GRACE`] is a call that does not let the interrupt through: if it is a hosted
+    /// component's call, that host is killed; if the word names no component (call tracking is
+    /// off, or the coupling loop is stepping), every host is. A word of an in-process component,
+    /// or the start of the run, is left alone and watched on.
     pub(crate) fn start(
         interrupt: crate::interrupt::Interrupt,
         context: Context,
@@ -267,28 +271,39 @@ impl InterruptWatch {
         let thread = std::thread::Builder::new()
             .name("interrupt-watch".to_owned())
             .spawn(move || {
-                let mut since = None;
+                let mut last = context.calls.word();
+                let mut since = Instant::now();
                 while !stopped.load(Ordering::Relaxed) {
                     std::thread::park_timeout(Duration::from_millis(20));
-                    if interrupt.requested().is_none() {
+                    let word = context.calls.word();
+                    if word != last || interrupt.requested().is_none() {
+                        last = word;
+                        since = Instant::now();
                         continue;
                     }
-                    let since = *since.get_or_insert_with(Instant::now);
                     if since.elapsed() < INTERRUPT_GRACE || stopped.load(Ordering::Relaxed) {
                         continue;
                     }
-                    // With call tracking the word names the component in flight: only its
-                    // host is killed, and none if it runs in process (killing hosts would not
-                    // end that call). Without, every host is.
-                    let word = context.calls.word();
+                    let call = Call::from_bits(word & ((1 << CALL_BITS) - 1));
                     let busy = ((word >> CALL_BITS) & COMPONENT_MASK) as usize;
                     let named = busy < context.components.len();
+                    let targets: Vec<&(usize, String, _)> = if call == Call::Idle {
+                        Vec::new()
+                    } else {
+                        hosts
+                            .iter()
+                            .filter(|(c, _, _)| !named || *c == busy)
+                            .collect()
+                    };
+                    if targets.is_empty() {
+                        // Stuck in process (only a second signal ends that), or not started.
+                        since = Instant::now();
+                        continue;
+                    }
                     let mut names = record.lock().unwrap_or_else(|p| p.into_inner());
-                    for (c, name, canceller) in &hosts {
-                        if !named || *c == busy {
-                            canceller.cancel();
-                            names.push(name.clone());
-                        }
+                    for (_, name, canceller) in targets {
+                        canceller.cancel();
+                        names.push(name.clone());
                     }
                     return;
                 }
@@ -300,22 +315,24 @@ impl InterruptWatch {
         })
     }
 
-    /// The components whose hosts were killed (empty if none was).
-    pub(crate) fn killed(&self) -> Vec<String> {
-        self.killed
-            .lock()
-            .unwrap_or_else(|p| p.into_inner())
-            .clone()
+    /// Stops watching (joining the thread) and returns the components whose hosts were killed.
+    pub(crate) fn disarm(mut self) -> Vec<String> {
+        self.halt();
+        std::mem::take(&mut *self.killed.lock().unwrap_or_else(|p| p.into_inner()))
     }
-}
 
-impl Drop for InterruptWatch {
-    fn drop(&mut self) {
+    fn halt(&mut self) {
         self.stop.store(true, Ordering::Relaxed);
         if let Some(thread) = self.thread.take() {
             thread.thread().unpark();
             let _ = thread.join();
         }
+    }
+}
+
+impl Drop for InterruptWatch {
+    fn drop(&mut self) {
+        self.halt();
     }
 }
 

@@ -96,23 +96,34 @@ impl<M: CoSimModel> Slot<M> {
             return true;
         }
         if !self.refusal_logged.swap(true, Ordering::Relaxed) {
+            // The shims FMI 3.0 shares with FMI 2.0 pass the FMI 2.0 name.
             let function = match function.strip_prefix("fmi2") {
-                Some(rest) if self.fmi3 => format!("fmi3{rest}"),
+                Some(rest) if self.fmi3 => format!("fmi3{rest}")
+                    .replace("FMUstate", "FMUState")
+                    .replace("DeSerialize", "Deserialize"),
                 _ => function.to_owned(),
             };
             self.logger.log(
                 fmi2Status::fmi2Error,
                 crate::logging::Category::StatusError,
                 &format!(
-                    "{function}: refused, another call on this instance is still running (from                      another thread, or from inside one of its callbacks); FMI allows one call                      at a time per instance (logged once)"
+                    "{function}: refused, another call on this instance is still running (from \
+                     another thread, or from inside one of its callbacks); FMI allows one call \
+                     at a time per instance (logged once)"
                 ),
             );
         }
         false
     }
+}
 
-    fn leave(&self) {
-        self.busy.store(false, Ordering::Release);
+/// Marks the slot free again when dropped, however the call ends (a panic in a Rust log sink of
+/// the conformance host unwinds through the shim: a flag left set refused every later call).
+struct Leave<'a>(&'a AtomicBool);
+
+impl Drop for Leave<'_> {
+    fn drop(&mut self) {
+        self.0.store(false, Ordering::Release);
     }
 }
 
@@ -142,11 +153,12 @@ pub(crate) unsafe fn with<M: CoSimModel>(
     if !slot.enter(function) {
         return ERROR;
     }
+    let _leave = Leave(&slot.busy);
     let result = catch_unwind(AssertUnwindSafe(|| {
-        // SAFETY: `enter` made this call the only one holding the instance until `leave`.
+        // SAFETY: `enter` made this call the only one holding the instance until `_leave` drops.
         f(unsafe { &mut *slot.instance.get() })
     }));
-    let status = match result {
+    match result {
         Ok(status) => status as c_int,
         Err(panic) => {
             let what = panic
@@ -162,9 +174,7 @@ pub(crate) unsafe fn with<M: CoSimModel>(
                 Fault::error(format!("a panic was caught: {what}")),
             ) as c_int
         }
-    };
-    slot.leave();
-    status
+    }
 }
 
 /// Views a C array as a slice; `None` if it is NULL with `n > 0`.

@@ -685,7 +685,16 @@ fn attempt(
             // An FMU's exit() is reported with its component and call, and the process then
             // ends (status 3) without unwinding: the hook removes what the sweep unpacked.
             simulation.set_call_tracking(true);
-            let temporary = system.temporary.clone();
+            // The run's own FMUs too: a once-per-process FMU runs from a copy of its own.
+            let mut temporary = system.temporary.clone();
+            let built = simulation.system_mut();
+            for c in 0..built.len() {
+                if let Some(slave) = built.slave(c)
+                    && !temporary.iter().any(|d| d == slave.fmu().unpacked_dir())
+                {
+                    temporary.push(slave.fmu().unpacked_dir().to_path_buf());
+                }
+            }
             simulation.set_abort_hook(Arc::new(move |_message: &str| {
                 for dir in &temporary {
                     // Best effort: the process is ending.
@@ -893,7 +902,7 @@ pub fn run_to_summary(
         .map(|s| s.values.iter().map(|(n, _)| n.clone()).collect())
         .unwrap_or_default();
     let labels: Vec<String> = options.metrics.iter().map(Metric::label).collect();
-    let done = if resume && path.exists() {
+    let mut done = if resume && path.exists() {
         summary::finished(path, &parameters)?
     } else {
         Default::default()
@@ -902,7 +911,14 @@ pub fn run_to_summary(
     let pending: Vec<(usize, ParameterSet)> = sets
         .iter()
         .enumerate()
-        .filter(|(i, set)| !done.contains(&summary::key(*i, set)))
+        .filter(|(_, set)| match done.get_mut(&summary::key(set)) {
+            // One finished row stands for one of the sets with these values.
+            Some(count) if *count > 0 => {
+                *count -= 1;
+                false
+            }
+            _ => true,
+        })
         .map(|(i, set)| (i, set.clone()))
         .collect();
     let mut report = SweepReport {

@@ -8,7 +8,7 @@
 //! Each row is written and flushed as its run ends, so an interrupted sweep keeps every finished
 //! run; `--resume` reads the file back ([`finished`]) and skips the sets that have a row.
 
-use std::collections::HashSet;
+use std::collections::HashMap;
 use std::fs::{File, OpenOptions};
 use std::path::{Path, PathBuf};
 
@@ -128,17 +128,19 @@ impl SummaryWriter {
     }
 }
 
-/// The run number and parameter values of every finished run in an existing summary (rows of
-/// any status but `interrupted`), for `--resume`; the columns are found by their names. The
-/// number is part of the key: a sweep may run the same values more than once (repeated rows of
-/// a `--sets` file), and keyed on the values alone, one finished run had skipped its twins.
+/// How many finished runs (rows of any status but `interrupted`) an existing summary has of each
+/// set of parameter values, for `--resume`; the columns are found by their names. Counted, not
+/// just noted: a sweep may run the same values more than once (repeated rows of a `--sets`
+/// file), and one finished run had skipped all its twins. Keyed on the values rather than on the
+/// run numbers, so that a summary still resumes the sets it has after rows were added to or
+/// removed from the sets file.
 pub fn finished(
     path: &Path,
     parameters: &[String],
-) -> Result<HashSet<(usize, Vec<String>)>, SummaryError> {
+) -> Result<HashMap<Vec<String>, usize>, SummaryError> {
     if std::fs::metadata(path).is_ok_and(|m| m.len() == 0) {
         // Created by a sweep that wrote no row yet.
-        return Ok(HashSet::new());
+        return Ok(HashMap::new());
     }
     let mut reader = csv::Reader::from_path(path).map_err(|e| error(path, e.to_string()))?;
     let headers = reader
@@ -158,32 +160,20 @@ pub fn finished(
         .map(|p| position(p))
         .collect::<Result<_, _>>()?;
     let status = position("status")?;
-    let run = position("run")?;
-    let mut done = HashSet::new();
+    let mut done = HashMap::new();
     for record in reader.records() {
         let record = record.map_err(|e| error(path, e.to_string()))?;
         if record.get(status).is_none_or(|s| s == "interrupted") {
             continue;
         }
-        let number = record
-            .get(run)
-            .and_then(|r| r.parse().ok())
-            .ok_or_else(|| {
-                error(
-                    path,
-                    format!(
-                        "row {:?}: `run` is not a run number",
-                        record.position().map(csv::Position::line)
-                    ),
-                )
-            })?;
-        done.insert((
-            number,
-            columns
-                .iter()
-                .map(|&c| record.get(c).unwrap_or_default().to_owned())
-                .collect(),
-        ));
+        *done
+            .entry(
+                columns
+                    .iter()
+                    .map(|&c| record.get(c).unwrap_or_default().to_owned())
+                    .collect(),
+            )
+            .or_insert(0) += 1;
     }
     Ok(done)
 }
@@ -211,7 +201,7 @@ pub fn drop_incomplete_line(path: &Path) -> Result<Option<String>, SummaryError>
     Ok(Some(dropped))
 }
 
-/// The key [`finished`] uses for set number `run`.
-pub fn key(run: usize, set: &ParameterSet) -> (usize, Vec<String>) {
-    (run, set.values.iter().map(|(_, v)| v.clone()).collect())
+/// The key [`finished`] uses for a set.
+pub fn key(set: &ParameterSet) -> Vec<String> {
+    set.values.iter().map(|(_, v)| v.clone()).collect()
 }
