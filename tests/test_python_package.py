@@ -10,9 +10,11 @@ KeyboardInterrupt within a second or two, and the GIL must be free while a run s
 
 import csv
 import os
+import pickle
 import re
 import signal
 import subprocess
+import sys
 import threading
 import time
 
@@ -345,6 +347,40 @@ def test_sweep_errors(paper_ssp):
         hydroarm.sweep(paper_ssp, [{"plant.payload.m": 1.0}], metrics=["nope(plant.joint[1].q)"])
     with pytest.raises(hydroarm.BuildError, match="same parameters"):
         hydroarm.sweep(paper_ssp, [{"plant.payload.m": 1.0}, {"controller.mu[2]": 1.0}])
+
+
+@pytest.mark.parametrize("jobs", [-1, 0, 1.5, True, "2"])
+def test_sweep_jobs_must_be_none_or_a_positive_whole_number(paper_ssp, jobs):
+    with pytest.raises(hydroarm.BuildError, match="must be None .* or a whole number of at least 1") as raised:
+        hydroarm.sweep(paper_ssp, [{"plant.payload.m": 1.0}], jobs=jobs, stop_time=0.02)
+    assert raised.value.exit_code == 2
+
+
+def test_sweep_jobs_beyond_the_sets_are_as_many_as_the_sets(paper_ssp):
+    # More threads than sets start no more than one per set: 2**64 (more than a usize) too.
+    sets = [{"plant.payload.m": 1.0}, {"plant.payload.m": 2.0}]
+    same = ["run", "plant.payload.m", "status", "final(plant.joint[1].q)", "error"]
+    one = hydroarm.sweep(paper_ssp, sets, ["final(plant.joint[1].q)"], jobs=1, stop_time=0.02)
+    for jobs in (3, 2**64, np.int64(2)):
+        table = hydroarm.sweep(paper_ssp, sets, ["final(plant.joint[1].q)"], jobs=jobs, stop_time=0.02)
+        pd.testing.assert_frame_equal(table[same], one[same])
+
+
+def test_errors_pickle_as_the_package_classes(paper_ssp):
+    """multiprocessing and Dask send a worker's exception back pickled: it must arrive as the same
+    class, with its message and exit code."""
+    with pytest.raises(hydroarm.BuildError) as raised:
+        hydroarm.simulate(paper_ssp, start_values={"plant.payload.mass": 1.0})
+    errors = [raised.value, hydroarm.FmuError("f"), hydroarm.StepError("s"), hydroarm.HydroarmError("h")]
+    errors[1].exit_code, errors[2].exit_code = 2, 3
+    for error in errors:
+        assert type(error).__module__ == "hydroarm", type(error)
+        back = pickle.loads(pickle.dumps(error))
+        assert type(back) is type(error)
+        assert str(back) == str(error)
+        assert getattr(back, "exit_code", None) == getattr(error, "exit_code", None)
+    assert isinstance(pickle.loads(pickle.dumps(raised.value)), hydroarm.HydroarmError)
+    assert raised.value.exit_code == 2 and "payload.mass" in str(raised.value)
 
 
 def test_ctrl_c_interrupts_a_sweep(paper_ssp):

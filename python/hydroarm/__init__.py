@@ -423,6 +423,15 @@ def _table(
     return frame
 
 
+def _jobs(jobs: Any, what: str = "jobs") -> Optional[int]:
+    """``jobs`` checked: None (every core) or a whole number of at least 1."""
+    if jobs is None:
+        return None
+    if isinstance(jobs, (bool, np.bool_)) or not isinstance(jobs, (int, np.integer)) or jobs < 1:
+        raise _build_error(f"{what} {jobs!r}: must be None (one worker thread per core) or a whole number of at least 1")
+    return int(jobs)
+
+
 def _sweep_rows(
     system: System,
     names: List[str],
@@ -437,14 +446,18 @@ def _sweep_rows(
     step_size: Optional[float] = None,
     algorithm: Optional[str] = None,
     tolerance: Optional[float] = None,
+    check_only: bool = False,
 ) -> Tuple[List[str], List[Tuple[int, str, List[float], float, str]]]:
+    jobs = _jobs(jobs)
     texts = [[(n, _text(s[n])) for n in names] for s in sets]
     return _hydroarm.sweep(
         system._compiled(),
         system._base(),
         texts,
         [str(m) for m in metrics],
-        jobs=0 if jobs is None else int(jobs),
+        # The pool never starts more threads than there are sets, so a larger number (2**64,
+        # which the native side's usize cannot hold) means the same.
+        jobs=0 if jobs is None else min(jobs, max(1, len(sets))),
         reuse=reuse,
         start_time=start_time,
         stop_time=stop_time,
@@ -452,6 +465,7 @@ def _sweep_rows(
         algorithm=algorithm,
         tolerance=tolerance,
         indices=indices,
+        check_only=check_only,
     )
 
 
@@ -474,8 +488,9 @@ def sweep(
     ``parameter_sets``: a list of dicts ``{'instance.variable': value}`` (all with the same keys;
     :func:`grid` makes a product), a mapping of columns, or a pandas DataFrame. ``metrics``:
     reductions of a variable over the run, ``max_abs(controller.error[1])``, ``rms(x)``,
-    ``final(x)`` etc. (as ``orchestrator sweep --metric``). ``jobs``: worker threads (default
-    every core). ``reuse``: run a worker's next set on its last instances after ``fmi2Reset``.
+    ``final(x)`` etc. (as ``orchestrator sweep --metric``). ``jobs``: worker threads, None
+    (the default: one per core) or a whole number of at least 1 (anything else is a
+    :class:`BuildError`). ``reuse``: run a worker's next set on its last instances after ``fmi2Reset``.
 
     Returns (``output='pandas'``) a DataFrame with the columns of ``orchestrator sweep``'s
     summary: ``run``, one per parameter, ``status`` (``ok``, ``terminated``, ``failed``), one

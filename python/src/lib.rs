@@ -34,26 +34,29 @@ use pyo3::exceptions::{PyException, PyRuntimeError};
 use pyo3::prelude::*;
 use pyo3::types::{PyBytes, PyDict, PyList};
 
+// Created in the module `hydroarm` (their `__module__`), where the package exports them: pickle
+// finds a class by `__module__` and name, so an error raised in a multiprocessing or Dask worker
+// arrives in the parent as the same class, not as a PicklingError or a look-alike class.
 create_exception!(
-    _hydroarm,
+    hydroarm,
     HydroarmError,
     PyException,
     "Base of every error of the hydroarm master."
 );
 create_exception!(
-    _hydroarm,
+    hydroarm,
     BuildError,
     HydroarmError,
     "The system, a name, a value or an option is wrong (the CLI's exit code 2)."
 );
 create_exception!(
-    _hydroarm,
+    hydroarm,
     FmuError,
     HydroarmError,
     "An FMU cannot be opened: archive, modelDescription.xml or binary (exit code 2)."
 );
 create_exception!(
-    _hydroarm,
+    hydroarm,
     StepError,
     HydroarmError,
     "An FMU failed while the system was initialized or stepped (exit code 3)."
@@ -435,9 +438,11 @@ fn simulate<'py>(
 
 /// Runs parameter sets on the sweep's worker pool (the machinery of `orchestrator sweep`):
 /// returns the metric labels and one `(run, status, metrics, seconds, error)` per set, in the
-/// sets' order. `base` values apply to every run before the set's own.
+/// sets' order. `base` values apply to every run before the set's own. With `check_only`, opens
+/// the system and checks the names of the first set and the metrics, as before a sweep, and runs
+/// nothing (no rows): a Dask sweep checks so on the client before it ships the sets.
 #[pyfunction]
-#[pyo3(signature = (system, base, sets, metrics, jobs=0, reuse=true, start_time=None, stop_time=None, step_size=None, algorithm=None, tolerance=None, indices=None))]
+#[pyo3(signature = (system, base, sets, metrics, jobs=0, reuse=true, start_time=None, stop_time=None, step_size=None, algorithm=None, tolerance=None, indices=None, check_only=false))]
 #[allow(clippy::too_many_arguments, reason = "Python keyword arguments")]
 #[allow(clippy::type_complexity, reason = "a plain tuple for Python")]
 fn sweep(
@@ -454,6 +459,7 @@ fn sweep(
     algorithm: Option<String>,
     tolerance: Option<f64>,
     indices: Option<Vec<usize>>,
+    check_only: bool,
 ) -> PyResult<(Vec<String>, Vec<(usize, String, Vec<f64>, f64, String)>)> {
     let prepared = (|| {
         let config = config(
@@ -507,6 +513,9 @@ fn sweep(
         opened
             .check_names(indexed.first().map(|(_, set)| set), &options.metrics, &[])
             .map_err(Failure::Build)?;
+        if check_only {
+            return Ok(Vec::new());
+        }
         let mut outcomes = Vec::with_capacity(indexed.len());
         run_sets(&opened, &indexed, &options, &mut |outcome| {
             outcomes.push(outcome)
