@@ -10,6 +10,10 @@ prints them as one table at the end (pytest's terminal summary, so it is in the 
 """
 
 import pathlib
+import re
+import shutil
+import subprocess
+import zipfile
 
 import pytest
 
@@ -21,6 +25,12 @@ PAPER_SSP = FMU_DIR / "paper.ssp"
 ORCHESTRATOR = ROOT / "target" / "release" / "orchestrator"
 FOREIGN_BUILD = ROOT / "tests" / "build"
 FOREIGN = ("SignalSource", "Gain", "Integrator")
+# The orchestrator's misbehaving test FMU: the C source, and the Rust fixture that holds its
+# modelDescription.xml (read from there, so that both suites test the same FMU).
+MISBEHAVE_C = ROOT / "orchestrator" / "tests" / "c_fmu" / "misbehave.c"
+MISBEHAVE_RS = ROOT / "orchestrator" / "tests" / "misbehaving" / "mod.rs"
+# Its `action` parameter (see misbehave.c): what it does at its `act_at`-th step.
+HANG, ABORT = 3, 7
 
 _DEVIATIONS = []  # (tool, check, measured, bound)
 
@@ -68,6 +78,25 @@ def foreign() -> dict:
     """{model name: .fmu} of the pythonfmu FMUs built from tests/foreign/."""
     how = "the test command builds it with pythonfmu from tests/foreign/ (`cargo xtask test`)"
     return {name: _existing(FOREIGN_BUILD / f"{name}.fmu", how) for name in FOREIGN}
+
+
+@pytest.fixture(scope="session")
+def victim_fmu(tmp_path_factory) -> pathlib.Path:
+    """victim.fmu: the misbehaving FMU (one component `victim`, 0..1 s in steps of 1 ms), which at
+    its `act_at`-th step does what `action` says (HANG, ABORT, ...), compiled here with cc."""
+    if shutil.which("cc") is None:
+        raise FileNotFoundError("the C compiler `cc` is not on PATH: it builds the misbehaving test FMU")
+    found = re.search(r'const MODEL_DESCRIPTION: &str = r#"(.*?)"#;', MISBEHAVE_RS.read_text(), re.S)
+    if found is None:
+        raise ValueError(f"{MISBEHAVE_RS}: no MODEL_DESCRIPTION constant to take the FMU's modelDescription.xml from")
+    directory = tmp_path_factory.mktemp("victim")
+    library = directory / "misbehave.so"
+    subprocess.run(["cc", "-O2", "-shared", "-fPIC", "-o", str(library), str(MISBEHAVE_C)], check=True)
+    fmu = directory / "victim.fmu"
+    with zipfile.ZipFile(fmu, "w", zipfile.ZIP_DEFLATED) as z:
+        z.writestr("modelDescription.xml", found.group(1))
+        z.write(library, "binaries/linux64/misbehave.so")
+    return fmu
 
 
 @pytest.fixture

@@ -24,6 +24,7 @@ import pandas as pd
 import pytest
 
 import hydroarm
+from conftest import ABORT, HANG
 
 STOP = 0.5
 TMP_ARCHIVE = re.compile(r"/tmp/hydroarm-(ssp|fmu)-[A-Za-z0-9]+")
@@ -233,6 +234,38 @@ def test_ctrl_c_interrupts_a_run(paper_ssp):
     assert arrived - started < 3.0
     # The master is usable afterwards.
     assert len(hydroarm.simulate(paper_ssp, stop_time=0.1)) == 51
+
+
+def test_a_second_ctrl_c_escapes_a_hung_fmu_call(victim_fmu):
+    """The first Ctrl-C asks the run to stop after its step, which a hung FMU call never ends; the
+    second raises KeyboardInterrupt at once (as the CLI's second Ctrl-C exits)."""
+    child = subprocess.Popen(
+        [sys.executable, "-c", (
+            "import sys, hydroarm\n"
+            "print('running', flush=True)\n"
+            "try:\n"
+            f"    hydroarm.simulate(sys.argv[1], start_values={{'victim.action': {HANG}, 'victim.act_at': 3}})\n"
+            "except KeyboardInterrupt:\n"
+            "    print('interrupted', flush=True)\n"
+        ), str(victim_fmu)],
+        stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+    )
+    try:
+        assert child.stdout.readline() == "running\n"
+        time.sleep(1.0)  # in the hung third step by now
+        child.send_signal(signal.SIGINT)
+        time.sleep(1.0)
+        assert child.poll() is None, "the first Ctrl-C cannot end a hung step: the run must still wait"
+        second = time.perf_counter()
+        child.send_signal(signal.SIGINT)
+        out, err = child.communicate(timeout=10)
+        took = time.perf_counter() - second
+    finally:
+        child.kill()
+        child.wait()
+    assert out == "interrupted\n", (out, err)
+    assert child.returncode == 0, err
+    assert took < 3.0, f"the second Ctrl-C took {took:.2f} s to end the call"
 
 
 def test_gil_is_released_while_a_run_steps(paper_ssp):

@@ -15,7 +15,10 @@ In fmpy's spirit, but for systems of FMUs:
 
 The master is the Rust library itself (``hydroarm._hydroarm``), not the CLI: a run steps on a
 Rust thread with the GIL released; Ctrl-C stops it after the current step, terminates the FMUs
-and raises ``KeyboardInterrupt``. Errors are :class:`HydroarmError` subclasses carrying the
+and raises ``KeyboardInterrupt``; a second Ctrl-C while the run is still stuck (an FMU call that
+hangs) raises at once and abandons the run's thread. Ctrl-C reaches only runs on the main thread.
+Use multiprocessing with the ``spawn`` or ``forkserver`` start method: a child forked while a run
+is in flight on another thread can deadlock. Errors are :class:`HydroarmError` subclasses carrying the
 message the CLI prints and its exit code (``exit_code``).
 """
 
@@ -257,7 +260,8 @@ def simulate(
     CSV.
 
     Raises :class:`BuildError`, :class:`FmuError` or :class:`StepError`; ``KeyboardInterrupt``
-    on Ctrl-C, after the FMUs were terminated.
+    on Ctrl-C, after the FMUs were terminated, or at once on a second Ctrl-C while the run is
+    still stuck in an FMU call (its thread and FMUs are then abandoned until the process ends).
     """
     system = _system(system_or_fmu)
     values = system._base() + [(name, _text(v)) for name, v in start_values.items()]

@@ -121,43 +121,57 @@ fn exception(py: Python<'_>, failure: Failure) -> PyErr {
 }
 
 /// Runs `job` on a thread of its own with the GIL released, checking Python's signals every
-/// 50 ms; on an exception from a signal handler, requests `interrupt`, waits for the job to end
-/// and raises the exception.
-fn run_detached<T: Send>(
+/// 50 ms. On a first exception from a signal handler (Ctrl-C), requests `interrupt` and keeps
+/// waiting, still checking signals, for the job to stop after its current step and terminate
+/// its FMUs, then raises that exception. On a second one while the job is still running (an FMU
+/// call that hangs never reaches the end of its step), raises it at once and abandons the job's
+/// thread, as the CLI's second Ctrl-C exits: the thread and its FMUs stay as they are until the
+/// process ends.
+fn run_detached<T: Send + 'static>(
     py: Python<'_>,
     interrupt: &Interrupt,
-    job: impl FnOnce() -> T + Send,
+    job: impl FnOnce() -> T + Send + 'static,
 ) -> PyResult<T> {
-    std::thread::scope(|scope| {
-        let (sender, receiver) = mpsc::channel();
-        scope.spawn(move || {
+    let (sender, receiver) = mpsc::channel();
+    // Not a scoped thread: a scope would join it, and a hung FMU call would hang the caller.
+    std::thread::Builder::new()
+        .name("hydroarm-run".to_owned())
+        .spawn(move || {
             // The receiver is gone only if the caller stopped waiting; nothing to report to.
             let _ = sender.send(job());
+        })
+        .map_err(|e| PyRuntimeError::new_err(format!("cannot start the run's thread: {e}")))?;
+    let mut receiver = receiver;
+    let mut first: Option<PyErr> = None;
+    loop {
+        let (back, received) = py.detach(move || {
+            let r = receiver.recv_timeout(Duration::from_millis(50));
+            (receiver, r)
         });
-        let mut receiver = receiver;
-        loop {
-            let (back, received) = py.detach(move || {
-                let r = receiver.recv_timeout(Duration::from_millis(50));
-                (receiver, r)
-            });
-            receiver = back;
-            match received {
-                Ok(value) => return Ok(value),
-                Err(RecvTimeoutError::Timeout) => {}
-                Err(RecvTimeoutError::Disconnected) => {
-                    return Err(PyRuntimeError::new_err(
-                        "the run's thread ended without a result",
-                    ));
-                }
+        receiver = back;
+        match received {
+            Ok(value) => {
+                return match first {
+                    Some(error) => Err(error),
+                    None => Ok(value),
+                };
             }
-            if let Err(error) = py.check_signals() {
-                interrupt.request();
-                // The run stops after its current step and terminates its FMUs.
-                let _ = py.detach(move || receiver.recv());
-                return Err(error);
+            Err(RecvTimeoutError::Timeout) => {}
+            Err(RecvTimeoutError::Disconnected) => {
+                return Err(first.unwrap_or_else(|| {
+                    PyRuntimeError::new_err("the run's thread ended without a result")
+                }));
             }
         }
-    })
+        if let Err(error) = py.check_signals() {
+            if first.is_some() {
+                return Err(error);
+            }
+            // The run stops after its current step and terminates its FMUs.
+            interrupt.request();
+            first = Some(error);
+        }
+    }
 }
 
 /// A system ready to run: its description (names only) and, for an `.ssp`, the unpacked
@@ -394,10 +408,11 @@ fn simulate<'py>(
         variables: output.unwrap_or_default(),
         every: record_every.max(1),
     };
-    let spec = &system.spec;
+    // Owned by the run's thread, which may outlive this call (a second Ctrl-C abandons it).
+    let spec = system.spec.clone();
     let token = interrupt.clone();
     let result = run_detached(py, &interrupt, move || {
-        let mut builder = SystemBuilder::from_spec(spec);
+        let mut builder = SystemBuilder::from_spec(&spec);
         for (reference, value) in &start_values {
             builder = builder.parameter_text(reference, value);
         }
