@@ -501,6 +501,44 @@ def test_dask_sweep_records_a_failed_task(dask_client, paper_ssp, monkeypatch):
         hydroarm.dask.sweep(dask_client, paper_ssp, sets, ["nope(plant.joint[1].q)"])
 
 
+def test_dask_sweep_checks_names_before_it_runs(dask_client, paper_ssp):
+    import hydroarm.dask
+
+    # As hydroarm.sweep: one BuildError (exit code 2) with the same message, no table of failed rows.
+    sets = [{"plant.payload.mass": 1.0}, {"plant.payload.mass": 2.0}]
+    with pytest.raises(hydroarm.BuildError) as local:
+        hydroarm.sweep(paper_ssp, sets, stop_time=0.02)
+    with pytest.raises(hydroarm.BuildError) as remote:
+        hydroarm.dask.sweep(dask_client, paper_ssp, sets, stop_time=0.02)
+    assert remote.value.exit_code == 2
+    assert TMP_ARCHIVE.sub("TMP", str(remote.value)) == TMP_ARCHIVE.sub("TMP", str(local.value))
+    assert "payload.mass" in str(remote.value)
+    with pytest.raises(hydroarm.BuildError, match="jobs_per_task 0"):
+        hydroarm.dask.sweep(dask_client, paper_ssp, [{"plant.payload.m": 1.0}], jobs_per_task=0)
+
+
+def test_dask_sweep_fails_only_the_set_that_crashes_its_worker(dask_client, victim_fmu):
+    """Set 3 aborts its worker process at step 3. Its chunk dies with its worker and is run again
+    one set per task: exactly that set is a failed row, every other is the local sweep's row."""
+    import hydroarm.dask
+
+    sets = [{"victim.action": ABORT if k == 3 else 0, "victim.act_at": k + 1} for k in range(8)]
+    metrics = ["final(victim.steps)", "final(victim.y)"]
+    table = hydroarm.dask.sweep(dask_client, victim_fmu, sets, metrics, stop_time=0.01, chunk_size=4)
+    assert list(table["run"]) == list(range(8))
+    assert list(table["status"]) == ["ok", "ok", "ok", "failed", "ok", "ok", "ok", "ok"], table
+    assert table["error"][3] == "the worker process died while running this set (the FMU crashed the process)"
+    assert table.loc[3, metrics].isna().all()
+    # Not run here: the set that aborts would abort the test process.
+    others = [s for k, s in enumerate(sets) if k != 3]
+    local = hydroarm.sweep(victim_fmu, others, metrics, stop_time=0.01)
+    compared = ["victim.action", "victim.act_at", "status", *metrics, "error"]
+    pd.testing.assert_frame_equal(table.drop(index=3)[compared].reset_index(drop=True), local[compared])
+    assert list(local["final(victim.steps)"]) == [10.0] * 7
+    # The cluster has its two workers again (their nannies restarted the ones that died).
+    dask_client.wait_for_workers(2, timeout=60)
+
+
 def test_the_readme_tutorial_runs(tmp_path, paper_ssp, monkeypatch):
     """Every ```python block of python/README.md, in order, in one namespace (```py blocks, which
     need a real cluster, are shown but not run); the plots are written."""

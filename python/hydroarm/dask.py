@@ -1,13 +1,17 @@
 """Parameter sweeps on a Dask cluster: :func:`sweep`.
 
-The system travels to the workers once (the ``.ssp`` archive or ``.fmu`` it was loaded from, or
-the FMUs of a System built in code, scattered with ``broadcast=True``); each worker process
-unpacks it once and keeps it for every chunk it runs. A chunk of parameter sets runs through the
-same machinery as :func:`hydroarm.sweep` (the orchestrator's sweep worker pool, inside the
-worker process, with the GIL released). The chunks' rows are gathered into one table equal to the
-local sweep's, ``seconds`` aside. A run that fails is a row with status ``failed``, as locally;
-a chunk whose task fails as a whole (its worker died, the package is missing there) gives rows
-``failed`` with the task's error, and the other chunks still count.
+The system travels to the workers once per sweep (the ``.ssp`` archive or ``.fmu`` it was
+loaded from, or the FMUs of a System built in code) as the result of a task of its own, not
+scattered: the scheduler keeps that task, so when a worker dies (an FMU crashed its process)
+the system is recomputed where it is needed instead of being lost with every task that needs
+it. Each worker process unpacks it once and keeps it for every chunk it runs. A chunk of
+parameter sets runs through the same machinery as :func:`hydroarm.sweep` (the orchestrator's
+sweep worker pool, inside the worker process, with the GIL released). The chunks' rows are
+gathered into one table equal to the local sweep's, ``seconds`` aside. A run that fails is a
+row with status ``failed``, as locally. The sets of a chunk whose worker died while running it
+(``KilledWorker``) are run again after the other chunks, one set per task and one task at a
+time, so that only the sets that kill their worker become ``failed`` rows; a chunk whose task fails otherwise (the package is missing there) gives
+rows ``failed`` with the task's error, and the other chunks still count.
 
 On several machines (every machine with the same Python and ``pip install hydroarm``)::
 
@@ -29,7 +33,7 @@ import tempfile
 import threading
 from typing import Any, Dict, List, Optional, Sequence, Tuple
 
-from . import BuildError, System, _hydroarm, _sets, _sweep_rows, _system, _table
+from . import BuildError, System, _hydroarm, _jobs, _sets, _sweep_rows, _system, _table
 
 __all__ = ["sweep"]
 
@@ -112,6 +116,14 @@ def _worker_system(payload: Dict[str, Any]) -> System:
         return system
 
 
+def _identity(payload: Dict[str, Any]) -> Dict[str, Any]:
+    """The task whose result is the payload on the workers (recomputed if a worker dies)."""
+    return payload
+
+
+_DIED = "the worker process died while running this set (the FMU crashed the process)"
+
+
 def _run_chunk(
     payload: Dict[str, Any],
     indices: List[int],
@@ -154,7 +166,7 @@ def sweep(
     names, sets = _sets(parameter_sets)
     labels = _hydroarm.metric_labels([str(m) for m in metrics])
     options = {
-        "jobs": int(jobs_per_task),
+        "jobs": _jobs(jobs_per_task, "jobs_per_task"),
         "reuse": reuse,
         "start_time": start_time,
         "stop_time": stop_time,
@@ -169,30 +181,65 @@ def sweep(
         chunk_size = max(1, math.ceil(len(sets) / (4 * threads)))
     if chunk_size < 1:
         raise BuildError(f"chunk_size {chunk_size}: must be at least 1")
-    [shipped] = client.scatter([_payload(system)], broadcast=True, hash=False)
-    chunks = [list(range(k, min(k + chunk_size, len(sets)))) for k in range(0, len(sets), chunk_size)]
-    futures = [
-        client.submit(
-            _run_chunk,
-            shipped,
-            chunk,
-            names,
-            [sets[i] for i in chunk],
-            [str(m) for m in metrics],
-            options,
-            pure=False,
+    # As hydroarm.sweep does before it runs anything: a misspelt parameter or metric would fail
+    # every run, so it is the sweep's BuildError here, not a table of failed rows.
+    _sweep_rows(system, names, sets[:1], metrics, check_only=True, **options)
+    from distributed import KilledWorker, as_completed, wait
+
+    # A task, not client.scatter: scattered data that dies with a worker cannot be recovered,
+    # and every task depending on it is cancelled; a task's result is recomputed.
+    shipped = client.submit(_identity, _payload(system), pure=False)
+    metric_texts = [str(m) for m in metrics]
+
+    def submit(chunk: List[int]) -> Any:
+        # retries=0: a task that raises is not run again (a failed run is a row, not an
+        # exception); a task whose worker dies is retried by the scheduler up to its
+        # `distributed.scheduler.allowed-failures`, then fails with KilledWorker.
+        return client.submit(
+            _run_chunk, shipped, chunk, names, [sets[i] for i in chunk], metric_texts, options,
+            pure=False, retries=0,
         )
-        for chunk in chunks
-    ]
+
+    def failed(chunk: List[int], message: str) -> List[Row]:
+        return [(i, "failed", [math.nan] * len(labels), 0.0, message) for i in chunk]
+
+    # The tasks not yet gathered, with their sets.
+    open_chunks: Dict[Any, List[int]] = {}
+    for k in range(0, len(sets), chunk_size):
+        chunk = list(range(k, min(k + chunk_size, len(sets))))
+        open_chunks[submit(chunk)] = chunk
     rows: List[Row] = []
+    # The sets of the chunks that died with their workers. Dask counts a worker's death against
+    # every task assigned to that worker, queued ones too, so an innocent chunk may fail with
+    # KilledWorker beside the one that crashed: which set kills its worker is known only when
+    # each runs alone, one at a time, after every chunk.
+    suspects: List[int] = []
+
+    def gather(future: Any, chunk: List[int]) -> Optional[BaseException]:
+        try:
+            rows.extend(future.result())
+        except KilledWorker as error:
+            return error
+        except Exception as error:  # the task failed as a whole: its runs are failed rows
+            rows.extend(failed(chunk, f"the Dask task failed: {type(error).__name__}: {error}"))
+        finally:
+            # Gathered: released at once, so that a worker dying later (another set crashing
+            # it) does not make the scheduler run this chunk again.
+            future.release()
+        return None
+
     try:
-        for chunk, future in zip(chunks, futures):
-            try:
-                rows.extend(future.result())
-            except Exception as error:  # the task failed as a whole: its runs are failed rows
-                message = f"the Dask task failed: {type(error).__name__}: {error}"
-                rows.extend((i, "failed", [math.nan] * len(labels), 0.0, message) for i in chunk)
+        for future in as_completed(list(open_chunks)):
+            chunk = open_chunks.pop(future)
+            if gather(future, chunk) is not None:
+                suspects.extend(chunk)
+        for i in sorted(suspects):
+            single = submit([i])
+            open_chunks[single] = [i]
+            wait([single])
+            if gather(single, open_chunks.pop(single)) is not None:
+                rows.extend(failed([i], _DIED))
     finally:
-        client.cancel(futures + [shipped])
+        client.cancel(list(open_chunks) + [shipped])
     rows.sort(key=lambda r: r[0])
     return _table(names, sets, labels, rows, output)
