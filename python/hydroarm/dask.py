@@ -10,8 +10,9 @@ sweep worker pool, inside the worker process, with the GIL released). The chunks
 gathered into one table equal to the local sweep's, ``seconds`` aside. A run that fails is a
 row with status ``failed``, as locally. The sets of a chunk whose worker died while running it
 (``KilledWorker``) are run again after the other chunks, one set per task and one task at a
-time, so that only the sets that kill their worker become ``failed`` rows; a chunk whose task fails otherwise (the package is missing there) gives
-rows ``failed`` with the task's error, and the other chunks still count.
+time, so that only the sets that kill their worker become ``failed`` rows. A chunk whose task
+fails otherwise (the package is missing there) gives rows ``failed`` with the task's error, and
+the other chunks still count.
 
 On several machines (every machine with the same Python and ``pip install hydroarm``)::
 
