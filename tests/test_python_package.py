@@ -10,9 +10,11 @@ KeyboardInterrupt within a second or two, and the GIL must be free while a run s
 
 import csv
 import os
+import pickle
 import re
 import signal
 import subprocess
+import sys
 import threading
 import time
 
@@ -22,6 +24,7 @@ import pandas as pd
 import pytest
 
 import hydroarm
+from conftest import ABORT, HANG
 
 STOP = 0.5
 TMP_ARCHIVE = re.compile(r"/tmp/hydroarm-(ssp|fmu)-[A-Za-z0-9]+")
@@ -233,6 +236,38 @@ def test_ctrl_c_interrupts_a_run(paper_ssp):
     assert len(hydroarm.simulate(paper_ssp, stop_time=0.1)) == 51
 
 
+def test_a_second_ctrl_c_escapes_a_hung_fmu_call(victim_fmu):
+    """The first Ctrl-C asks the run to stop after its step, which a hung FMU call never ends; the
+    second raises KeyboardInterrupt at once (as the CLI's second Ctrl-C exits)."""
+    child = subprocess.Popen(
+        [sys.executable, "-c", (
+            "import sys, hydroarm\n"
+            "print('running', flush=True)\n"
+            "try:\n"
+            f"    hydroarm.simulate(sys.argv[1], start_values={{'victim.action': {HANG}, 'victim.act_at': 3}})\n"
+            "except KeyboardInterrupt:\n"
+            "    print('interrupted', flush=True)\n"
+        ), str(victim_fmu)],
+        stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+    )
+    try:
+        assert child.stdout.readline() == "running\n"
+        time.sleep(1.0)  # in the hung third step by now
+        child.send_signal(signal.SIGINT)
+        time.sleep(1.0)
+        assert child.poll() is None, "the first Ctrl-C cannot end a hung step: the run must still wait"
+        second = time.perf_counter()
+        child.send_signal(signal.SIGINT)
+        out, err = child.communicate(timeout=10)
+        took = time.perf_counter() - second
+    finally:
+        child.kill()
+        child.wait()
+    assert out == "interrupted\n", (out, err)
+    assert child.returncode == 0, err
+    assert took < 3.0, f"the second Ctrl-C took {took:.2f} s to end the call"
+
+
 def test_gil_is_released_while_a_run_steps(paper_ssp):
     done = threading.Event()
     result = {}
@@ -347,6 +382,40 @@ def test_sweep_errors(paper_ssp):
         hydroarm.sweep(paper_ssp, [{"plant.payload.m": 1.0}, {"controller.mu[2]": 1.0}])
 
 
+@pytest.mark.parametrize("jobs", [-1, 0, 1.5, True, "2"])
+def test_sweep_jobs_must_be_none_or_a_positive_whole_number(paper_ssp, jobs):
+    with pytest.raises(hydroarm.BuildError, match="must be None .* or a whole number of at least 1") as raised:
+        hydroarm.sweep(paper_ssp, [{"plant.payload.m": 1.0}], jobs=jobs, stop_time=0.02)
+    assert raised.value.exit_code == 2
+
+
+def test_sweep_jobs_beyond_the_sets_are_as_many_as_the_sets(paper_ssp):
+    # More threads than sets start no more than one per set: 2**64 (more than a usize) too.
+    sets = [{"plant.payload.m": 1.0}, {"plant.payload.m": 2.0}]
+    same = ["run", "plant.payload.m", "status", "final(plant.joint[1].q)", "error"]
+    one = hydroarm.sweep(paper_ssp, sets, ["final(plant.joint[1].q)"], jobs=1, stop_time=0.02)
+    for jobs in (3, 2**64, np.int64(2)):
+        table = hydroarm.sweep(paper_ssp, sets, ["final(plant.joint[1].q)"], jobs=jobs, stop_time=0.02)
+        pd.testing.assert_frame_equal(table[same], one[same])
+
+
+def test_errors_pickle_as_the_package_classes(paper_ssp):
+    """multiprocessing and Dask send a worker's exception back pickled: it must arrive as the same
+    class, with its message and exit code."""
+    with pytest.raises(hydroarm.BuildError) as raised:
+        hydroarm.simulate(paper_ssp, start_values={"plant.payload.mass": 1.0})
+    errors = [raised.value, hydroarm.FmuError("f"), hydroarm.StepError("s"), hydroarm.HydroarmError("h")]
+    errors[1].exit_code, errors[2].exit_code = 2, 3
+    for error in errors:
+        assert type(error).__module__ == "hydroarm", type(error)
+        back = pickle.loads(pickle.dumps(error))
+        assert type(back) is type(error)
+        assert str(back) == str(error)
+        assert getattr(back, "exit_code", None) == getattr(error, "exit_code", None)
+    assert isinstance(pickle.loads(pickle.dumps(raised.value)), hydroarm.HydroarmError)
+    assert raised.value.exit_code == 2 and "payload.mass" in str(raised.value)
+
+
 def test_ctrl_c_interrupts_a_sweep(paper_ssp):
     sent = []
 
@@ -430,6 +499,44 @@ def test_dask_sweep_records_a_failed_task(dask_client, paper_ssp, monkeypatch):
     assert table["final(plant.joint[1].q)"].isna().all()
     with pytest.raises(hydroarm.BuildError, match="nope"):
         hydroarm.dask.sweep(dask_client, paper_ssp, sets, ["nope(plant.joint[1].q)"])
+
+
+def test_dask_sweep_checks_names_before_it_runs(dask_client, paper_ssp):
+    import hydroarm.dask
+
+    # As hydroarm.sweep: one BuildError (exit code 2) with the same message, no table of failed rows.
+    sets = [{"plant.payload.mass": 1.0}, {"plant.payload.mass": 2.0}]
+    with pytest.raises(hydroarm.BuildError) as local:
+        hydroarm.sweep(paper_ssp, sets, stop_time=0.02)
+    with pytest.raises(hydroarm.BuildError) as remote:
+        hydroarm.dask.sweep(dask_client, paper_ssp, sets, stop_time=0.02)
+    assert remote.value.exit_code == 2
+    assert TMP_ARCHIVE.sub("TMP", str(remote.value)) == TMP_ARCHIVE.sub("TMP", str(local.value))
+    assert "payload.mass" in str(remote.value)
+    with pytest.raises(hydroarm.BuildError, match="jobs_per_task 0"):
+        hydroarm.dask.sweep(dask_client, paper_ssp, [{"plant.payload.m": 1.0}], jobs_per_task=0)
+
+
+def test_dask_sweep_fails_only_the_set_that_crashes_its_worker(dask_client, victim_fmu):
+    """Set 3 aborts its worker process at step 3. Its chunk dies with its worker and is run again
+    one set per task: exactly that set is a failed row, every other is the local sweep's row."""
+    import hydroarm.dask
+
+    sets = [{"victim.action": ABORT if k == 3 else 0, "victim.act_at": k + 1} for k in range(8)]
+    metrics = ["final(victim.steps)", "final(victim.y)"]
+    table = hydroarm.dask.sweep(dask_client, victim_fmu, sets, metrics, stop_time=0.01, chunk_size=4)
+    assert list(table["run"]) == list(range(8))
+    assert list(table["status"]) == ["ok", "ok", "ok", "failed", "ok", "ok", "ok", "ok"], table
+    assert table["error"][3] == "the worker process died while running this set (the FMU crashed the process)"
+    assert table.loc[3, metrics].isna().all()
+    # Not run here: the set that aborts would abort the test process.
+    others = [s for k, s in enumerate(sets) if k != 3]
+    local = hydroarm.sweep(victim_fmu, others, metrics, stop_time=0.01)
+    compared = ["victim.action", "victim.act_at", "status", *metrics, "error"]
+    pd.testing.assert_frame_equal(table.drop(index=3)[compared].reset_index(drop=True), local[compared])
+    assert list(local["final(victim.steps)"]) == [10.0] * 7
+    # The cluster has its two workers again (their nannies restarted the ones that died).
+    dask_client.wait_for_workers(2, timeout=60)
 
 
 def test_the_readme_tutorial_runs(tmp_path, paper_ssp, monkeypatch):

@@ -34,26 +34,29 @@ use pyo3::exceptions::{PyException, PyRuntimeError};
 use pyo3::prelude::*;
 use pyo3::types::{PyBytes, PyDict, PyList};
 
+// Created in the module `hydroarm` (their `__module__`), where the package exports them: pickle
+// finds a class by `__module__` and name, so an error raised in a multiprocessing or Dask worker
+// arrives in the parent as the same class, not as a PicklingError or a look-alike class.
 create_exception!(
-    _hydroarm,
+    hydroarm,
     HydroarmError,
     PyException,
     "Base of every error of the hydroarm master."
 );
 create_exception!(
-    _hydroarm,
+    hydroarm,
     BuildError,
     HydroarmError,
     "The system, a name, a value or an option is wrong (the CLI's exit code 2)."
 );
 create_exception!(
-    _hydroarm,
+    hydroarm,
     FmuError,
     HydroarmError,
     "An FMU cannot be opened: archive, modelDescription.xml or binary (exit code 2)."
 );
 create_exception!(
-    _hydroarm,
+    hydroarm,
     StepError,
     HydroarmError,
     "An FMU failed while the system was initialized or stepped (exit code 3)."
@@ -118,43 +121,57 @@ fn exception(py: Python<'_>, failure: Failure) -> PyErr {
 }
 
 /// Runs `job` on a thread of its own with the GIL released, checking Python's signals every
-/// 50 ms; on an exception from a signal handler, requests `interrupt`, waits for the job to end
-/// and raises the exception.
-fn run_detached<T: Send>(
+/// 50 ms. On a first exception from a signal handler (Ctrl-C), requests `interrupt` and keeps
+/// waiting, still checking signals, for the job to stop after its current step and terminate
+/// its FMUs, then raises that exception. On a second one while the job is still running (an FMU
+/// call that hangs never reaches the end of its step), raises it at once and abandons the job's
+/// thread, as the CLI's second Ctrl-C exits: the thread and its FMUs stay as they are until the
+/// process ends.
+fn run_detached<T: Send + 'static>(
     py: Python<'_>,
     interrupt: &Interrupt,
-    job: impl FnOnce() -> T + Send,
+    job: impl FnOnce() -> T + Send + 'static,
 ) -> PyResult<T> {
-    std::thread::scope(|scope| {
-        let (sender, receiver) = mpsc::channel();
-        scope.spawn(move || {
+    let (sender, receiver) = mpsc::channel();
+    // Not a scoped thread: a scope would join it, and a hung FMU call would hang the caller.
+    std::thread::Builder::new()
+        .name("hydroarm-run".to_owned())
+        .spawn(move || {
             // The receiver is gone only if the caller stopped waiting; nothing to report to.
             let _ = sender.send(job());
+        })
+        .map_err(|e| PyRuntimeError::new_err(format!("cannot start the run's thread: {e}")))?;
+    let mut receiver = receiver;
+    let mut first: Option<PyErr> = None;
+    loop {
+        let (back, received) = py.detach(move || {
+            let r = receiver.recv_timeout(Duration::from_millis(50));
+            (receiver, r)
         });
-        let mut receiver = receiver;
-        loop {
-            let (back, received) = py.detach(move || {
-                let r = receiver.recv_timeout(Duration::from_millis(50));
-                (receiver, r)
-            });
-            receiver = back;
-            match received {
-                Ok(value) => return Ok(value),
-                Err(RecvTimeoutError::Timeout) => {}
-                Err(RecvTimeoutError::Disconnected) => {
-                    return Err(PyRuntimeError::new_err(
-                        "the run's thread ended without a result",
-                    ));
-                }
+        receiver = back;
+        match received {
+            Ok(value) => {
+                return match first {
+                    Some(error) => Err(error),
+                    None => Ok(value),
+                };
             }
-            if let Err(error) = py.check_signals() {
-                interrupt.request();
-                // The run stops after its current step and terminates its FMUs.
-                let _ = py.detach(move || receiver.recv());
-                return Err(error);
+            Err(RecvTimeoutError::Timeout) => {}
+            Err(RecvTimeoutError::Disconnected) => {
+                return Err(first.unwrap_or_else(|| {
+                    PyRuntimeError::new_err("the run's thread ended without a result")
+                }));
             }
         }
-    })
+        if let Err(error) = py.check_signals() {
+            if first.is_some() {
+                return Err(error);
+            }
+            // The run stops after its current step and terminates its FMUs.
+            interrupt.request();
+            first = Some(error);
+        }
+    }
 }
 
 /// A system ready to run: its description (names only) and, for an `.ssp`, the unpacked
@@ -391,10 +408,11 @@ fn simulate<'py>(
         variables: output.unwrap_or_default(),
         every: record_every.max(1),
     };
-    let spec = &system.spec;
+    // Owned by the run's thread, which may outlive this call (a second Ctrl-C abandons it).
+    let spec = system.spec.clone();
     let token = interrupt.clone();
     let result = run_detached(py, &interrupt, move || {
-        let mut builder = SystemBuilder::from_spec(spec);
+        let mut builder = SystemBuilder::from_spec(&spec);
         for (reference, value) in &start_values {
             builder = builder.parameter_text(reference, value);
         }
@@ -435,9 +453,11 @@ fn simulate<'py>(
 
 /// Runs parameter sets on the sweep's worker pool (the machinery of `orchestrator sweep`):
 /// returns the metric labels and one `(run, status, metrics, seconds, error)` per set, in the
-/// sets' order. `base` values apply to every run before the set's own.
+/// sets' order. `base` values apply to every run before the set's own. With `check_only`, opens
+/// the system and checks the names of the first set and the metrics, as before a sweep, and runs
+/// nothing (no rows): a Dask sweep checks so on the client before it ships the sets.
 #[pyfunction]
-#[pyo3(signature = (system, base, sets, metrics, jobs=0, reuse=true, start_time=None, stop_time=None, step_size=None, algorithm=None, tolerance=None, indices=None))]
+#[pyo3(signature = (system, base, sets, metrics, jobs=0, reuse=true, start_time=None, stop_time=None, step_size=None, algorithm=None, tolerance=None, indices=None, check_only=false))]
 #[allow(clippy::too_many_arguments, reason = "Python keyword arguments")]
 #[allow(clippy::type_complexity, reason = "a plain tuple for Python")]
 fn sweep(
@@ -454,6 +474,7 @@ fn sweep(
     algorithm: Option<String>,
     tolerance: Option<f64>,
     indices: Option<Vec<usize>>,
+    check_only: bool,
 ) -> PyResult<(Vec<String>, Vec<(usize, String, Vec<f64>, f64, String)>)> {
     let prepared = (|| {
         let config = config(
@@ -507,6 +528,9 @@ fn sweep(
         opened
             .check_names(indexed.first().map(|(_, set)| set), &options.metrics, &[])
             .map_err(Failure::Build)?;
+        if check_only {
+            return Ok(Vec::new());
+        }
         let mut outcomes = Vec::with_capacity(indexed.len());
         run_sets(&opened, &indexed, &options, &mut |outcome| {
             outcomes.push(outcome)
