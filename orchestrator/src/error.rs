@@ -61,7 +61,7 @@ pub enum FmuError {
 }
 
 impl FmuError {
-    /// The same error naming the FMU `shown` (see [`ComponentSpec::shown_as`](crate::ComponentSpec))
+    /// The same error naming the FMU `shown` (see [`ComponentSpec::shown_as`](crate::spec::ComponentSpec))
     /// where it names the file.
     pub(crate) fn shown_as(self, shown: &std::path::Path) -> Self {
         match self {

@@ -322,7 +322,7 @@ impl Fmu {
     }
 
     /// What messages call the FMU: its [`path`](Self::path), or `archive.ssp!/resources/X.fmu`
-    /// for one unpacked from an archive ([`ComponentSpec::shown_as`](crate::ComponentSpec)).
+    /// for one unpacked from an archive ([`ComponentSpec::shown_as`](crate::spec::ComponentSpec)).
     pub fn shown(&self) -> &Path {
         &self.shown
     }

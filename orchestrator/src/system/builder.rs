@@ -69,7 +69,7 @@ impl From<&Arc<Fmu>> for FmuSource {
 struct ComponentDecl {
     name: String,
     source: FmuSource,
-    /// [`ComponentSpec::shown_as`](crate::ComponentSpec).
+    /// [`ComponentSpec::shown_as`](crate::spec::ComponentSpec).
     shown_as: Option<String>,
     decimation: u32,
     origin: Option<Origin>,
