@@ -35,7 +35,7 @@ pub use kinds::{
     Causality, Initial, UnknownKeyword, Variability, default_initial, is_legal_combination,
 };
 pub use naming::is_structured_name;
-pub use read::{ForbiddenChar, forbidden_xml_char};
+pub use read::{ForbiddenChar, forbidden_xml_char, text_outside_root};
 pub use short::Short;
 pub use types::{
     BaseType, BaseUnit, Category, CoSimulation, DefaultExperiment, DisplayUnit, EnumItem,

@@ -62,6 +62,17 @@ pub fn forbidden_xml_char(text: &str) -> Option<ForbiddenChar> {
         .map(|(offset, char)| ForbiddenChar { offset, char })
 }
 
+/// Text found outside the root element that is not whitespace, which XML does not allow there:
+/// the offset in `raw` of its first other byte, and what to say (`after_root`: the root element
+/// was read already). `None` for whitespace. Shared with the SSP reader's tree builder.
+pub fn text_outside_root(raw: &str, after_root: bool) -> Option<(usize, String)> {
+    let at = raw.len() - raw.trim_ascii_start().len();
+    (at < raw.len()).then(|| {
+        let side = if after_root { "after" } else { "before" };
+        (at, format!("text {side} the root element"))
+    })
+}
+
 /// Parses `xml` into an element tree and returns the root element.
 pub(crate) fn parse_tree(xml: &str) -> Result<Element, ParseError> {
     if let Some(bad) = forbidden_xml_char(xml) {
@@ -121,17 +132,11 @@ pub(crate) fn parse_tree(xml: &str) -> Result<Element, ParseError> {
             // Text outside the root element is not XML (a document is one element with
             // markup around it); inside, it carries nothing modelDescription.xml needs.
             Event::Text(text) if stack.is_empty() && skipped_depth == 0 => {
-                let raw = text.into_inner();
-                let lead = raw.len() - raw.trim_ascii_start().len();
-                if lead == raw.len() {
-                    None
-                } else {
-                    let where_ = if root.is_some() { "after" } else { "before" };
-                    return Err(ParseError::at(
-                        xml,
-                        pos + lead,
-                        ParseErrorKind::Xml(format!("text {where_} the root element")),
-                    ));
+                match text_outside_root(&text.into_inner(), root.is_some()) {
+                    None => None,
+                    Some((at, message)) => {
+                        return Err(ParseError::at(xml, pos + at, ParseErrorKind::Xml(message)));
+                    }
                 }
             }
             Event::CData(_) if stack.is_empty() && skipped_depth == 0 => {

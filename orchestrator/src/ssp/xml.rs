@@ -154,17 +154,16 @@ pub(crate) fn parse(text: &str, file: &str) -> Result<Element, SspError> {
             // SSV needs.
             Event::Text(text) if stack.is_empty() && skipped_depth == 0 => {
                 let raw = text.into_inner();
-                let lead = raw.len() - raw.trim_ascii_start().len();
-                if lead == raw.len() {
-                    None
-                } else {
-                    let where_ = if root.is_some() { "after" } else { "before" };
-                    let at = reader.buffer_position() - (raw.len() - lead) as u64;
-                    return Err(SspError::at(
-                        file,
-                        lines.line(at),
-                        format!("malformed XML: text {where_} the root element"),
-                    ));
+                match model_description::text_outside_root(&raw, root.is_some()) {
+                    None => None,
+                    Some((at, message)) => {
+                        let at = reader.buffer_position() - (raw.len() - at) as u64;
+                        return Err(SspError::at(
+                            file,
+                            lines.line(at),
+                            format!("malformed XML: {message}"),
+                        ));
+                    }
                 }
             }
             Event::CData(_) if stack.is_empty() && skipped_depth == 0 => {
