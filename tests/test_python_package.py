@@ -26,6 +26,9 @@ import pytest
 import hydroarm
 from conftest import ABORT, HANG
 
+# More actions of the misbehaving FMU (orchestrator/tests/c_fmu/misbehave.c).
+EXIT, CRASH = 2, 4
+
 STOP = 0.5
 TMP_ARCHIVE = re.compile(r"/tmp/hydroarm-(ssp|fmu)-[A-Za-z0-9]+")
 
@@ -558,6 +561,122 @@ def test_dask_sweep_fails_only_the_set_that_crashes_its_worker(dask_client, vict
     assert list(local["final(victim.steps)"]) == [10.0] * 7
     # The cluster has its two workers again (their nannies restarted the ones that died).
     dask_client.wait_for_workers(2, timeout=60)
+
+
+def assert_identical(got, expected):
+    assert got.dtype == expected.dtype
+    for name in expected.dtype.names:
+        assert np.array_equal(got[name].view(np.uint64), expected[name].view(np.uint64)), name
+
+
+def test_isolated_and_remote_runs_equal_the_in_process_run(orchestrator, paper_ssp, tmp_path):
+    """isolate= runs components in host processes of their own (this interpreter running the
+    package's _host.py, no orchestrator executable needed), remote= on a `python -m hydroarm
+    serve` listener on loopback, which the CLI's --remote reaches too: the same rows bit for bit."""
+    base = hydroarm.simulate(paper_ssp, stop_time=STOP)
+    assert "HYDROARM_HOST" not in os.environ, "the package's own host must be what is tested"
+    for options in ({"isolate": "all"}, {"isolate": ["plant"]}, {"isolate": "controller", "call_timeout": 60}):
+        assert_identical(hydroarm.simulate(paper_ssp, stop_time=STOP, **options), base)
+    serve = subprocess.Popen(
+        [sys.executable, "-m", "hydroarm", "serve", "--listen", "127.0.0.1:0", "--connections", "2"],
+        stderr=subprocess.PIPE, text=True,
+    )
+    try:
+        line = serve.stderr.readline()
+        port = re.search(r"serve: listening on 127\.0\.0\.1:(\d+)", line)
+        assert port, line
+        address = f"127.0.0.1:{port.group(1)}"
+        assert_identical(hydroarm.simulate(paper_ssp, stop_time=STOP, remote={"plant": address}), base)
+        # The CLI's master against the package's listener: one protocol.
+        assert_same_as_csv(base, cli_csv(orchestrator, paper_ssp, tmp_path, "--stop-time", str(STOP), "--remote", f"plant={address}"))
+        assert serve.wait(timeout=60) == 0, serve.stderr.read()
+    finally:
+        serve.kill()
+        serve.wait()
+
+
+@pytest.mark.parametrize("action, how", [(CRASH, "killed by signal 11 (SIGSEGV)"), (ABORT, "killed by signal 6 (SIGABRT)"), (EXIT, "exited with status 0")])
+def test_an_isolated_fmu_that_dies_raises_step_error_with_the_completed_rows(victim_fmu, action, how):
+    """The victim dies in its 5th step. Isolated, that ends its host only: the run raises StepError
+    (exit code 3) naming the instance, the time and how the host ended, with the rows completed
+    before as error.result, and this interpreter goes on."""
+    with pytest.raises(hydroarm.StepError) as caught:
+        hydroarm.simulate(victim_fmu, stop_time=0.01, start_values={"victim.action": action, "victim.act_at": 5}, isolate="all")
+    error = caught.value
+    assert error.exit_code == 3
+    assert str(error).startswith("t = 0.004: fmi2DoStep of instance `victim` failed in its host: its host process"), str(error)
+    assert how in str(error)
+    # The rows of t = 0 .. 0.004, as a run that stops there gives them.
+    assert_identical(error.result, hydroarm.simulate(victim_fmu, stop_time=0.004))
+    assert list(error.result["victim.steps"]) == [0, 1, 2, 3, 4]
+    assert len(hydroarm.simulate(victim_fmu, stop_time=0.01)) == 11
+
+
+def test_an_fmu_error_in_process_also_carries_the_completed_rows(victim_fmu):
+    with pytest.raises(hydroarm.StepError, match="returned fmi2Error") as caught:
+        hydroarm.simulate(victim_fmu, stop_time=0.01, start_values={"victim.action": 1, "victim.act_at": 5})
+    assert_identical(caught.value.result, hydroarm.simulate(victim_fmu, stop_time=0.004))
+    with pytest.raises(hydroarm.BuildError) as before:
+        hydroarm.simulate(victim_fmu, start_values={"victim.nosuch": 1})
+    assert not hasattr(before.value, "result"), "nothing ran: no rows"
+
+
+def test_call_timeout_ends_a_hung_isolated_fmu(victim_fmu):
+    started = time.perf_counter()
+    with pytest.raises(hydroarm.StepError) as caught:
+        hydroarm.simulate(victim_fmu, stop_time=0.01, start_values={"victim.action": HANG, "victim.act_at": 3}, isolate="victim", call_timeout=0.5)
+    took = time.perf_counter() - started
+    message = str(caught.value)
+    assert message.startswith("t = 0.002: fmi2DoStep of instance `victim` failed in its host"), message
+    assert "did not return within 0.5 s (call timeout)" in message
+    assert took < 10, f"{took:.1f} s"
+    assert list(caught.value.result["time"]) == [0.0, 0.001, 0.002]
+
+
+def test_sweep_with_isolation_fails_only_the_run_whose_fmu_crashes(victim_fmu):
+    sets = [{"victim.action": CRASH if k == 2 else 0, "victim.act_at": k + 1} for k in range(5)]
+    metrics = ["final(victim.steps)"]
+    table = hydroarm.sweep(victim_fmu, sets, metrics, stop_time=0.01, isolate="all", jobs=2)
+    assert list(table["status"]) == ["ok", "ok", "failed", "ok", "ok"], table
+    assert "instance `victim` failed in its host" in table["error"][2] and "SIGSEGV" in table["error"][2]
+    others = [s for k, s in enumerate(sets) if k != 2]
+    local = hydroarm.sweep(victim_fmu, others, metrics, stop_time=0.01)
+    assert list(table.drop(index=2)["final(victim.steps)"]) == list(local["final(victim.steps)"]) == [10.0] * 4
+    with pytest.raises(hydroarm.BuildError, match="no component `plant` to place"):
+        hydroarm.sweep(victim_fmu, sets, metrics, isolate="plant")
+
+
+@pytest.mark.parametrize("options, message", [
+    ({"isolate": "nosuch"}, "`nosuch` names no component of the system"),
+    ({"isolate": 5}, "isolate 5: expected None, 'all', a component name or a list of names"),
+    ({"isolate": [""]}, "an empty component name to isolate"),
+    ({"remote": ["plant"]}, "remote ['plant']: expected a mapping"),
+    ({"remote": {"plant": "nohost"}}, "component `plant`: remote address `nohost`: expected HOST:PORT"),
+    ({"isolate": "plant", "remote": {"plant": "127.0.0.1:1"}}, "component `plant` is both isolated and remote: choose one"),
+    ({"isolate": "all", "call_timeout": -1}, "call_timeout -1: must be a positive number of seconds"),
+    ({"isolate": "all", "call_timeout": True}, "call_timeout True: expected None or a number of seconds"),
+    ({"remote": {"plant": "127.0.0.1:9"}, "token": 5}, "token: expected None, a str or bytes, not int"),
+])
+def test_bad_placement_options_are_build_errors(paper_ssp, options, message):
+    with pytest.raises(hydroarm.BuildError) as caught:
+        hydroarm.simulate(paper_ssp, stop_time=0.01, **options)
+    assert message in str(caught.value)
+    assert caught.value.exit_code == 2
+
+
+def test_dask_sweep_with_isolation_keeps_its_workers(dask_client, victim_fmu):
+    """Isolated on the workers, the set that aborts ends only its host: a failed row with the
+    host's story, and no worker dies."""
+    import hydroarm.dask
+
+    sets = [{"victim.action": ABORT if k == 3 else 0, "victim.act_at": k + 1} for k in range(6)]
+    metrics = ["final(victim.steps)"]
+    table = hydroarm.dask.sweep(dask_client, victim_fmu, sets, metrics, stop_time=0.01, chunk_size=3, isolate="all")
+    assert list(table["status"]) == ["ok", "ok", "ok", "failed", "ok", "ok"], table
+    assert "killed by signal 6 (SIGABRT)" in table["error"][3]
+    local = hydroarm.sweep(victim_fmu, sets, metrics, stop_time=0.01, isolate="all")
+    compared = ["victim.action", "victim.act_at", "status", *metrics]
+    pd.testing.assert_frame_equal(table[compared], local[compared])
 
 
 def test_the_readme_tutorial_runs(tmp_path, paper_ssp, monkeypatch):

@@ -142,37 +142,13 @@ pub(crate) fn check_output(target: &Path, inputs: &Inputs) -> Result<(), Failure
     check_target(target, inputs).map_err(|e| bad_input(e.to_string()))
 }
 
-/// The longest `--call-timeout` accepted: about 31 years, far beyond any run, and far below
-/// the ~1.8e19 s where a `Duration` overflows (which panicked).
-const MAX_TIMEOUT_SECONDS: f64 = 1e9;
-
-/// A timeout option in seconds: finite, positive and at most [`MAX_TIMEOUT_SECONDS`], else a
+/// A timeout option in seconds (see [`orchestrator::remote::cli::timeout_seconds`]), as a
 /// bad-input failure naming the option.
 pub(crate) fn timeout_seconds(
     flag: &str,
     value: Option<f64>,
 ) -> Result<Option<std::time::Duration>, Failure> {
-    let Some(seconds) = value else {
-        return Ok(None);
-    };
-    let shown = orchestrator::error::Num(seconds);
-    if !(seconds.is_finite() && seconds > 0.0) {
-        return Err(bad_input(format!(
-            "{flag} {shown}: must be a positive number of seconds"
-        )));
-    }
-    if seconds > MAX_TIMEOUT_SECONDS {
-        return Err(bad_input(format!(
-            "{flag} {shown}: at most {MAX_TIMEOUT_SECONDS:e} seconds"
-        )));
-    }
-    match std::time::Duration::try_from_secs_f64(seconds) {
-        // Below a nanosecond it would be zero, which is no limit at all.
-        Ok(duration) if !duration.is_zero() => Ok(Some(duration)),
-        _ => Err(bad_input(format!(
-            "{flag} {shown}: must be at least a nanosecond"
-        ))),
-    }
+    orchestrator::remote::cli::timeout_seconds(flag, value).map_err(bad_input)
 }
 
 pub(crate) fn is_fmu(path: &Path) -> bool {

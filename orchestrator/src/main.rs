@@ -63,10 +63,10 @@ enum Command {
     Sweep(sweep_cli::SweepArgs),
     /// Accept masters on a TCP port and run each one's FMU instance in a host process of its
     /// own (`run --remote NAME=HOST:PORT` connects here).
-    Serve(host_cli::ServeArgs),
+    Serve(orchestrator::remote::cli::ServeArgs),
     /// Serve one FMU instance to the master that started this process (internal).
     #[command(hide = true)]
-    Host(host_cli::HostArgs),
+    Host(orchestrator::remote::cli::HostArgs),
 }
 
 #[derive(clap::Args)]

@@ -314,7 +314,10 @@ pub(crate) fn sweep(args: &SweepArgs) -> Result<(), Failure> {
     let call_timeout = crate::cli_common::timeout_seconds("--call-timeout", args.call_timeout)?;
     let mut system = SweepSystem::open(spec, config)
         .map_err(Failure::from)?
-        .call_timeout(call_timeout);
+        .host_options(orchestrator::remote::HostOptions {
+            call_timeout,
+            ..orchestrator::remote::HostOptions::default()
+        });
     if let Some(archive) = &_archive {
         system = system.remove_on_abort(archive.dir());
     }

@@ -1106,7 +1106,10 @@ fn a_sweep_over_a_hosted_fmu_records_a_crashing_run_as_failed_and_goes_on() {
     };
     let system = SweepSystem::open(spec, SimulationConfig::default())
         .expect("open")
-        .call_timeout(Some(Duration::from_millis(500)));
+        .host_options(HostOptions {
+            call_timeout: Some(Duration::from_millis(500)),
+            ..HostOptions::default()
+        });
     // Run 1 crashes its FMU at step 30, run 3 hangs there (a hung hosted FMU once held the
     // sweep for ever); runs 0 and 2 are normal.
     let sets: Vec<(usize, ParameterSet)> = [0, Action::Crash as i32, 0, Action::Hang as i32]

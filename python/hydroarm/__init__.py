@@ -26,6 +26,7 @@ from __future__ import annotations
 
 import itertools
 import os
+import sys
 from dataclasses import dataclass, field
 from typing import Any, Dict, Iterable, List, Mapping, Optional, Sequence, Tuple, Union
 
@@ -42,6 +43,12 @@ def _build_error(message: str) -> BuildError:
     return error
 
 __version__ = _hydroarm.__version__
+
+# What hosts a component this process runs elsewhere (``isolate=``): this interpreter, running
+# the package's `_host.py` (isolated mode, which loads only the native module). `$HYDROARM_HOST`,
+# naming an `orchestrator` executable, still wins.
+if sys.executable:
+    _hydroarm.set_default_host(sys.executable, ["-I", os.path.join(os.path.dirname(os.path.abspath(__file__)), "_host.py")])
 
 __all__ = [
     "BuildError",
@@ -233,6 +240,36 @@ def _structured(columns: Sequence[str], times: bytes, values: bytes, texts: Sequ
     return result
 
 
+def _hosting(isolate: Any, remote: Any, call_timeout: Any, token: Any) -> Dict[str, Any]:
+    """The placement options checked, as the native side takes them."""
+    if isolate is None:
+        names: List[str] = []
+    elif isinstance(isolate, str):
+        names = [isolate]
+    else:
+        try:
+            names = list(isolate)
+        except TypeError:
+            names = [None]  # type: ignore[list-item]
+        if not all(isinstance(n, str) for n in names):
+            raise _build_error(f"isolate {isolate!r}: expected None, 'all', a component name or a list of names")
+    if remote is None:
+        pairs: List[Tuple[str, str]] = []
+    elif isinstance(remote, Mapping) and all(isinstance(k, str) and isinstance(v, str) for k, v in remote.items()):
+        pairs = list(remote.items())
+    else:
+        raise _build_error(f"remote {remote!r}: expected a mapping {{component: 'HOST:PORT'}}")
+    if call_timeout is not None:
+        if isinstance(call_timeout, (bool, np.bool_)) or not isinstance(call_timeout, (int, float, np.integer, np.floating)):
+            raise _build_error(f"call_timeout {call_timeout!r}: expected None or a number of seconds")
+        call_timeout = float(call_timeout)
+    if isinstance(token, str):
+        token = token.encode()
+    elif token is not None and not isinstance(token, bytes):
+        raise _build_error(f"token: expected None, a str or bytes, not {type(token).__name__}")
+    return {"isolate": names, "remote": pairs, "call_timeout": call_timeout, "token": token}
+
+
 def simulate(
     system_or_fmu: Union[System, PathLike],
     stop_time: Optional[float] = None,
@@ -244,6 +281,10 @@ def simulate(
     start_time: Optional[float] = None,
     record_every: int = 1,
     tolerance: Optional[float] = None,
+    isolate: Union[None, str, Sequence[str]] = None,
+    remote: Optional[Mapping[str, str]] = None,
+    call_timeout: Optional[float] = None,
+    token: Union[None, str, bytes] = None,
 ) -> np.ndarray:
     """Runs a system or a single FMU and returns its recorded series.
 
@@ -255,6 +296,16 @@ def simulate(
     ``output``: ``instance.variable`` names or ``*`` patterns to record (default every output of
     every component); ``record_every`` keeps every n-th communication point (and the last).
 
+    ``isolate``: components to run in host processes of their own (a name, a list of names, or
+    ``"all"``): a crash, ``exit()`` or hang of such an FMU ends only its host, and the run
+    raises :class:`StepError` naming the component and how its host ended, instead of taking
+    the interpreter down. ``remote`` maps components to ``"HOST:PORT"`` of a listener started on
+    that machine with ``python -m hydroarm serve`` or ``orchestrator serve`` (``token``, else
+    ``$HYDROARM_TOKEN``, is the token it requires). ``call_timeout`` (seconds) bounds every FMU
+    call of a hosted component: its host is killed and the run raises :class:`StepError`
+    (components in this process are not timed: their calls cannot be cancelled). Results are
+    bit-identical wherever the components run.
+
     Returns a NumPy structured array with a field ``time`` and one field per recorded variable,
     ``float64`` (integers and booleans converted) or, for a String variable, ``object`` holding
     Python ``str``, one row per recorded point: the same values as ``orchestrator run`` writes to
@@ -263,6 +314,9 @@ def simulate(
     Raises :class:`BuildError`, :class:`FmuError` or :class:`StepError`; ``KeyboardInterrupt``
     on Ctrl-C, after the FMUs were terminated, or at once on a second Ctrl-C while the run is
     still stuck in an FMU call (its thread and FMUs are then abandoned until the process ends).
+    An error or interrupt raised once the run has started stepping carries the rows completed
+    before it as ``error.result`` (the array this function would have returned, shorter), as
+    ``orchestrator run`` keeps them on disk.
     """
     system = _system(system_or_fmu)
     values = system._base() + [(name, _text(v)) for name, v in start_values.items()]
@@ -271,17 +325,25 @@ def simulate(
     if isinstance(output, (str, os.PathLike)):
         # One pattern, not a sequence of one-character patterns.
         output = [output]
-    columns, times, data, texts = _hydroarm.simulate(
-        system._compiled(),
-        values,
-        start_time=start_time,
-        stop_time=stop_time,
-        step_size=step_size,
-        algorithm=algorithm,
-        output=None if output is None else [str(o) for o in output],
-        record_every=int(record_every),
-        tolerance=tolerance,
-    )
+    try:
+        columns, times, data, texts = _hydroarm.simulate(
+            system._compiled(),
+            values,
+            start_time=start_time,
+            stop_time=stop_time,
+            step_size=step_size,
+            algorithm=algorithm,
+            output=None if output is None else [str(o) for o in output],
+            record_every=int(record_every),
+            tolerance=tolerance,
+            **_hosting(isolate, remote, call_timeout, token),
+        )
+    except (HydroarmError, KeyboardInterrupt) as error:
+        partial = getattr(error, "_partial", None)
+        if partial is not None:
+            del error._partial
+            error.result = _structured(*partial)
+        raise
     return _structured(columns, times, data, texts)
 
 
@@ -452,6 +514,10 @@ def _sweep_rows(
     algorithm: Optional[str] = None,
     tolerance: Optional[float] = None,
     check_only: bool = False,
+    isolate: Union[None, str, Sequence[str]] = None,
+    remote: Optional[Mapping[str, str]] = None,
+    call_timeout: Optional[float] = None,
+    token: Union[None, str, bytes] = None,
 ) -> Tuple[List[str], List[Tuple[int, str, List[float], float, str]]]:
     jobs = _jobs(jobs)
     texts = [[(n, _text(s[n])) for n in names] for s in sets]
@@ -471,6 +537,7 @@ def _sweep_rows(
         tolerance=tolerance,
         indices=indices,
         check_only=check_only,
+        **_hosting(isolate, remote, call_timeout, token),
     )
 
 
@@ -487,6 +554,10 @@ def sweep(
     tolerance: Optional[float] = None,
     reuse: bool = True,
     output: str = "pandas",
+    isolate: Union[None, str, Sequence[str]] = None,
+    remote: Optional[Mapping[str, str]] = None,
+    call_timeout: Optional[float] = None,
+    token: Union[None, str, bytes] = None,
 ) -> Any:
     """Runs ``system`` once per parameter set, in parallel, and returns one row per run.
 
@@ -496,6 +567,9 @@ def sweep(
     ``final(x)`` etc. (as ``orchestrator sweep --metric``). ``jobs``: worker threads, None
     (the default: one per core) or a whole number of at least 1 (anything else is a
     :class:`BuildError`). ``reuse``: run a worker's next set on its last instances after ``fmi2Reset``.
+    ``isolate``, ``remote``, ``call_timeout`` and ``token`` place components as for
+    :func:`simulate`, in every run: an FMU that crashes or hangs there fails its run (a
+    ``failed`` row), not the sweep.
 
     Returns (``output='pandas'``) a DataFrame with the columns of ``orchestrator sweep``'s
     summary: ``run``, one per parameter, ``status`` (``ok``, ``terminated``, ``failed``), one
@@ -518,6 +592,10 @@ def sweep(
         step_size=step_size,
         algorithm=algorithm,
         tolerance=tolerance,
+        isolate=isolate,
+        remote=remote,
+        call_timeout=call_timeout,
+        token=token,
     )
     return _table(names, sets, labels, rows, output)
 

@@ -15,9 +15,11 @@ Value = Union[float, int, bool, str]
 __version__: str
 
 class HydroarmError(Exception):
-    """Base of every error of the master; `exit_code` is the CLI's exit status for it."""
+    """Base of every error of the master; `exit_code` is the CLI's exit status for it. An error
+    of `simulate` raised once the run was stepping has the rows completed before it as `result`."""
 
     exit_code: int
+    result: np.ndarray
 
 class BuildError(HydroarmError): ...
 class FmuError(HydroarmError): ...
@@ -64,6 +66,10 @@ class System:
         start_time: Optional[float] = ...,
         record_every: int = ...,
         tolerance: Optional[float] = ...,
+        isolate: Union[None, str, Sequence[str]] = ...,
+        remote: Optional[Mapping[str, str]] = ...,
+        call_timeout: Optional[float] = ...,
+        token: Union[None, str, bytes] = ...,
     ) -> np.ndarray: ...
 
 def simulate(
@@ -77,6 +83,10 @@ def simulate(
     start_time: Optional[float] = ...,
     record_every: int = ...,
     tolerance: Optional[float] = ...,
+    isolate: Union[None, str, Sequence[str]] = ...,
+    remote: Optional[Mapping[str, str]] = ...,
+    call_timeout: Optional[float] = ...,
+    token: Union[None, str, bytes] = ...,
 ) -> np.ndarray: ...
 def info(path: PathLike) -> str: ...
 
@@ -127,4 +137,8 @@ def sweep(
     tolerance: Optional[float] = ...,
     reuse: bool = ...,
     output: Literal["pandas", "arrow", "records"] = ...,
+    isolate: Union[None, str, Sequence[str]] = ...,
+    remote: Optional[Mapping[str, str]] = ...,
+    call_timeout: Optional[float] = ...,
+    token: Union[None, str, bytes] = ...,
 ) -> Any: ...

@@ -32,7 +32,7 @@ import os
 import shutil
 import tempfile
 import threading
-from typing import Any, Dict, List, Optional, Sequence, Tuple
+from typing import Any, Dict, List, Mapping, Optional, Sequence, Tuple, Union
 
 from . import BuildError, System, _hydroarm, _jobs, _sets, _sweep_rows, _system, _table
 
@@ -154,6 +154,10 @@ def sweep(
     tolerance: Optional[float] = None,
     reuse: bool = True,
     output: str = "pandas",
+    isolate: Union[None, str, Sequence[str]] = None,
+    remote: Optional[Mapping[str, str]] = None,
+    call_timeout: Optional[float] = None,
+    token: Union[None, str, bytes] = None,
 ) -> Any:
     """:func:`hydroarm.sweep` on the workers of ``client`` (a ``distributed.Client``).
 
@@ -174,6 +178,11 @@ def sweep(
         "step_size": step_size,
         "algorithm": algorithm,
         "tolerance": tolerance,
+        # Hosts on the workers: a crashing FMU then fails its row, not the worker.
+        "isolate": isolate,
+        "remote": remote,
+        "call_timeout": call_timeout,
+        "token": token,
     }
     if not sets:
         return _table(names, sets, labels, [], output)

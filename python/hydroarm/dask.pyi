@@ -1,6 +1,6 @@
 """Type hints of `hydroarm.dask` (the implementation is hydroarm/dask.py)."""
 
-from typing import Any, Literal, Optional, Sequence, Union
+from typing import Any, Literal, Mapping, Optional, Sequence, Union
 
 from . import ParameterSets, PathLike, System
 
@@ -19,4 +19,8 @@ def sweep(
     tolerance: Optional[float] = ...,
     reuse: bool = ...,
     output: Literal["pandas", "arrow", "records"] = ...,
+    isolate: Union[None, str, Sequence[str]] = ...,
+    remote: Optional[Mapping[str, str]] = ...,
+    call_timeout: Optional[float] = ...,
+    token: Union[None, str, bytes] = ...,
 ) -> Any: ...

@@ -16,12 +16,14 @@
 
 mod describe;
 
+use std::ffi::OsString;
 use std::path::{Path, PathBuf};
 use std::sync::mpsc::{self, RecvTimeoutError};
 use std::time::Duration;
 
 use ::model_description::VariableValue;
 use orchestrator::interrupt::Interrupt;
+use orchestrator::remote::{HostCommand, HostOptions, Placements};
 use orchestrator::spec::{ComponentSpec, ConnectionSpec, ExperimentSpec, Origin, SystemSpec};
 use orchestrator::ssp::SspArchive;
 use orchestrator::sweep::{Metric, ParameterSet, SweepOptions, SweepSystem, run_sets};
@@ -209,6 +211,48 @@ fn parse_algorithm(name: Option<&str>) -> Result<Option<Algorithm>, Failure> {
     }
 }
 
+/// Where a run's components go and how their hosts are reached, from the Python options:
+/// `isolate` (names, or `all`), `remote` (`(name, HOST:PORT)`), `call_timeout` (seconds, for
+/// hosted components: one in this process cannot be timed without ending the interpreter) and
+/// `token` (else `$HYDROARM_TOKEN`).
+struct Hosting {
+    placements: Placements,
+    options: HostOptions,
+}
+
+impl Hosting {
+    fn new(
+        isolate: &[String],
+        remote: &[(String, String)],
+        call_timeout: Option<f64>,
+        token: Option<Vec<u8>>,
+    ) -> Result<Self, Failure> {
+        use orchestrator::remote::cli;
+        let placements = Placements::from_options(isolate, remote).map_err(Failure::Build)?;
+        let call_timeout =
+            cli::timeout_seconds("call_timeout", call_timeout).map_err(Failure::Build)?;
+        let token = match token {
+            Some(token) if !token.is_empty() => Some(token),
+            _ => cli::read_token(None).map_err(Failure::Build)?,
+        };
+        Ok(Self {
+            placements,
+            options: HostOptions {
+                call_timeout,
+                token,
+                ..HostOptions::default()
+            },
+        })
+    }
+
+    /// `builder` with these placements and host options.
+    fn apply(&self, builder: SystemBuilder) -> SystemBuilder {
+        self.placements
+            .apply(builder)
+            .host_options(self.options.clone())
+    }
+}
+
 #[pymethods]
 impl NativeSystem {
     /// The system's name.
@@ -376,11 +420,42 @@ type SimulateResult<'py> = (
     Vec<(usize, Vec<String>)>,
 );
 
+/// The recorded series of a run, as plain data (built on the run's thread).
+type Recorded = (Vec<String>, Vec<u8>, Vec<u8>, Vec<(usize, Vec<String>)>);
+
+fn recorded(recorder: &MemoryRecorder) -> Recorded {
+    let values: Vec<f64> = recorder.rows.iter().flatten().copied().collect();
+    let texts: Vec<(usize, Vec<String>)> = recorder
+        .text_columns()
+        .into_iter()
+        .enumerate()
+        .map(|(k, column)| {
+            let series = recorder.texts.iter().map(|row| row[k].clone()).collect();
+            (column, series)
+        })
+        .collect();
+    (
+        recorder.columns().to_vec(),
+        bytes_of(&recorder.times),
+        bytes_of(&values),
+        texts,
+    )
+}
+
+fn to_python(py: Python<'_>, (columns, times, values, texts): Recorded) -> SimulateResult<'_> {
+    (
+        columns,
+        PyBytes::new(py, &times),
+        PyBytes::new(py, &values),
+        texts,
+    )
+}
+
 /// One run: `(columns, times, values, texts)`, the values row-major (`len(times) x
 /// len(columns)`), both as little-endian `f64` bytes (String columns NaN there), and for each
 /// String column its position and its text per row.
 #[pyfunction]
-#[pyo3(signature = (system, start_values, start_time=None, stop_time=None, step_size=None, algorithm=None, output=None, record_every=1, tolerance=None))]
+#[pyo3(signature = (system, start_values, start_time=None, stop_time=None, step_size=None, algorithm=None, output=None, record_every=1, tolerance=None, isolate=Vec::new(), remote=Vec::new(), call_timeout=None, token=None))]
 #[allow(clippy::too_many_arguments, reason = "Python keyword arguments")]
 fn simulate<'py>(
     py: Python<'py>,
@@ -393,8 +468,12 @@ fn simulate<'py>(
     output: Option<Vec<String>>,
     record_every: u64,
     tolerance: Option<f64>,
+    isolate: Vec<String>,
+    remote: Vec<(String, String)>,
+    call_timeout: Option<f64>,
+    token: Option<Vec<u8>>,
 ) -> PyResult<SimulateResult<'py>> {
-    let config = config(
+    let (config, hosting) = config(
         system,
         start_time,
         stop_time,
@@ -402,6 +481,12 @@ fn simulate<'py>(
         algorithm.as_deref(),
         tolerance,
     )
+    .and_then(|config| {
+        Ok((
+            config,
+            Hosting::new(&isolate, &remote, call_timeout, token)?,
+        ))
+    })
     .map_err(|f| exception(py, f))?;
     let interrupt = Interrupt::new();
     let options = RecordOptions {
@@ -412,43 +497,40 @@ fn simulate<'py>(
     let spec = system.spec.clone();
     let token = interrupt.clone();
     let result = run_detached(py, &interrupt, move || {
-        let mut builder = SystemBuilder::from_spec(&spec);
-        for (reference, value) in &start_values {
-            builder = builder.parameter_text(reference, value);
-        }
-        let built = builder.build()?;
-        let mut simulation = Simulation::new(built, &config)?;
-        // The coupling loop the system declares, as `orchestrator run` uses it.
-        if let Some(coupling) = &spec.coupling {
-            simulation.set_coupling(coupling.clone())?;
-        }
-        simulation.set_interrupt(token);
+        let prepared = (|| -> Result<Simulation, Failure> {
+            let mut builder = hosting.apply(SystemBuilder::from_spec(&spec));
+            for (reference, value) in &start_values {
+                builder = builder.parameter_text(reference, value);
+            }
+            let built = builder.build()?;
+            let mut simulation = Simulation::new(built, &config)?;
+            // The coupling loop the system declares, as `orchestrator run` uses it.
+            if let Some(coupling) = &spec.coupling {
+                simulation.set_coupling(coupling.clone())?;
+            }
+            simulation.set_interrupt(token);
+            Ok(simulation)
+        })();
+        let mut simulation = prepared.map_err(|failure| (failure, None))?;
         let mut recorder = MemoryRecorder::new(options);
-        simulation.run(&mut recorder)?;
-        let values: Vec<f64> = recorder.rows.iter().flatten().copied().collect();
-        let texts: Vec<(usize, Vec<String>)> = recorder
-            .text_columns()
-            .into_iter()
-            .enumerate()
-            .map(|(k, column)| {
-                let series = recorder.texts.iter().map(|row| row[k].clone()).collect();
-                (column, series)
-            })
-            .collect();
-        Ok::<_, Failure>((
-            recorder.columns().to_vec(),
-            bytes_of(&recorder.times),
-            bytes_of(&values),
-            texts,
-        ))
+        match simulation.run(&mut recorder) {
+            Ok(_) => Ok(recorded(&recorder)),
+            // The rows completed before the failure go with the error (`error.result`), as the
+            // CLI keeps them on disk.
+            Err(error) => Err((Failure::from(error), Some(recorded(&recorder)))),
+        }
     })?;
-    let (columns, times, values, texts) = result.map_err(|f| exception(py, f))?;
-    Ok((
-        columns,
-        PyBytes::new(py, &times),
-        PyBytes::new(py, &values),
-        texts,
-    ))
+    match result {
+        Ok(recorded) => Ok(to_python(py, recorded)),
+        Err((failure, partial)) => {
+            let error = exception(py, failure);
+            if let Some(partial) = partial {
+                // Best effort, as `exit_code`: the exception is raised with or without it.
+                let _ = error.value(py).setattr("_partial", to_python(py, partial));
+            }
+            Err(error)
+        }
+    }
 }
 
 /// Runs parameter sets on the sweep's worker pool (the machinery of `orchestrator sweep`):
@@ -457,7 +539,7 @@ fn simulate<'py>(
 /// the system and checks the names of the first set and the metrics, as before a sweep, and runs
 /// nothing (no rows): a Dask sweep checks so on the client before it ships the sets.
 #[pyfunction]
-#[pyo3(signature = (system, base, sets, metrics, jobs=0, reuse=true, start_time=None, stop_time=None, step_size=None, algorithm=None, tolerance=None, indices=None, check_only=false))]
+#[pyo3(signature = (system, base, sets, metrics, jobs=0, reuse=true, start_time=None, stop_time=None, step_size=None, algorithm=None, tolerance=None, indices=None, check_only=false, isolate=Vec::new(), remote=Vec::new(), call_timeout=None, token=None))]
 #[allow(clippy::too_many_arguments, reason = "Python keyword arguments")]
 #[allow(clippy::type_complexity, reason = "a plain tuple for Python")]
 fn sweep(
@@ -475,6 +557,10 @@ fn sweep(
     tolerance: Option<f64>,
     indices: Option<Vec<usize>>,
     check_only: bool,
+    isolate: Vec<String>,
+    remote: Vec<(String, String)>,
+    call_timeout: Option<f64>,
+    token: Option<Vec<u8>>,
 ) -> PyResult<(Vec<String>, Vec<(usize, String, Vec<f64>, f64, String)>)> {
     let prepared = (|| {
         let config = config(
@@ -499,9 +585,10 @@ fn sweep(
                 sets.len()
             )));
         }
-        Ok((config, metrics))
+        let hosting = Hosting::new(&isolate, &remote, call_timeout, token)?;
+        Ok((config, metrics, hosting))
     })();
-    let (config, metrics) = prepared.map_err(|f| exception(py, f))?;
+    let (config, metrics, hosting) = prepared.map_err(|f| exception(py, f))?;
     let labels: Vec<String> = metrics.iter().map(Metric::label).collect();
     let interrupt = Interrupt::new();
     let options = SweepOptions {
@@ -523,7 +610,10 @@ fn sweep(
         .collect();
     let spec = system.spec.clone();
     let outcomes = run_detached(py, &interrupt, move || {
-        let opened = SweepSystem::open(spec, config)?;
+        let opened = SweepSystem::open(spec, config)?
+            .host_options(hosting.options)
+            .placements(hosting.placements)
+            .map_err(Failure::Build)?;
         // As `orchestrator sweep` does: a misspelt name would fail every run.
         opened
             .check_names(indexed.first().map(|(_, set)| set), &options.metrics, &[])
@@ -744,6 +834,21 @@ fn read_model_description<'py>(py: Python<'py>, path: PathBuf) -> PyResult<Bound
     Ok(d)
 }
 
+/// `host ...` or `serve ...` (`args[0]` is the program's name): the hosting commands of the
+/// `orchestrator` binary, run by `hydroarm/_host.py` (a component's host process) and
+/// `python -m hydroarm serve`. Returns the exit code, having printed any failure.
+#[pyfunction]
+fn host_main(py: Python<'_>, args: Vec<OsString>) -> u8 {
+    py.detach(move || orchestrator::remote::cli::main(args, orchestrator::remote::host_program))
+}
+
+/// Names what this process runs to host a component: `program` with `args` before `host`
+/// (the package sets the interpreter and its `_host.py` at import; `$HYDROARM_HOST` wins).
+#[pyfunction]
+fn set_default_host(program: PathBuf, args: Vec<OsString>) {
+    orchestrator::remote::set_default_host(HostCommand { program, args });
+}
+
 /// The native module.
 #[pymodule]
 fn _hydroarm(m: &Bound<'_, PyModule>) -> PyResult<()> {
@@ -761,6 +866,8 @@ fn _hydroarm(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(number_text, m)?)?;
     m.add_function(wrap_pyfunction!(metric_labels, m)?)?;
     m.add_function(wrap_pyfunction!(read_model_description, m)?)?;
+    m.add_function(wrap_pyfunction!(host_main, m)?)?;
+    m.add_function(wrap_pyfunction!(set_default_host, m)?)?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     Ok(())
 }

@@ -17,7 +17,7 @@ use std::os::fd::OwnedFd;
 use std::os::unix::net::UnixStream;
 use std::os::unix::process::CommandExt;
 use std::path::Path;
-use std::process::{Child, Command, Stdio};
+use std::process::{Child, Stdio};
 use std::sync::Arc;
 use std::time::{Duration, Instant};
 
@@ -435,11 +435,11 @@ impl HostedInstance {
                 ));
             }
             Placement::Process => {
-                let program = match &options.program {
-                    Some(program) => program.clone(),
+                let host = match &options.program {
+                    Some(host) => host.clone(),
                     None => host_program().map_err(|e| failed("fmi2Instantiate", e.to_string()))?,
                 };
-                let mut command = Command::new(&program);
+                let mut command = host.command();
                 command
                     .arg("host")
                     // Its own process group: a Ctrl-C at the terminal reaches the master, which
@@ -489,7 +489,7 @@ impl HostedInstance {
                 let child = command.spawn().map_err(|e| {
                     failed(
                         "fmi2Instantiate",
-                        format!("cannot start the host program {}: {e}", program.display()),
+                        format!("cannot start the host program {host}: {e}"),
                     )
                 })?;
                 let (mut input, mut output) = (input, output);

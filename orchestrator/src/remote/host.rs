@@ -12,7 +12,7 @@ use std::io::{self, BufReader, Read, Write};
 use std::net::{SocketAddr, TcpListener, TcpStream};
 use std::os::fd::OwnedFd;
 use std::path::PathBuf;
-use std::process::{Command, Stdio};
+use std::process::Stdio;
 use std::sync::atomic::{AtomicU64, Ordering};
 use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
@@ -985,8 +985,9 @@ pub struct ListenConfig {
     pub address: SocketAddr,
     /// Forwarded to each host.
     pub host: HostConfig,
-    /// The host program (`orchestrator`).
-    pub program: PathBuf,
+    /// The host command (`orchestrator`, or what the embedding runs: see
+    /// [`HostCommand`](super::HostCommand)).
+    pub program: super::HostCommand,
     /// Serve this many connections, then return (`None`: forever). For tests.
     pub connections: Option<usize>,
     /// Stops the listener: its hosts are killed and their directories removed, then
@@ -1112,7 +1113,7 @@ fn hand_over(stream: TcpStream, config: &ListenConfig) -> io::Result<()> {
     reply.end();
     reply.flush_to(&mut output)?;
     let socket: OwnedFd = stream.try_clone()?.into();
-    let mut command = Command::new(&config.program);
+    let mut command = config.program.command();
     command
         .arg("host")
         .arg("--transport")

@@ -19,16 +19,18 @@
 //! derivatives) travel with the `fmi2DoStep` request, and the outputs the master reads after
 //! every step (learned from the first steps) come back with its reply.
 
+pub mod cli;
 pub mod client;
 pub mod host;
 pub mod wire;
 
+use std::ffi::OsString;
 use std::io::{self, Read, Write};
 use std::net::TcpStream;
 use std::os::unix::net::UnixStream;
 use std::os::unix::process::ExitStatusExt;
 use std::path::PathBuf;
-use std::process::ExitStatus;
+use std::process::{Command, ExitStatus};
 use std::sync::Mutex;
 use std::time::Duration;
 
@@ -72,7 +74,7 @@ pub struct HostOptions {
     pub local_link: LocalLink,
     /// The host program (`orchestrator`, run as `orchestrator host`); `None`: found by
     /// [`host_program`].
-    pub program: Option<PathBuf>,
+    pub program: Option<HostCommand>,
     /// The token a remote listener requires (`orchestrator serve --token-file`).
     pub token: Option<Vec<u8>>,
     /// The largest frame accepted from a host (default [`wire::DEFAULT_MAX_FRAME`]).
@@ -101,23 +103,80 @@ pub fn check_address(address: &str) -> Result<(), String> {
     }
 }
 
-/// The program started as a local host: `$HYDROARM_HOST`, else this executable if it is the
-/// `orchestrator` binary, else an `orchestrator` beside this executable or one directory up
-/// (where Cargo puts it for tests and examples).
-pub fn host_program() -> io::Result<PathBuf> {
+/// How a host process is started: a program and the arguments that come before `host`
+/// (none for the `orchestrator` binary; an interpreter and a script for an embedding such as
+/// the Python package, whose host is `python -I .../hydroarm/_host.py`).
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct HostCommand {
+    /// The executable.
+    pub program: PathBuf,
+    /// Its arguments before `host` and the host's own.
+    pub args: Vec<OsString>,
+}
+
+impl HostCommand {
+    /// The `orchestrator` executable at `program`, run as `program host ...`.
+    pub fn program(program: impl Into<PathBuf>) -> Self {
+        Self {
+            program: program.into(),
+            args: Vec::new(),
+        }
+    }
+
+    /// The command line up to, not including, `host`.
+    pub fn command(&self) -> Command {
+        let mut command = Command::new(&self.program);
+        command.args(&self.args);
+        command
+    }
+}
+
+impl std::fmt::Display for HostCommand {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "{}", self.program.display())?;
+        for arg in &self.args {
+            write!(f, " {}", arg.to_string_lossy())?;
+        }
+        Ok(())
+    }
+}
+
+/// The host command of this process, set by the program that embeds the library.
+static EMBEDDER_HOST: Mutex<Option<HostCommand>> = Mutex::new(None);
+
+/// Names the host command of this process for when `$HYDROARM_HOST` does not name one: what an
+/// embedding whose executable is not `orchestrator` (the Python package: the interpreter) runs
+/// to host a component. Process-wide, as the executable is.
+pub fn set_default_host(command: HostCommand) {
+    // A poisoned lock holds a complete value (the store below cannot panic half-way).
+    *EMBEDDER_HOST.lock().unwrap_or_else(|e| e.into_inner()) = Some(command);
+}
+
+/// The command started as a local host: `$HYDROARM_HOST`, else the one the embedding set
+/// ([`set_default_host`]), else this executable if it is the `orchestrator` binary, else an
+/// `orchestrator` beside this executable or one directory up (where Cargo puts it for tests and
+/// examples).
+pub fn host_program() -> io::Result<HostCommand> {
     if let Some(path) = std::env::var_os("HYDROARM_HOST") {
-        return Ok(PathBuf::from(path));
+        return Ok(HostCommand::program(path));
+    }
+    if let Some(command) = EMBEDDER_HOST
+        .lock()
+        .unwrap_or_else(|e| e.into_inner())
+        .clone()
+    {
+        return Ok(command);
     }
     let exe = std::env::current_exe()?;
     if exe.file_stem().is_some_and(|stem| stem == "orchestrator") {
-        return Ok(exe);
+        return Ok(HostCommand::program(exe));
     }
     let mut dir = exe.parent();
     for _ in 0..2 {
         let Some(here) = dir else { break };
         let candidate = here.join("orchestrator");
         if candidate.is_file() {
-            return Ok(candidate);
+            return Ok(HostCommand::program(candidate));
         }
         dir = here.parent();
     }
@@ -129,6 +188,74 @@ pub fn host_program() -> io::Result<PathBuf> {
             exe.display()
         ),
     ))
+}
+
+/// Where the components of a run go, as a run's options say (`--isolate`, `--remote`, the
+/// Python package's `isolate=` and `remote=`): per component, and a default for the others.
+#[derive(Debug, Clone, Default, PartialEq, Eq)]
+pub struct Placements {
+    /// `None`: every component without its own entry. Later entries win.
+    entries: Vec<(Option<String>, Placement)>,
+}
+
+impl Placements {
+    /// Components `isolate` in host processes of their own (`all`: every component), and each
+    /// `(name, HOST:PORT)` of `remote` on that remote host. A component given both, a malformed
+    /// address or an empty name is an error saying so.
+    pub fn from_options(isolate: &[String], remote: &[(String, String)]) -> Result<Self, String> {
+        let mut entries = Vec::with_capacity(isolate.len() + remote.len());
+        for name in isolate {
+            let name = name.trim();
+            if name.is_empty() {
+                return Err("an empty component name to isolate".to_owned());
+            }
+            entries.push(if name == "all" {
+                (None, Placement::Process)
+            } else {
+                (Some(name.to_owned()), Placement::Process)
+            });
+        }
+        for (name, address) in remote {
+            let (name, address) = (name.trim(), address.trim());
+            if name.is_empty() {
+                return Err(format!(
+                    "remote address `{address}` for no component (an empty name)"
+                ));
+            }
+            if address.is_empty() {
+                return Err(format!("component `{name}`: no remote address"));
+            }
+            check_address(address).map_err(|e| format!("component `{name}`: {e}"))?;
+            if isolate.iter().any(|n| n.trim() == name) {
+                return Err(format!(
+                    "component `{name}` is both isolated and remote: choose one"
+                ));
+            }
+            entries.push((Some(name.to_owned()), Placement::Remote(address.to_owned())));
+        }
+        Ok(Self { entries })
+    }
+
+    /// Whether no component is placed (everything stays where the system says).
+    pub fn is_empty(&self) -> bool {
+        self.entries.is_empty()
+    }
+
+    /// The components named, without `all`.
+    pub fn names(&self) -> impl Iterator<Item = &str> {
+        self.entries.iter().filter_map(|(name, _)| name.as_deref())
+    }
+
+    /// Gives `builder` these placements (after those the system declares, so they win).
+    pub fn apply(&self, mut builder: crate::SystemBuilder) -> crate::SystemBuilder {
+        for (name, placement) in &self.entries {
+            builder = match name {
+                Some(name) => builder.placement(name, placement.clone()),
+                None => builder.default_placement(placement.clone()),
+            };
+        }
+        builder
+    }
 }
 
 /// A connected stream socket, local or TCP.
@@ -415,5 +542,73 @@ mod address_tests {
             let error = check_address(bad).expect_err(bad);
             assert!(error.contains(message), "{bad}: {error}");
         }
+    }
+}
+
+#[cfg(test)]
+mod placement_tests {
+    use super::*;
+
+    fn names(list: &[&str]) -> Vec<String> {
+        list.iter().map(|s| (*s).to_owned()).collect()
+    }
+
+    #[test]
+    fn placements_read_isolate_and_remote() {
+        let remote = [("arm".to_owned(), " 10.0.0.5:7450 ".to_owned())];
+        let placements = Placements::from_options(&names(&["all", " plant "]), &remote).unwrap();
+        assert_eq!(
+            placements.entries,
+            [
+                (None, Placement::Process),
+                (Some("plant".to_owned()), Placement::Process),
+                (
+                    Some("arm".to_owned()),
+                    Placement::Remote("10.0.0.5:7450".to_owned())
+                ),
+            ]
+        );
+        assert_eq!(placements.names().collect::<Vec<_>>(), ["plant", "arm"]);
+        assert!(Placements::from_options(&[], &[]).unwrap().is_empty());
+    }
+
+    #[test]
+    fn placements_refuse_what_cannot_be_meant() {
+        let refused = |isolate: &[&str], remote: &[(&str, &str)]| {
+            let remote: Vec<(String, String)> = remote
+                .iter()
+                .map(|(a, b)| ((*a).to_owned(), (*b).to_owned()))
+                .collect();
+            Placements::from_options(&names(isolate), &remote).unwrap_err()
+        };
+        assert_eq!(refused(&[" "], &[]), "an empty component name to isolate");
+        assert_eq!(
+            refused(&[], &[("plant", "")]),
+            "component `plant`: no remote address"
+        );
+        assert_eq!(
+            refused(&[], &[("", "h:1")]),
+            "remote address `h:1` for no component (an empty name)"
+        );
+        assert_eq!(
+            refused(&[], &[("plant", "h:0")]),
+            "component `plant`: remote address `h:0`: port `0` is not a number from 1 to 65535"
+        );
+        assert_eq!(
+            refused(&["plant"], &[("plant", "h:1")]),
+            "component `plant` is both isolated and remote: choose one"
+        );
+    }
+
+    #[test]
+    fn a_host_command_runs_its_arguments_before_host() {
+        let command = HostCommand {
+            program: PathBuf::from("/usr/bin/python3"),
+            args: vec!["-I".into(), "/x/_host.py".into()],
+        };
+        assert_eq!(command.to_string(), "/usr/bin/python3 -I /x/_host.py");
+        let built = command.command();
+        assert_eq!(built.get_program(), "/usr/bin/python3");
+        assert_eq!(built.get_args().collect::<Vec<_>>(), ["-I", "/x/_host.py"]);
     }
 }

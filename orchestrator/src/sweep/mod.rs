@@ -49,8 +49,10 @@ pub struct SweepSystem {
     fmus: Vec<Arc<Fmu>>,
     config: SimulationConfig,
     log: Arc<dyn LogSink>,
-    /// The longest one call of a hosted component may take (see [`SweepSystem::call_timeout`]).
-    call_timeout: Option<std::time::Duration>,
+    /// How hosted components are started and reached (see [`SweepSystem::host_options`]).
+    host_options: Option<crate::remote::HostOptions>,
+    /// Where components run besides what `spec` says (see [`SweepSystem::placements`]).
+    placements: crate::remote::Placements,
     /// What a process that must end without unwinding (an FMU's `exit()`) removes: the unpacked
     /// FMUs, and what [`SweepSystem::remove_on_abort`] adds.
     temporary: Vec<PathBuf>,
@@ -101,7 +103,8 @@ impl SweepSystem {
             log: Arc::new(StderrLog {
                 level: LogLevel::Error,
             }),
-            call_timeout: None,
+            host_options: None,
+            placements: crate::remote::Placements::default(),
             temporary,
         })
     }
@@ -114,13 +117,34 @@ impl SweepSystem {
         self
     }
 
-    /// The longest one FMU call of a component in a host process may take: a call that takes
-    /// longer kills its host and fails that run (a `failed` row), and the sweep goes on. A hung
-    /// hosted FMU otherwise held the sweep for ever. (Calls in the sweep's own process cannot
-    /// be cancelled, so they are not bounded.)
-    pub fn call_timeout(mut self, timeout: Option<std::time::Duration>) -> Self {
-        self.call_timeout = timeout;
+    /// How hosted components are started and reached. Its `call_timeout` is the longest one
+    /// FMU call of a component in a host process may take: a call that takes longer kills its
+    /// host and fails that run (a `failed` row), and the sweep goes on. A hung hosted FMU
+    /// otherwise held the sweep for ever. (Calls in the sweep's own process cannot be
+    /// cancelled, so they are not bounded.)
+    pub fn host_options(mut self, options: crate::remote::HostOptions) -> Self {
+        self.host_options = Some(options);
         self
+    }
+
+    /// Runs components in host processes (or on remote hosts) in every run, besides those the
+    /// system places so itself, so that an FMU that crashes fails its run, not the sweep. A
+    /// name that is not a component of the system is an error.
+    pub fn placements(mut self, placements: crate::remote::Placements) -> Result<Self, String> {
+        let names: Vec<&str> = self
+            .spec
+            .components
+            .iter()
+            .map(|c| c.name.as_str())
+            .collect();
+        if let Some(unknown) = placements.names().find(|n| !names.contains(n)) {
+            return Err(format!(
+                "no component `{unknown}` to place in a host process (the components: {})",
+                names.join(", ")
+            ));
+        }
+        self.placements = placements;
+        Ok(self)
     }
 
     /// Where the FMUs' log messages go.
@@ -151,20 +175,21 @@ impl SweepSystem {
             .name(&self.spec.name)
             .experiment(self.spec.experiment)
             .log(Arc::clone(&self.log));
-        if self.call_timeout.is_some() {
-            builder = builder.host_options(crate::remote::HostOptions {
-                call_timeout: self.call_timeout,
-                ..crate::remote::HostOptions::default()
-            });
+        if let Some(options) = &self.host_options {
+            builder = builder.host_options(options.clone());
         }
         for (component, fmu) in self.spec.components.iter().zip(&self.fmus) {
             builder = builder
                 .component(&component.name, fmu)
-                .decimation(component.decimation)
-                // A component the system places in a host process runs there in every run, so
-                // that one FMU that crashes fails its run, not the sweep.
-                .placement(&component.name, component.placement.clone());
+                .decimation(component.decimation);
+            // A component the system places in a host process runs there in every run, so that
+            // one FMU that crashes fails its run, not the sweep. (In-process is no placement of
+            // its own: `placements` may give every component a default.)
+            if component.placement != crate::remote::Placement::InProcess {
+                builder = builder.placement(&component.name, component.placement.clone());
+            }
         }
+        builder = self.placements.apply(builder);
         for component in &self.spec.components {
             for parameter in &component.parameters {
                 builder = builder.parameter_spec(&component.name, parameter);
