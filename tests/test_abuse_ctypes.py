@@ -248,35 +248,59 @@ def test_instantiate_rejects_bad_arguments_with_a_reason(fmu):
     count()
 
 
-def test_null_component_everywhere(fmu):
+def _refused_everywhere(fmu, c):
+    """Every function that takes an instance, given `c`, which is none: Error, no state made, and
+    fmi2FreeInstance of it does nothing."""
     n = ctypes.c_uint(0)
     d, i, s = ctypes.c_double(), ctypes.c_int(), ctypes.c_void_p()
     calls = [
-        lambda: fmu.SetDebugLogging(None, 1, 0, None),
-        lambda: fmu.SetupExperiment(None, 0, 0, 0, 0, 0),
-        lambda: fmu.EnterInitializationMode(None),
-        lambda: fmu.ExitInitializationMode(None),
-        lambda: fmu.Terminate(None),
-        lambda: fmu.Reset(None),
-        lambda: fmu.GetReal(None, ctypes.byref(n), 1, ctypes.byref(d)),
-        lambda: fmu.SetReal(None, ctypes.byref(n), 1, ctypes.byref(d)),
-        lambda: fmu.GetInteger(None, ctypes.byref(n), 1, ctypes.byref(i)),
-        lambda: fmu.SetBoolean(None, ctypes.byref(n), 1, ctypes.byref(i)),
-        lambda: fmu.GetFMUstate(None, ctypes.byref(s)),
-        lambda: fmu.SetFMUstate(None, None),
-        lambda: fmu.DeSerializeFMUstate(None, b"12345678", 8, ctypes.byref(s)),
-        lambda: fmu.DoStep(None, 0.0, 0.1, 1),
-        lambda: fmu.CancelStep(None),
-        lambda: fmu.GetStatus(None, 0, ctypes.byref(i)),
-        lambda: fmu.GetRealStatus(None, LAST_SUCCESSFUL_TIME, ctypes.byref(d)),
-        lambda: fmu.GetBooleanStatus(None, TERMINATED, ctypes.byref(i)),
-        lambda: fmu.GetDirectionalDerivative(None, None, 0, None, 0, None, None),
+        lambda: fmu.SetDebugLogging(c, 1, 0, None),
+        lambda: fmu.SetupExperiment(c, 0, 0, 0, 0, 0),
+        lambda: fmu.EnterInitializationMode(c),
+        lambda: fmu.ExitInitializationMode(c),
+        lambda: fmu.Terminate(c),
+        lambda: fmu.Reset(c),
+        lambda: fmu.GetReal(c, ctypes.byref(n), 1, ctypes.byref(d)),
+        lambda: fmu.SetReal(c, ctypes.byref(n), 1, ctypes.byref(d)),
+        lambda: fmu.GetInteger(c, ctypes.byref(n), 1, ctypes.byref(i)),
+        lambda: fmu.SetBoolean(c, ctypes.byref(n), 1, ctypes.byref(i)),
+        lambda: fmu.GetFMUstate(c, ctypes.byref(s)),
+        lambda: fmu.SetFMUstate(c, None),
+        lambda: fmu.DeSerializeFMUstate(c, b"12345678", 8, ctypes.byref(s)),
+        lambda: fmu.DoStep(c, 0.0, 0.1, 1),
+        lambda: fmu.CancelStep(c),
+        lambda: fmu.GetStatus(c, 0, ctypes.byref(i)),
+        lambda: fmu.GetRealStatus(c, LAST_SUCCESSFUL_TIME, ctypes.byref(d)),
+        lambda: fmu.GetBooleanStatus(c, TERMINATED, ctypes.byref(i)),
+        lambda: fmu.GetDirectionalDerivative(c, None, 0, None, 0, None, None),
     ]
     for k, call in enumerate(calls):
         assert call() == ERROR, k
-    fmu.FreeInstance(None)
+    fmu.FreeInstance(c)
     assert not s.value
     count(len(calls) + 1)
+
+
+def test_null_component_everywhere(fmu):
+    _refused_everywhere(fmu, None)
+
+
+def test_a_freed_instance_and_other_memory_are_refused_everywhere(fmu):
+    """A call after fmi2FreeInstance, a second fmi2FreeInstance (each segfaulted), and a pointer to
+    memory that never was an instance: Error, nothing read or written through the pointer."""
+    freed = Inst(fmu)
+    freed.init()
+    assert freed.step() == OK
+    address = freed.c
+    freed.free()
+    _refused_everywhere(fmu, address)
+    junk = ctypes.create_string_buffer(b"\xa5" * 256, 256)
+    _refused_everywhere(fmu, ctypes.addressof(junk))
+    assert junk.raw == b"\xa5" * 256
+    # A new instance works (and is not mistaken for the freed one's pointer if it gets its address).
+    fresh = Inst(fmu)
+    fresh.usable()
+    fresh.free()
 
 
 # The FMI 2.0 standard's table (§4.2.4, co-simulation state machine) restricted to the states a synchronous FMU reaches.
@@ -410,6 +434,10 @@ def test_bad_arguments(fmu, inst):
         ("unknown log category", lambda: f.SetDebugLogging(c, 1, 1, (ctypes.c_char_p * 1)(b"nope")), ERROR,
          ["unknown log category"]),
         ("NULL category list", lambda: f.SetDebugLogging(c, 1, 2, None), ERROR, ["is NULL"]),
+        # A count far beyond the array: refused before the array is read (it aborted the host in
+        # the allocator, 32 GB for the names).
+        ("2^31 categories", lambda: f.SetDebugLogging(c, 1, 2**31, (ctypes.c_char_p * 1)(b"logAll")), ERROR,
+         ["nCategories = 2147483648: more than 4096 categories"]),
         ("GetRealStatus NULL", lambda: f.GetRealStatus(c, LAST_SUCCESSFUL_TIME, None), ERROR, ["NULL"]),
         ("status kind 42", lambda: f.GetRealStatus(c, 42, ctypes.byref(ctypes.c_double())), DISCARD,
          ["invalid status kind"]),

@@ -301,6 +301,15 @@ def test_values_by_fmi3_type_with_reasons(lib):
     # Arrays do not exist: nValues must equal nValueReferences.
     assert lib.dll.fmi3GetFloat64(ctypes.c_void_p(c), vrs(*q), ctypes.c_size_t(2), out, ctypes.c_size_t(1)) == ERROR
     assert "every variable of HydraulicRobot is a scalar" in lib.last()[2]
+    # A count of 2^31 with a first reference that names nothing: refused at that reference, before
+    # a buffer of the call's size is taken (it aborted the host in the allocator, 8 GB).
+    huge = ctypes.c_size_t(2**31)
+    assert lib.dll.fmi3GetFloat64(ctypes.c_void_p(c), vrs(999999, *q), huge, out, huge) == ERROR
+    assert "unknown value reference 999999" in lib.last()[2], lib.last()
+    assert lib.dll.fmi3Reset(ctypes.c_void_p(c)) == OK
+    assert lib.dll.fmi3EnterInitializationMode(ctypes.c_void_p(c), False, 0.0, 0.0, False, 0.0) == OK
+    assert lib.dll.fmi3SetFloat64(ctypes.c_void_p(c), vrs(999999, *q), huge, out, huge) == ERROR
+    assert "unknown value reference 999999" in lib.last()[2], lib.last()
     lib.dll.fmi3FreeInstance(c)
 
 

@@ -24,7 +24,7 @@ import pandas as pd
 import pytest
 
 import hydroarm
-from conftest import ABORT, HANG
+from conftest import ABORT, FMU_DIR, HANG
 
 # More actions of the misbehaving FMU (orchestrator/tests/c_fmu/misbehave.c).
 EXIT, CRASH = 2, 4
@@ -539,6 +539,25 @@ def test_dask_sweep_checks_names_before_it_runs(dask_client, paper_ssp):
     assert "payload.mass" in str(remote.value)
     with pytest.raises(hydroarm.BuildError, match="jobs_per_task 0"):
         hydroarm.dask.sweep(dask_client, paper_ssp, [{"plant.payload.m": 1.0}], jobs_per_task=0)
+
+
+def test_dask_payload_ships_each_component_its_own_file(tmp_path):
+    """Three FMUs of one file name from three directories, one of them named like the prefix a
+    clash got from the count of files shipped (2_a.fmu): each component is shipped the bytes of its own file."""
+    import hydroarm.dask
+
+    sources = {"x": FMU_DIR / "HydraulicRobot.fmu", "y": FMU_DIR / "AdaptiveController.fmu", "z": FMU_DIR / "VoltageSource.fmu"}
+    paths = {"x": tmp_path / "A" / "a.fmu", "y": tmp_path / "B" / "2_a.fmu", "z": tmp_path / "C" / "a.fmu"}
+    system = hydroarm.System("clash", stop_time=0.01, step_size=0.002)
+    for name, path in paths.items():
+        path.parent.mkdir()
+        path.write_bytes(sources[name].read_bytes())
+        system.add_component(name, path)
+    payload = hydroarm.dask._payload(system)
+    shipped = {name: payload["files"][file] for name, file, _ in payload["recipe"]["components"]}
+    assert len(payload["files"]) == 3
+    for name, path in paths.items():
+        assert shipped[name] == path.read_bytes(), name
 
 
 def test_dask_sweep_fails_only_the_set_that_crashes_its_worker(dask_client, victim_fmu):

@@ -921,8 +921,42 @@ pub fn state_matrix<M: CoSimModel>(cfg: &Config<M>) -> usize {
 }
 
 /// Every function that takes an instance, called with NULL: fmi2Error (fmi2FreeInstance: no-op).
-pub fn null_component<M: CoSimModel>(cfg: &Config<M>) -> usize {
-    let c = Component::<M>::null();
+pub fn not_an_instance<M: CoSimModel>(cfg: &Config<M>) -> usize {
+    let mut cases = refused_everywhere(cfg, "a NULL instance", Component::<M>::null());
+    // The pointer of an instance freed already: a call after fmi2FreeInstance, and (dropping the
+    // component) a second fmi2FreeInstance, must neither read nor free it again.
+    let freed = Probe::new(cfg).c.address();
+    cases += refused_everywhere(
+        cfg,
+        "a freed instance",
+        Component::<M>::not_an_instance(freed),
+    );
+    // A live instance of another model, and an address that was never an instance.
+    let foreign = foreign_config();
+    let other = Probe::new(&foreign);
+    cases += refused_everywhere(
+        cfg,
+        "another model's instance",
+        Component::<M>::not_an_instance(other.c.address()),
+    );
+    other.init();
+    other.assert_usable("the other model's instance, after calls of this model on it");
+    let junk = vec![0xA5u8; 256];
+    cases += refused_everywhere(
+        cfg,
+        "a pointer to other memory",
+        Component::<M>::not_an_instance(junk.as_ptr() as usize),
+    );
+    assert!(
+        junk.iter().all(|&b| b == 0xA5),
+        "nothing was written through it"
+    );
+    cases
+}
+
+/// Every function that takes an instance, called on `c`, which is not one: each returns
+/// `fmi2Error` and creates nothing; then `c` is dropped (`fmi2FreeInstance`, a no-op).
+fn refused_everywhere<M: CoSimModel>(cfg: &Config<M>, what: &str, c: Component<M>) -> usize {
     let vr = [0u32];
     let mut s: fmi2FMUstate = null_mut();
     let buf = [0u8; 8];
@@ -960,16 +994,12 @@ pub fn null_component<M: CoSimModel>(cfg: &Config<M>) -> usize {
         c.get_string_status(FMI2_DO_STEP_STATUS, Some(&mut std::ptr::null())),
     ];
     for (k, st) in statuses.iter().enumerate() {
-        assert_eq!(
-            *st, ERROR,
-            "{}: function #{k} with a NULL instance",
-            cfg.label
-        );
+        assert_eq!(*st, ERROR, "{}: function #{k} with {what}", cfg.label);
     }
     assert!(s.is_null(), "no state was created");
-    drop(c); // fmi2FreeInstance(NULL)
-    // 30 with a status + fmi2FreeInstance(NULL); GetTypesPlatform/GetVersion take no instance.
-    println!("{}: NULL component {} cases", cfg.label, statuses.len() + 1);
+    drop(c); // fmi2FreeInstance
+    // 30 with a status + fmi2FreeInstance; GetTypesPlatform/GetVersion take no instance.
+    println!("{}: {what}: {} cases", cfg.label, statuses.len() + 1);
     statuses.len() + 1
 }
 
@@ -2285,7 +2315,10 @@ pub fn run_with<M: CoSimModel>(cfg: &Config<M>) -> Report {
     type Section<M> = fn(&Config<M>) -> usize;
     let sections: [(&'static str, Section<M>); 13] = [
         ("every function in every state", state_matrix::<M>),
-        ("NULL component", null_component::<M>),
+        (
+            "not an instance: NULL, freed, foreign",
+            not_an_instance::<M>,
+        ),
         ("fmi2Instantiate arguments", instantiate_abuse::<M>),
         ("NULL arrays and slots", null_arrays::<M>),
         ("value rules", value_rules::<M>),

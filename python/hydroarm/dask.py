@@ -62,7 +62,11 @@ def _payload(system: System) -> Dict[str, Any]:
             real = os.path.realpath(source)
             if real not in names_of:
                 stem = os.path.basename(source)
-                unique = stem if stem not in files else f"{len(files)}_{stem}"
+                # Another file of the same name gets a prefix that no file shipped has yet (a
+                # prefix from the count alone could land on a later file's own name).
+                unique, k = stem, 1
+                while unique in files:
+                    unique, k = f"{k}_{stem}", k + 1
                 with open(source, "rb") as f:
                     files[unique] = f.read()
                 names_of[real] = unique

@@ -232,14 +232,23 @@ fn resolve<M: CoSimModel>(vr: u32, want: Fmi3Type) -> Result<u32, Fault> {
     }
 }
 
-/// A buffer of `n` values: on the stack up to [`STACK_REFS`], else on the heap.
-fn scratch<T: Copy + Default, R>(n: usize, f: impl FnOnce(&mut [T]) -> R) -> R {
+/// A buffer of `n` values: on the stack up to [`STACK_REFS`], else on the heap. A heap buffer
+/// that cannot be had is a fault, not an abort of the host (a count of 2^31 would otherwise end
+/// the process in the allocator, where no `catch_unwind` reaches).
+fn scratch<T: Copy + Default, R>(n: usize, f: impl FnOnce(&mut [T]) -> R) -> Result<R, Fault> {
     if n <= STACK_REFS {
         let mut stack = [T::default(); STACK_REFS];
-        f(&mut stack[..n])
-    } else {
-        f(&mut vec![T::default(); n])
+        return Ok(f(&mut stack[..n]));
     }
+    let mut heap = Vec::new();
+    heap.try_reserve_exact(n).map_err(|_| {
+        Fault::error(format!(
+            "cannot allocate a buffer of {n} values ({} bytes)",
+            n.saturating_mul(std::mem::size_of::<T>())
+        ))
+    })?;
+    heap.resize(n, T::default());
+    Ok(f(&mut heap))
 }
 
 /// Translates `vrs` (all of type `want`) into FMI 2.0 references and runs `f` on them; a reference
@@ -251,7 +260,14 @@ fn translated<M: CoSimModel>(
     want: Fmi3Type,
     f: impl FnOnce(&mut Instance<M>, &[u32]) -> fmi2Status,
 ) -> fmi2Status {
-    scratch(vrs.len(), |refs: &mut [u32]| {
+    if vrs.len() > STACK_REFS {
+        // Every reference is checked before a buffer the size of the call is taken, so that a
+        // bad count is refused at its first bad reference, not in the allocator.
+        if let Some(fault) = vrs.iter().find_map(|vr| resolve::<M>(*vr, want).err()) {
+            return inst.call(kind, |_| Err(fault));
+        }
+    }
+    let done = scratch(vrs.len(), |refs: &mut [u32]| {
         for (r, vr) in refs.iter_mut().zip(vrs) {
             match resolve::<M>(*vr, want) {
                 Ok(v) => *r = v,
@@ -259,7 +275,8 @@ fn translated<M: CoSimModel>(
             }
         }
         f(inst, refs)
-    })
+    });
+    done.unwrap_or_else(|fault| inst.call(kind, |_| Err(fault)))
 }
 
 /// The array arguments of an `fmi3Get*`/`fmi3Set*` call: these FMUs have scalars only, so the number
@@ -366,6 +383,7 @@ getter!(
         }
         status
     })
+    .unwrap_or_else(|fault| inst.call(Func::Get, |_| Err(fault)))
 );
 getter!(
     /// `fmi3GetBoolean`: writes 0 or 1 into each byte.
@@ -397,6 +415,7 @@ setter!(
         }
         inst.set_integer(refs, items)
     })
+    .unwrap_or_else(|fault| inst.call(Func::Set, |_| Err(fault)))
 );
 setter!(
     /// `fmi3SetBoolean`: any non-zero byte is true.
@@ -542,4 +561,26 @@ pub unsafe fn deserialize_fmu_state<M: CoSimModel>(
 ) -> c_int {
     // SAFETY: the same contract; fmi3Byte and fmi2Byte are both one byte.
     unsafe { super::deserialize_fmu_state::<M>(c, buf.cast(), size, s) }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_scratch_buffer_that_cannot_be_had_is_a_fault_not_an_abort() {
+        // More bytes than an address space holds: the reservation fails at once.
+        let refused = scratch::<u64, ()>(usize::MAX / 4, |_| unreachable!()).unwrap_err();
+        assert_eq!(refused.status, fmi2Status::fmi2Error);
+        assert!(
+            refused.message.starts_with("cannot allocate a buffer of"),
+            "{}",
+            refused.message
+        );
+        assert_eq!(scratch::<u32, usize>(3, |b| b.len()).unwrap(), 3);
+        assert_eq!(
+            scratch::<u32, usize>(STACK_REFS + 1, |b| b.len()).unwrap(),
+            STACK_REFS + 1
+        );
+    }
 }

@@ -11,10 +11,13 @@ use crate::instance::{Fault, Instance};
 use crate::logging::{HostLogger, Logger};
 use crate::machine::Func;
 use fmi2_sys::*;
+use std::any::TypeId;
 use std::cell::UnsafeCell;
+use std::collections::BTreeSet;
 use std::ffi::{CStr, CString, c_char, c_int};
 use std::panic::{AssertUnwindSafe, catch_unwind};
 use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::{PoisonError, RwLock, RwLockReadGuard, RwLockWriteGuard};
 
 pub mod fmi3;
 
@@ -71,30 +74,99 @@ pub(crate) struct Slot<M: CoSimModel> {
     instance: UnsafeCell<Instance<M>>,
 }
 
+/// The instances handed out and not yet freed, by address and model, in shards (an instance's
+/// address picks its shard, so calls on different instances from different threads do not
+/// contend for one lock). A call with any other pointer, an instance freed already (a double
+/// `fmi2FreeInstance`, a call after it) or a foreign or random pointer, is refused without the
+/// pointer being read. A call looks its instance up and marks it busy under the shard's read
+/// lock; `fmi2FreeInstance` removes it under the write lock, so no call can enter an instance
+/// that is being freed. (An address the allocator hands out again names the new instance: a
+/// stale pointer then reaches that one, which is no crash.)
+struct Live {
+    shards: [Shard; SHARDS],
+}
+
+const SHARDS: usize = 64;
+
+/// One lock per cache line pair, so that neighbouring shards do not share a line.
+#[repr(align(128))]
+struct Shard(RwLock<BTreeSet<(usize, TypeId)>>);
+
+static LIVE: Live = Live {
+    shards: [const { Shard(RwLock::new(BTreeSet::new())) }; SHARDS],
+};
+
+impl Live {
+    fn shard(&self, address: usize) -> &RwLock<BTreeSet<(usize, TypeId)>> {
+        // Instances are large boxes: bits above the allocator's alignment tell them apart.
+        &self.shards[(address >> 7) % SHARDS].0
+    }
+}
+
+/// A shard's set, whether or not a thread panicked while holding it: every change to it is one
+/// insert or remove, which leaves the set whole.
+fn read_live(address: usize) -> RwLockReadGuard<'static, BTreeSet<(usize, TypeId)>> {
+    LIVE.shard(address)
+        .read()
+        .unwrap_or_else(PoisonError::into_inner)
+}
+
+fn write_live(address: usize) -> RwLockWriteGuard<'static, BTreeSet<(usize, TypeId)>> {
+    LIVE.shard(address)
+        .write()
+        .unwrap_or_else(PoisonError::into_inner)
+}
+
 impl<M: CoSimModel> Slot<M> {
-    /// Boxes `instance` into the pointer handed to the host.
+    /// Boxes `instance` into the pointer handed to the host, and registers it as live.
     pub(crate) fn into_raw(instance: Instance<M>) -> fmi2Component {
         let logger = instance.logger().detached();
         let fmi3 = instance.api() == crate::machine::Api::Fmi3;
-        Box::into_raw(Box::new(Slot {
+        let ptr = Box::into_raw(Box::new(Slot {
             busy: AtomicBool::new(false),
             refusal_logged: AtomicBool::new(false),
             logger,
             fmi3,
             instance: UnsafeCell::new(instance),
-        }))
-        .cast()
+        }));
+        let address = ptr as usize;
+        write_live(address).insert((address, TypeId::of::<M>()));
+        ptr.cast()
     }
 
-    /// Marks the instance busy; `false` (after logging the first time) if a call already is.
-    fn enter(&self, function: &str) -> bool {
-        if self
+    /// The live slot of `M` at `c`, marked busy for this call, or why there is none. The shard's
+    /// read lock is held only for the look-up and the mark: a refusal logs after it is released,
+    /// since the host's logger may call into the FMU again.
+    fn enter<'a>(c: fmi2Component, function: &str) -> Result<&'a Self, Refused> {
+        let ptr = c.cast::<Slot<M>>();
+        if ptr.is_null() {
+            return Err(Refused::Unknown);
+        }
+        let address = ptr as usize;
+        let live = read_live(address);
+        if !live.contains(&(address, TypeId::of::<M>())) {
+            return Err(Refused::Unknown);
+        }
+        // SAFETY: registered, so a live slot of `M` (it leaves the registry, under the write
+        // lock, before it is freed); only shared access is taken to it (the flag is atomic, the
+        // instance behind an `UnsafeCell`). The reference is used until the call's `Leave`
+        // drops, and the slot cannot be freed before: `fmi2FreeInstance` must mark it busy first.
+        let slot: &'a Self = unsafe { &*ptr };
+        let entered = slot
             .busy
             .compare_exchange(false, true, Ordering::Acquire, Ordering::Relaxed)
-            .is_ok()
-        {
-            return true;
+            .is_ok();
+        drop(live);
+        if entered {
+            Ok(slot)
+        } else {
+            slot.refuse(function);
+            Err(Refused::Busy)
         }
+    }
+
+    /// Logs (the first time) that a call was refused because another one runs on the instance.
+    fn refuse(&self, function: &str) {
         if !self.refusal_logged.swap(true, Ordering::Relaxed) {
             // The shims FMI 3.0 shares with FMI 2.0 pass the FMI 2.0 name.
             let function = match function.strip_prefix("fmi2") {
@@ -113,8 +185,15 @@ impl<M: CoSimModel> Slot<M> {
                 ),
             );
         }
-        false
     }
+}
+
+/// Why a call did not reach its instance.
+enum Refused {
+    /// NULL, freed, foreign or random: not a live instance of this model.
+    Unknown,
+    /// Another call runs on it (logged by [`Slot::refuse`]).
+    Busy,
 }
 
 /// Marks the slot free again when dropped, however the call ends (a panic in a Rust log sink of
@@ -143,16 +222,9 @@ pub(crate) unsafe fn with<M: CoSimModel>(
     function: &str,
     f: impl FnOnce(&mut Instance<M>) -> fmi2Status,
 ) -> c_int {
-    let ptr = c.cast::<Slot<M>>();
-    if ptr.is_null() {
+    let Ok(slot) = Slot::<M>::enter(c, function) else {
         return ERROR;
-    }
-    // SAFETY: non-NULL, and by the caller's contract a live slot of `M`; only shared access is
-    // taken to it (the flag is atomic, the instance behind an `UnsafeCell`).
-    let slot = unsafe { &*ptr };
-    if !slot.enter(function) {
-        return ERROR;
-    }
+    };
     let _leave = Leave(&slot.busy);
     let result = catch_unwind(AssertUnwindSafe(|| {
         // SAFETY: `enter` made this call the only one holding the instance until `_leave` drops.
@@ -316,20 +388,36 @@ pub unsafe fn instantiate<M: CoSimModel>(
 /// # Safety
 /// `c` is NULL or a live instance of `M`, not used again afterwards.
 pub unsafe fn free_instance<M: CoSimModel>(c: fmi2Component) {
-    if c.is_null() {
-        return;
-    }
     let ptr = c.cast::<Slot<M>>();
-    // SAFETY: a live slot by the caller's contract; shared access only, as in `with`.
-    if !unsafe { &*ptr }.enter("fmi2FreeInstance") {
+    let address = ptr as usize;
+    let key = (address, TypeId::of::<M>());
+    let mut live = write_live(address);
+    // NULL, freed already, foreign: nothing to free (FMI 2.0 gives this call no status).
+    if ptr.is_null() || !live.contains(&key) {
         return;
     }
-    // SAFETY: created by Box::into_raw in `Slot::into_raw`; the host gives up the pointer here,
-    // and `enter` made this the only call holding it.
+    // SAFETY: registered, so a live slot of `M`; shared access only, as in `with`.
+    let slot = unsafe { &*ptr };
+    if slot
+        .busy
+        .compare_exchange(false, true, Ordering::Acquire, Ordering::Relaxed)
+        .is_err()
+    {
+        drop(live);
+        slot.refuse("fmi2FreeInstance");
+        return;
+    }
+    live.remove(&key);
+    drop(live);
+    // SAFETY: created by Box::into_raw in `Slot::into_raw`; no longer registered, so no call can
+    // reach it any more, and the busy mark made this the only call holding it.
     let boxed = unsafe { Box::from_raw(ptr) };
     // A panic in a model's Drop must not unwind into the host; the memory is released either way.
     let _ = catch_unwind(AssertUnwindSafe(move || drop(boxed)));
 }
+
+/// The most categories one `fmi2SetDebugLogging` call may name (repeats included).
+const MAX_CATEGORIES: usize = 1 << 12;
 
 /// `fmi2SetDebugLogging`.
 ///
@@ -344,6 +432,19 @@ pub unsafe fn set_debug_logging<M: CoSimModel>(
     // SAFETY: instance contract forwarded; `categories` valid for n elements by the standard.
     unsafe {
         with::<M>(c, "fmi2SetDebugLogging", |inst| {
+            if n > MAX_CATEGORIES {
+                // Refused before the array is touched: no FMU has that many categories, and a
+                // count this large is a caller's mistake whose array is far shorter.
+                let func = Func::SetDebugLogging.name_in(inst.api());
+                return inst.fail(
+                    func,
+                    Fault::error(format!(
+                        "nCategories = {n}: more than {MAX_CATEGORIES} categories (this FMU \
+                         declares {})",
+                        crate::logging::CATEGORIES.len()
+                    )),
+                );
+            }
             let Some(cats) = slice(categories, n) else {
                 return null_argument(
                     inst,
@@ -1139,6 +1240,22 @@ pub mod host {
                 _log: None,
                 _m: PhantomData,
             }
+        }
+
+        /// A component that holds `address`, which is no instance of `M` (freed, of another
+        /// model, or no instance at all): every call on it must be an error, without the address
+        /// being read, and dropping it (`fmi2FreeInstance`) must do nothing.
+        pub fn not_an_instance(address: usize) -> Self {
+            Component {
+                c: address as fmi2Component,
+                _log: None,
+                _m: PhantomData,
+            }
+        }
+
+        /// The address `fmi2Instantiate` returned (to make [`Self::not_an_instance`] of it).
+        pub fn address(&self) -> usize {
+            self.c as usize
         }
 
         /// The component that `fmi2Instantiate` would return for this instance (built, e.g., with
