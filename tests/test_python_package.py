@@ -797,3 +797,16 @@ def test_bad_arguments_are_build_errors_with_exit_code_2(paper_ssp, call):
     with pytest.raises(hydroarm.BuildError) as raised:
         call(paper_ssp)
     assert raised.value.exit_code == 2
+
+
+def test_a_run_whose_results_cannot_fit_in_memory_is_refused_before_it_starts():
+    """2^50 steps of 2^-10 s (under the clock's 2^53) filled the memory row by row until the
+    allocator aborted the interpreter; the rows are known before the run, so it is refused then."""
+    started = time.perf_counter()
+    with pytest.raises(hydroarm.BuildError) as raised:
+        hydroarm.simulate(FMU_DIR / "VoltageSource.fmu", stop_time=2.0**40, step_size=2.0**-10)
+    assert "would keep 1125899906842626 rows of" in str(raised.value), str(raised.value)
+    assert "this machine has available: record every n-th point" in str(raised.value)
+    assert time.perf_counter() - started < 10
+    # Recording every 2^40-th point fits.
+    assert len(hydroarm.simulate(FMU_DIR / "VoltageSource.fmu", stop_time=2.0**-3, step_size=2.0**-10, record_every=2**40)) == 2

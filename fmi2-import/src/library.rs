@@ -406,6 +406,7 @@ pub(crate) fn open_library(
     };
     let c_path = CString::new(path.as_os_str().as_bytes())
         .map_err(|_| load_error("path contains a NUL byte".to_owned()))?;
+    check_segments(path).map_err(load_error)?;
     match dlopen_local(&c_path) {
         Ok(handle) => Ok((handle, None)),
         Err(reason) => {
@@ -429,6 +430,42 @@ pub(crate) fn open_library(
             Ok((handle, Some(python)))
         }
     }
+}
+
+/// Refuses a library whose loadable segments reach past the end of its file. `dlopen` maps the
+/// segments from the file, and touching a page beyond its end raises SIGBUS in the loading
+/// process before any error can be returned: a truncated binary (a damaged download or archive)
+/// would crash the master instead of failing its load. Only the headers are read.
+fn check_segments(path: &Path) -> Result<(), String> {
+    use object::read::elf::{FileHeader, ProgramHeader};
+    let file = std::fs::File::open(path).map_err(|e| format!("cannot open it: {e}"))?;
+    let length = file
+        .metadata()
+        .map_err(|e| format!("cannot read its size: {e}"))?
+        .len();
+    let data = object::ReadCache::new(file);
+    let damaged =
+        |e: object::read::Error| format!("not a loadable 64-bit ELF library ({e}); {length} bytes");
+    // The program headers only: they are what the loader maps (section headers are optional).
+    let header = object::elf::FileHeader64::<object::Endianness>::parse(&data).map_err(damaged)?;
+    let endian = header.endian().map_err(damaged)?;
+    for segment in header.program_headers(endian, &data).map_err(damaged)? {
+        if segment.p_type(endian) != object::elf::PT_LOAD {
+            continue;
+        }
+        let (offset, size) = segment.file_range(endian);
+        match offset.checked_add(size) {
+            Some(end) if end <= length => {}
+            _ => {
+                return Err(format!(
+                    "the file is truncated: a loadable segment spans bytes {offset} to {} of a \
+                     {length}-byte file",
+                    offset.saturating_add(size)
+                ));
+            }
+        }
+    }
+    Ok(())
 }
 
 /// `dlopen(path, RTLD_NOW | RTLD_LOCAL)`, or the `dlerror()` text.

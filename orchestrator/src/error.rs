@@ -558,6 +558,52 @@ pub enum RecordError {
     /// The result file is refused (an input of the run) or locked by another run.
     #[error(transparent)]
     Output(#[from] crate::output::OutputError),
+    /// Results kept in memory would not fit: known before the run from its number of points.
+    #[error(
+        "the run would keep {rows} rows of {columns} values in memory, about {}, more than the \
+         {} this machine has available: record every n-th point, fewer variables or a shorter \
+         run (or write a CSV file)",
+        Bytes(*needed),
+        Bytes(*available)
+    )]
+    TooLarge {
+        /// Rows the run would record.
+        rows: u64,
+        /// Values per row.
+        columns: usize,
+        /// Their estimated memory, bytes.
+        needed: u64,
+        /// `MemAvailable` of the machine, bytes.
+        available: u64,
+    },
+    /// Memory for the next row could not be had (a memory limit of the process).
+    #[error("out of memory for the results after {rows} rows of {columns} values")]
+    OutOfMemory {
+        /// Rows kept.
+        rows: usize,
+        /// Values per row.
+        columns: usize,
+    },
+}
+
+/// A number of bytes in binary units (`3.2 GiB`).
+pub(crate) struct Bytes(pub(crate) u64);
+
+impl std::fmt::Display for Bytes {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        const UNITS: [&str; 6] = ["bytes", "KiB", "MiB", "GiB", "TiB", "PiB"];
+        let mut value = self.0 as f64;
+        let mut unit = 0;
+        while value >= 1024.0 && unit + 1 < UNITS.len() {
+            value /= 1024.0;
+            unit += 1;
+        }
+        if unit == 0 {
+            write!(f, "{} bytes", self.0)
+        } else {
+            write!(f, "{value:.1} {}", UNITS[unit])
+        }
+    }
 }
 
 /// Everything the orchestrator library can fail with.
@@ -613,9 +659,10 @@ impl OrchestratorError {
                 ..
             }) => ErrorKind::BadInput,
             Self::Step(_) | Self::Record(RecordError::Step(_)) => ErrorKind::FmuFailure,
-            Self::Record(RecordError::NoMatch(_) | RecordError::Metric { .. }) => {
-                ErrorKind::BadInput
-            }
+            Self::Record(
+                RecordError::NoMatch(_) | RecordError::Metric { .. } | RecordError::TooLarge { .. },
+            ) => ErrorKind::BadInput,
+            Self::Record(RecordError::OutOfMemory { .. }) => ErrorKind::Other,
             Self::Record(RecordError::Io { .. }) => ErrorKind::Other,
             // A bad output (an input, a device, a missing directory) is found before the run.
             Self::Record(RecordError::Output(

@@ -748,6 +748,22 @@ impl MemoryRecorder {
 impl Recorder for MemoryRecorder {
     fn start(&mut self, system: &mut System) -> Result<(), RecordError> {
         self.sampler = Sampler::new(system, &self.options)?;
+        // A run of 2^50 steps would fill the memory row by row until the allocator aborts the
+        // process (an embedding's interpreter with it): known now, so refused now.
+        let steps = system.clock().steps;
+        let rows = steps / self.sampler.every + 2;
+        let columns = self.sampler.columns.len();
+        let needed = rows.saturating_mul(row_bytes(columns));
+        if let Some(available) = available_memory()
+            && needed > available
+        {
+            return Err(RecordError::TooLarge {
+                rows,
+                columns,
+                needed,
+                available,
+            });
+        }
         Ok(())
     }
 
@@ -767,17 +783,28 @@ impl Recorder for MemoryRecorder {
 }
 
 impl MemoryRecorder {
-    /// Keeps the row of `tick`.
+    /// Keeps the row of `tick`. Memory that cannot be had (under a process memory limit) is an
+    /// error, not an abort.
     fn take(&mut self, system: &mut System, tick: u64) -> Result<(), RecordError> {
         self.sampler.refresh_checked(system, tick)?;
         self.sampler.taken = Some(tick);
+        let columns = self.sampler.columns.len();
+        let out_of_memory = |rows: usize| RecordError::OutOfMemory { rows, columns };
+        let mut row = Vec::new();
+        if row.try_reserve_exact(columns).is_err()
+            || self.rows.try_reserve(1).is_err()
+            || self.times.try_reserve(1).is_err()
+            || (self.sampler.has_text && self.texts.try_reserve(1).is_err())
+        {
+            return Err(out_of_memory(self.rows.len()));
+        }
         self.times.push(system.clock().time(tick));
-        let row = self
-            .sampler
-            .columns
-            .iter()
-            .map(|&column| self.sampler.value(column))
-            .collect();
+        row.extend(
+            self.sampler
+                .columns
+                .iter()
+                .map(|&column| self.sampler.value(column)),
+        );
         self.rows.push(row);
         if self.sampler.has_text {
             let texts = self
@@ -790,6 +817,21 @@ impl MemoryRecorder {
         }
         Ok(())
     }
+}
+
+/// The memory one recorded row of `columns` values takes: its time, its vector and the
+/// allocator's header for it.
+fn row_bytes(columns: usize) -> u64 {
+    (8 + 24 + 16 + 8 * columns) as u64
+}
+
+/// `MemAvailable` of `/proc/meminfo` in bytes (what can be allocated without swapping), if the
+/// system says.
+fn available_memory() -> Option<u64> {
+    let text = std::fs::read_to_string("/proc/meminfo").ok()?;
+    let line = text.lines().find(|l| l.starts_with("MemAvailable:"))?;
+    let kib: u64 = line.split_whitespace().nth(1)?.parse().ok()?;
+    Some(kib.saturating_mul(1024))
 }
 
 #[cfg(test)]

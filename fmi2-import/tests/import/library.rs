@@ -4,7 +4,9 @@ use std::fs;
 
 use fmi2_import::{ExtractLimits, ExtractedFmu, Fmi2Library, FmiError};
 
-use crate::common::{MODEL_IDENTIFIER, Variant, fixture, model_description, write_fmu, write_zip};
+use crate::common::{
+    MODEL_IDENTIFIER, Variant, compiled_library, fixture, model_description, write_fmu, write_zip,
+};
 
 #[test]
 fn complete_library_loads_and_reports_version() {
@@ -219,11 +221,37 @@ fn non_elf_binary_reports_dlerror_text() {
     let fmu = ExtractedFmu::extract(&path, &ExtractLimits::default()).expect("extract");
     let error = Fmi2Library::load_from_fmu(&fmu, MODEL_IDENTIFIER).expect_err("garbage binary");
     match &error {
-        // glibc says e.g. "...feedthrough.so: invalid ELF header" or "file too short".
-        FmiError::Load { reason, .. } => assert!(reason.contains("feedthrough.so"), "{reason}"),
+        // Refused before dlopen, which says "invalid ELF header" or "file too short".
+        FmiError::Load { reason, .. } => assert!(
+            reason.starts_with("not a loadable 64-bit ELF library (")
+                && reason.ends_with("; 41 bytes"),
+            "{reason}"
+        ),
         other => panic!("expected Load, got {other}"),
     }
-    assert!(error.to_string().contains(&path.display().to_string()));
+    let text = error.to_string();
+    assert!(text.contains(&path.display().to_string()), "{text}");
+    assert!(text.contains("binaries/linux64/feedthrough.so"), "{text}");
+}
+
+#[test]
+fn a_truncated_binary_is_refused_before_dlopen_maps_past_its_end() {
+    // dlopen of a binary cut in half maps segments beyond the end of the file; the first touch
+    // of such a page raised SIGBUS in this process.
+    let whole = fs::read(compiled_library(Variant::Complete)).expect("read the compiled library");
+    let (text, path) = load_error(
+        "truncated.fmu",
+        &[("binaries/linux64/feedthrough.so", &whole[..whole.len() / 2])],
+    );
+    assert!(
+        text.contains("the file is truncated: a loadable segment spans bytes"),
+        "{text}"
+    );
+    assert!(
+        text.contains(&format!("of a {}-byte file", whole.len() / 2)),
+        "{text}"
+    );
+    assert!(text.contains(&path), "{text}");
 }
 
 #[test]
