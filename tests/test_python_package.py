@@ -312,6 +312,43 @@ def test_gil_is_released_while_a_run_steps(paper_ssp):
     assert ticks > 10, ticks
 
 
+def test_gil_is_released_while_a_large_model_description_is_read(tmp_path):
+    """Reading an FMU of 200,000 variables takes a second or so; other threads run meanwhile
+    (it held the GIL and froze the interpreter)."""
+    import zipfile
+
+    variables = "".join(
+        f'<ScalarVariable name="p{k}" valueReference="{k}" causality="parameter" variability="fixed"><Real start="1"/></ScalarVariable>'
+        for k in range(200_000)
+    )
+    text = (
+        '<?xml version="1.0" encoding="UTF-8"?><fmiModelDescription fmiVersion="2.0" modelName="big" '
+        'guid="{big}"><CoSimulation modelIdentifier="big"/><ModelVariables>' + variables +
+        "</ModelVariables><ModelStructure/></fmiModelDescription>"
+    )
+    fmu = tmp_path / "big.fmu"
+    with zipfile.ZipFile(fmu, "w", zipfile.ZIP_DEFLATED) as z:
+        z.writestr("modelDescription.xml", text)
+    done = threading.Event()
+    result = {}
+
+    def read():
+        result["md"] = hydroarm.read_model_description(fmu)
+        done.set()
+
+    worker = threading.Thread(target=read)
+    started = time.perf_counter()
+    worker.start()
+    ticks = 0
+    while not done.is_set():
+        ticks += 1
+        time.sleep(0.001)
+    worker.join()
+    took = time.perf_counter() - started
+    assert len(result["md"].modelVariables) == 200_000
+    assert ticks > 10 and ticks > took * 100, (ticks, took)
+
+
 SWEEP_AXES = {
     "plant.payload.m": [0.0, 5.0],
     # -1 is below the variable's min = 0: those runs fail and are rows with status `failed`.
@@ -790,12 +827,91 @@ def test_one_output_pattern_may_be_given_as_a_string(paper_ssp):
         lambda p: hydroarm.simulate(p, stop_time=0.02, record_every=0),
         lambda p: hydroarm.sweep(p, [{"plant.nope": 1.0}, {"plant.nope": 2.0}], stop_time=0.02),
         lambda p: hydroarm.sweep(p, [{"plant.payload.m": 1.0}], metrics=["max(plant.nope)"], stop_time=0.02),
+        # Wrong types give the same kind of error as wrong values, never an AttributeError,
+        # OverflowError or a ValueError from dict().
+        lambda p: hydroarm.simulate(p, stop_time=0.02, start_values=None),
+        lambda p: hydroarm.simulate(p, stop_time=0.02, start_values=[("plant.payload.m", 1.0)]),
+        lambda p: hydroarm.simulate(p, stop_time=0.02, record_every=2**70),
+        lambda p: hydroarm.simulate(p, stop_time=2**1100),
+        lambda p: hydroarm.simulate(p, stop_time="1"),
+        lambda p: hydroarm.simulate(p, stop_time=0.02, output=b"plant.*"),
+        lambda p: hydroarm.sweep(p, "abc", stop_time=0.02),
+        lambda p: hydroarm.sweep(p, np.array([1.0, 2.0]), stop_time=0.02),
+        lambda p: hydroarm.sweep(p, pd.DataFrame([[1.0, 2.0]], columns=["plant.payload.m", "plant.payload.m"]), stop_time=0.02),
+        lambda p: hydroarm.simulate(hydroarm.System.load(p), algorithm=3),
     ],
-    ids=["sets-differ", "output-kind", "decimation", "empty-name", "record-every", "sweep-name", "metric-name"],
+    ids=["sets-differ", "output-kind", "decimation", "empty-name", "record-every", "sweep-name", "metric-name",
+         "start-values-none", "start-values-list", "record-every-huge", "stop-time-huge", "stop-time-text",
+         "output-bytes", "sets-text", "sets-array", "sets-duplicate-column", "algorithm-type"],
 )
 def test_bad_arguments_are_build_errors_with_exit_code_2(paper_ssp, call):
     with pytest.raises(hydroarm.BuildError) as raised:
         call(paper_ssp)
+    assert raised.value.exit_code == 2
+
+
+def test_numpy_numbers_single_metric_strings_and_a_loaded_systems_attributes_count(paper_ssp):
+    """A loaded System's stop_time, step_size and algorithm are honoured as a System built in
+    code's are (they were ignored); numpy integers are whole numbers; one metric string is one
+    metric, as one output string is one pattern."""
+    system = hydroarm.System.load(paper_ssp)
+    assert system.stop_time == 2.6
+    system.stop_time, system.step_size = 0.1, 0.004
+    result = system.simulate(record_every=np.int64(5))
+    assert result["time"][-1] == pytest.approx(0.1) and len(result) == 6
+    system.algorithm = "no-such-algorithm"
+    with pytest.raises(hydroarm.BuildError, match="unknown algorithm `no-such-algorithm`"):
+        system.simulate()
+    table = hydroarm.sweep(paper_ssp, [{"plant.payload.m": 1.0}], "final(plant.joint[1].q)", stop_time=0.02)
+    assert list(table.columns).count("final(plant.joint[1].q)") == 1
+
+
+def test_arrow_output_of_mixed_parameter_values_keeps_every_row(paper_ssp):
+    """Values of no one Arrow type (1.0 and "2") became an ArrowInvalid after every run had run;
+    they are the texts the runs were given."""
+    table = hydroarm.sweep(paper_ssp, [{"plant.payload.m": 1.0}, {"plant.payload.m": "2"}], ["final(plant.joint[1].q)"],
+                           stop_time=0.02, output="arrow")
+    assert table.column("plant.payload.m").to_pylist() == ["1", "2"]
+    assert table.column("status").to_pylist() == ["ok", "ok"]
+
+
+def test_a_component_name_with_a_dot_connects_as_it_is_set(paper_ssp):
+    """`arm.plant` connects, is set and recorded as `plant` is (connect split at the first dot)."""
+    base = hydroarm.System.load(paper_ssp)  # kept: its unpacked archive holds the FMUs
+    fmu = dict(zip(base.components, base.sources))
+
+    def built(prefix):
+        system = hydroarm.System("s", stop_time=0.1, step_size=0.002)
+        for name in base.components:
+            system.add_component(prefix + name, fmu[name])
+        for a, b in base.connections:
+            system.connect(prefix + a, prefix + b)
+        return system.set(prefix + "plant.payload.m", 2.0)
+
+    plain = built("").simulate(output=["plant.joint[1].q"])
+    dotted = built("arm.").simulate(output=["arm.plant.joint[1].q"])
+    assert np.array_equal(dotted["arm.plant.joint[1].q"], plain["plant.joint[1].q"])
+    assert len(plain) == 51
+
+
+def test_dask_sweep_arguments_are_build_errors(dask_client, paper_ssp, tmp_path):
+    import zipfile
+
+    import hydroarm.dask
+
+    for options, message in [({"chunk_size": 0}, "chunk_size 0: must be a whole number"),
+                             ({"chunk_size": 1.5}, "chunk_size 1.5: must be a whole number"),
+                             ({"chunk_size": "2"}, "chunk_size '2': must be a whole number")]:
+        with pytest.raises(hydroarm.BuildError, match=re.escape(message)) as raised:
+            hydroarm.dask.sweep(dask_client, paper_ssp, [{"plant.payload.m": 1.0}], stop_time=0.02, **options)
+        assert raised.value.exit_code == 2
+    with pytest.raises(hydroarm.BuildError, match="expected a distributed.Client") as raised:
+        hydroarm.dask.sweep(None, paper_ssp, [{"plant.payload.m": 1.0}], stop_time=0.02)
+    assert raised.value.exit_code == 2
+    with zipfile.ZipFile(paper_ssp) as archive:
+        archive.extractall(tmp_path / "unpacked")
+    with pytest.raises(hydroarm.BuildError, match="a Dask sweep ships the system as one file") as raised:
+        hydroarm.dask.sweep(dask_client, tmp_path / "unpacked", [{"plant.payload.m": 1.0}], stop_time=0.02)
     assert raised.value.exit_code == 2
 
 

@@ -240,6 +240,51 @@ def _structured(columns: Sequence[str], times: bytes, values: bytes, texts: Sequ
     return result
 
 
+def _names(what: str, names: Any) -> Optional[List[str]]:
+    """``output`` or ``metrics``: None, one string (a single name, not its characters), or a
+    sequence of strings."""
+    if names is None:
+        return None
+    if isinstance(names, (str, os.PathLike)):
+        return [os.fspath(names)]
+    try:
+        items = list(names)
+    except TypeError:
+        items = [None]
+    if not all(isinstance(n, (str, os.PathLike)) for n in items) or isinstance(names, (bytes, bytearray)):
+        raise _build_error(f"{what} {names!r}: expected a name or a list of names (str)")
+    return [os.fspath(n) for n in items]
+
+
+def _number(what: str, value: Any) -> Optional[float]:
+    """A time, step or tolerance: None or a real number (a float the master can hold)."""
+    if value is None:
+        return None
+    if isinstance(value, (bool, np.bool_)) or not isinstance(value, (int, float, np.integer, np.floating)):
+        raise _build_error(f"{what} {value!r}: expected a number")
+    try:
+        return float(value)
+    except OverflowError:
+        raise _build_error(f"{what} {value!r}: too large for a double") from None
+
+
+def _timing(system: "System", start_time: Any, stop_time: Any, step_size: Any, algorithm: Any, tolerance: Any) -> Dict[str, Any]:
+    """The run's timing: each argument, else the system's attribute (a loaded system's
+    attributes start as its file's experiment, and changing them counts, as for a system built
+    in code)."""
+    pick = lambda given, own: own if given is None else given  # noqa: E731
+    algorithm = pick(algorithm, system.algorithm)
+    if algorithm is not None and not isinstance(algorithm, str):
+        raise _build_error(f"algorithm {algorithm!r}: expected 'jacobi' or 'gauss-seidel'")
+    return {
+        "start_time": _number("start_time", pick(start_time, system.start_time)),
+        "stop_time": _number("stop_time", pick(stop_time, system.stop_time)),
+        "step_size": _number("step_size", pick(step_size, system.step_size)),
+        "algorithm": algorithm,
+        "tolerance": _number("tolerance", tolerance),
+    }
+
+
 def _hosting(isolate: Any, remote: Any, call_timeout: Any, token: Any) -> Dict[str, Any]:
     """The placement options checked, as the native side takes them."""
     if isolate is None:
@@ -319,23 +364,21 @@ def simulate(
     ``orchestrator run`` keeps them on disk.
     """
     system = _system(system_or_fmu)
+    if not isinstance(start_values, Mapping):
+        raise _build_error(f"start_values {start_values!r}: expected a mapping {{'instance.variable': value}}")
     values = system._base() + [(name, _text(v)) for name, v in start_values.items()]
-    if isinstance(record_every, bool) or not isinstance(record_every, int) or record_every < 1:
-        raise _build_error(f"record_every {record_every!r}: must be a whole number of at least 1")
-    if isinstance(output, (str, os.PathLike)):
-        # One pattern, not a sequence of one-character patterns.
-        output = [output]
+    if (isinstance(record_every, (bool, np.bool_)) or not isinstance(record_every, (int, np.integer))
+            or not 1 <= record_every < 2**64):
+        raise _build_error(f"record_every {record_every!r}: must be a whole number from 1 to 2^64 - 1")
+    output = _names("output", output)
+    timing = _timing(system, start_time, stop_time, step_size, algorithm, tolerance)
     try:
         columns, times, data, texts = _hydroarm.simulate(
             system._compiled(),
             values,
-            start_time=start_time,
-            stop_time=stop_time,
-            step_size=step_size,
-            algorithm=algorithm,
-            output=None if output is None else [str(o) for o in output],
+            output=output,
             record_every=int(record_every),
-            tolerance=tolerance,
+            **timing,
             **_hosting(isolate, remote, call_timeout, token),
         )
     except (HydroarmError, KeyboardInterrupt) as error:
@@ -411,6 +454,13 @@ def grid(axes: Mapping[str, Iterable[Any]]) -> List[Dict[str, Any]]:
     return [dict(zip(names, combo)) for combo in itertools.product(*(list(axes[n]) for n in names))]
 
 
+def _unique_columns(declared: List[str]) -> None:
+    """A DataFrame's columns, each once: ``to_dict`` keeps only the last of two alike."""
+    twice = next((n for n in declared if declared.count(n) > 1), None)
+    if twice is not None:
+        raise _build_error(f"parameter_sets: the column `{twice}` appears twice")
+
+
 def _sets(parameter_sets: Any) -> Tuple[List[str], List[Dict[str, Any]]]:
     """Parameter sets as a list of dicts with the same keys, from a list of dicts, a mapping of
     columns, or a pandas DataFrame."""
@@ -418,6 +468,7 @@ def _sets(parameter_sets: Any) -> Tuple[List[str], List[Dict[str, Any]]]:
     declared: Optional[List[str]] = None
     if hasattr(parameter_sets, "to_dict") and hasattr(parameter_sets, "columns"):
         declared = [str(c) for c in parameter_sets.columns]
+        _unique_columns(declared)
         sets = parameter_sets.to_dict("records")
     elif isinstance(parameter_sets, Mapping):
         declared = list(parameter_sets)
@@ -426,7 +477,13 @@ def _sets(parameter_sets: Any) -> Tuple[List[str], List[Dict[str, Any]]]:
             raise _build_error("parameter_sets: every column must have the same number of values")
         sets = [dict(zip(declared, row)) for row in zip(*columns)]
     else:
-        sets = [dict(s) for s in parameter_sets]
+        if isinstance(parameter_sets, (str, bytes)) or not hasattr(parameter_sets, "__iter__"):
+            raise _build_error(f"parameter_sets {parameter_sets!r}: expected a list of dicts, a mapping of columns or a DataFrame")
+        sets = []
+        for k, s in enumerate(parameter_sets):
+            if not isinstance(s, Mapping):
+                raise _build_error(f"parameter set {k} {s!r}: expected a mapping {{'instance.variable': value}}")
+            sets.append(dict(s))
     names = list(sets[0]) if sets else (declared or [])
     for k, s in enumerate(sets):
         if list(s) != names:
@@ -439,6 +496,12 @@ def _sets(parameter_sets: Any) -> Tuple[List[str], List[Dict[str, Any]]]:
 _TABLE_TYPES = ("pandas", "arrow", "records")
 
 
+def _check_table_type(output: Any) -> None:
+    """Before a sweep runs: a bad ``output`` found after it would lose every row."""
+    if output not in _TABLE_TYPES:
+        raise _build_error(f"output `{output}`: expected one of {', '.join(_TABLE_TYPES)}")
+
+
 def _table(
     names: List[str],
     sets: List[Dict[str, Any]],
@@ -446,8 +509,7 @@ def _table(
     rows: List[Tuple[int, str, List[float], float, str]],
     output: str,
 ) -> Any:
-    if output not in _TABLE_TYPES:
-        raise _build_error(f"output `{output}`: expected one of {', '.join(_TABLE_TYPES)}")
+    _check_table_type(output)
     columns: Dict[str, list] = {"run": [r[0] for r in rows]}
     for name in names:
         columns[name] = [sets[r[0]][name] for r in rows]
@@ -470,7 +532,13 @@ def _table(
                 return pyarrow.string()
             if name in labels or name == "seconds" or not columns[name]:
                 return pyarrow.float64()
-            return pyarrow.array(columns[name]).type
+            try:
+                return pyarrow.array(columns[name]).type
+            except (pyarrow.ArrowInvalid, pyarrow.ArrowTypeError, TypeError):
+                # Values of no one Arrow type (1.0 and "2"): the texts the runs were given, so
+                # that the rows of a finished sweep are not lost to the table's construction.
+                columns[name] = [_text(v) for v in columns[name]]
+                return pyarrow.string()
 
         schema = pyarrow.schema([(name, arrow_type(name)) for name in columns])
         return pyarrow.table(columns, schema=schema)
@@ -521,20 +589,17 @@ def _sweep_rows(
 ) -> Tuple[List[str], List[Tuple[int, str, List[float], float, str]]]:
     jobs = _jobs(jobs)
     texts = [[(n, _text(s[n])) for n in names] for s in sets]
+    timing = _timing(system, start_time, stop_time, step_size, algorithm, tolerance)
     return _hydroarm.sweep(
         system._compiled(),
         system._base(),
         texts,
-        [str(m) for m in metrics],
+        _names("metrics", metrics) or [],
         # The pool never starts more threads than there are sets, so a larger number (2**64,
         # which the native side's usize cannot hold) means the same.
         jobs=0 if jobs is None else min(jobs, max(1, len(sets))),
         reuse=reuse,
-        start_time=start_time,
-        stop_time=stop_time,
-        step_size=step_size,
-        algorithm=algorithm,
-        tolerance=tolerance,
+        **timing,
         indices=indices,
         check_only=check_only,
         **_hosting(isolate, remote, call_timeout, token),
@@ -578,6 +643,7 @@ def sweep(
     ``'records'`` a list of dicts. A sweep with no sets has the same columns and types, its
     parameter columns float64.
     """
+    _check_table_type(output)
     system = _system(system)
     names, sets = _sets(parameter_sets)
     labels, rows = _sweep_rows(

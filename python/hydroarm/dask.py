@@ -34,7 +34,9 @@ import tempfile
 import threading
 from typing import Any, Dict, List, Mapping, Optional, Sequence, Tuple, Union
 
-from . import BuildError, System, _hydroarm, _jobs, _sets, _sweep_rows, _system, _table
+import numpy as np
+
+from . import System, _build_error, _check_table_type, _hydroarm, _jobs, _names, _sets, _sweep_rows, _system, _table
 
 __all__ = ["sweep"]
 
@@ -47,7 +49,7 @@ def _payload(system: System) -> Dict[str, Any]:
     if system.path is not None:
         path = system.path
         if os.path.isdir(path) or not path.lower().endswith((".ssp", ".fmu")):
-            raise BuildError(
+            raise _build_error(
                 f"{path}: a Dask sweep ships the system as one file; give an .ssp archive or an .fmu"
             )
         with open(path, "rb") as f:
@@ -171,9 +173,10 @@ def sweep(
     Dask's worker threads are the parallelism). The other arguments are those of
     :func:`hydroarm.sweep`; the result has its columns and its rows in the sets' order.
     """
+    _check_table_type(output)
     system = _system(system)
     names, sets = _sets(parameter_sets)
-    labels = _hydroarm.metric_labels([str(m) for m in metrics])
+    labels = _hydroarm.metric_labels(_names("metrics", metrics) or [])
     options = {
         "jobs": _jobs(jobs_per_task, "jobs_per_task"),
         "reuse": reuse,
@@ -190,11 +193,14 @@ def sweep(
     }
     if not sets:
         return _table(names, sets, labels, [], output)
+    if not (callable(getattr(client, "submit", None)) and callable(getattr(client, "nthreads", None))):
+        raise _build_error(f"client {client!r}: expected a distributed.Client")
     if chunk_size is None:
         threads = max(1, sum(client.nthreads().values()))
         chunk_size = max(1, math.ceil(len(sets) / (4 * threads)))
-    if chunk_size < 1:
-        raise BuildError(f"chunk_size {chunk_size}: must be at least 1")
+    if isinstance(chunk_size, bool) or not isinstance(chunk_size, (int, np.integer)) or chunk_size < 1:
+        raise _build_error(f"chunk_size {chunk_size!r}: must be a whole number of at least 1")
+    chunk_size = int(chunk_size)
     # As hydroarm.sweep does before it runs anything: a misspelt parameter or metric would fail
     # every run, so it is the sweep's BuildError here, not a table of failed rows.
     _sweep_rows(system, names, sets[:1], metrics, check_only=True, **options)
@@ -203,7 +209,7 @@ def sweep(
     # A task, not client.scatter: scattered data that dies with a worker cannot be recovered,
     # and every task depending on it is cancelled; a task's result is recomputed.
     shipped = client.submit(_identity, _payload(system), pure=False)
-    metric_texts = [str(m) for m in metrics]
+    metric_texts = _names("metrics", metrics) or []
 
     def submit(chunk: List[int]) -> Any:
         # retries=0: a task that raises is not run again (a failed run is a row, not an

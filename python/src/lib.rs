@@ -313,11 +313,13 @@ impl NativeSystem {
 /// an `.fmu` (named like the CLI names it).
 #[pyfunction]
 fn load(py: Python<'_>, path: PathBuf) -> PyResult<NativeSystem> {
-    let result = if describe::is_fmu(&path) {
-        fmu_spec(&path).map(|spec| (spec, None))
-    } else {
-        orchestrator::ssp::read_system(&path).map_err(|e| Failure::Build(e.to_string()))
-    };
+    let result = off_the_gil(py, move || {
+        if describe::is_fmu(&path) {
+            fmu_spec(&path).map(|spec| (spec, None))
+        } else {
+            orchestrator::ssp::read_system(&path).map_err(|e| Failure::Build(e.to_string()))
+        }
+    })?;
     let (spec, archive) = result.map_err(|f| exception(py, f))?;
     Ok(NativeSystem {
         spec,
@@ -362,10 +364,26 @@ fn compose(
             component.decimation = d;
         }
     }
+    let names: Vec<String> = spec.components.iter().map(|c| c.name.clone()).collect();
     for (from, to) in connections {
         let split = |text: &str| -> PyResult<(String, String)> {
-            text.split_once('.')
-                .map(|(a, b)| (a.to_owned(), b.to_owned()))
+            // The longest component name followed by a dot, so that a component named `a.b`
+            // connects as it is set and recorded; else at the first dot (an unknown component,
+            // which the build names).
+            let known = names
+                .iter()
+                .filter(|n| {
+                    text.len() > n.len()
+                        && text.starts_with(n.as_str())
+                        && text.as_bytes()[n.len()] == b'.'
+                })
+                .max_by_key(|n| n.len())
+                .map(|n| (n.clone(), text[n.len() + 1..].to_owned()));
+            known
+                .or_else(|| {
+                    text.split_once('.')
+                        .map(|(a, b)| (a.to_owned(), b.to_owned()))
+                })
                 .ok_or_else(|| {
                     // Through `exception`, so that it carries `exit_code` like every other.
                     exception(
@@ -665,7 +683,18 @@ fn metric_labels(py: Python<'_>, metrics: Vec<String>) -> PyResult<Vec<String>> 
 /// The text `orchestrator info PATH` prints, for an `.fmu` or a system.
 #[pyfunction(name = "info")]
 fn info_text(py: Python<'_>, path: PathBuf) -> PyResult<String> {
-    describe::info(&path).map_err(|f| exception(py, f))
+    off_the_gil(py, move || describe::info(&path))?.map_err(|f| exception(py, f))
+}
+
+/// Runs `job` (reading an archive and its XML, which takes seconds for a large model
+/// description) on a thread of its own with the GIL released, as a run does: other Python
+/// threads go on, and a second Ctrl-C raises at once (the job cannot be stopped half-way; its
+/// thread finishes on its own).
+fn off_the_gil<T: Send + 'static>(
+    py: Python<'_>,
+    job: impl FnOnce() -> T + Send + 'static,
+) -> PyResult<T> {
+    run_detached(py, &Interrupt::new(), job)
 }
 
 fn opt<T>(py: Python<'_>, value: Option<T>) -> PyResult<Py<PyAny>>
@@ -691,7 +720,7 @@ type Bounds = (
 /// modelDescription.xml of an `.fmu` as nested dicts (fmpy's attribute names).
 #[pyfunction(name = "model_description")]
 fn read_model_description<'py>(py: Python<'py>, path: PathBuf) -> PyResult<Bound<'py, PyDict>> {
-    let md = orchestrator::fmu::read_model_description(&path)
+    let md = off_the_gil(py, move || orchestrator::fmu::read_model_description(&path))?
         .map_err(|e| exception(py, Failure::Orchestrator(e.into())))?;
     let d = PyDict::new(py);
     d.set_item("fmiVersion", &md.fmi_version)?;

@@ -187,12 +187,20 @@ impl Connection {
                         io::ErrorKind::WouldBlock | io::ErrorKind::TimedOut
                     ) =>
                 {
-                    let limit = self.timeout.unwrap_or_default().as_secs_f64();
-                    let cause = format!(
-                        "{function} did not return within {limit} s (call timeout) and was \
-                         abandoned after {:.1} s",
-                        started.elapsed().as_secs_f64()
-                    );
+                    let waited = started.elapsed().as_secs_f64();
+                    let cause = match self.timeout {
+                        Some(limit) => format!(
+                            "{function} did not return within {} s (call timeout) and was \
+                             abandoned after {waited:.1} s",
+                            limit.as_secs_f64()
+                        ),
+                        // Only the Hello is timed without a call timeout.
+                        None => format!(
+                            "{function} got no answer in {waited:.1} s: the peer does not \
+                             speak the host protocol (is it `orchestrator serve` or \
+                             `python -m hydroarm serve`?)"
+                        ),
+                    };
                     return Err(self.lose(function, cause, true));
                 }
                 Err(error) => {
@@ -239,10 +247,10 @@ impl Connection {
     }
 }
 
-/// Waits up to `limit` for `child` to end.
 /// How long a master waits for a host's answer to its Hello without a call timeout.
 const HELLO_PATIENCE: Duration = Duration::from_secs(30);
 
+/// Waits up to `limit` for `child` to end.
 fn wait_for(child: &mut Child, limit: Duration) -> Option<std::process::ExitStatus> {
     let deadline = Instant::now() + limit;
     loop {
