@@ -220,6 +220,13 @@ def test_fmu_errors(orchestrator, tmp_path):
         assert caught.value.exit_code == code == 2
     with pytest.raises(hydroarm.BuildError):
         hydroarm.simulate(tmp_path / "missing.ssp")
+    # The same FMU error class however the FMU is reached: a component of a system built in
+    # code (BuildError before), and a sweep.
+    with pytest.raises(hydroarm.FmuError, match="component `b`") as caught:
+        hydroarm.System("s", stop_time=0.1).add_component("b", broken).simulate()
+    assert caught.value.exit_code == 2
+    with pytest.raises(hydroarm.FmuError):
+        hydroarm.sweep(broken, [{"broken.k": 1.0}])
 
 
 def test_system_in_code_errors(plant_fmu, controller_fmu):

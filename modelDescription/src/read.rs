@@ -514,12 +514,19 @@ impl ModelDescription {
     /// `stepSize` that is not positive is only a warning and is left out of the result (it is a
     /// default, so a master takes the step from elsewhere or reports that there is none).
     pub fn from_xml_checked(xml: &str) -> Result<Self, ParseError> {
+        Self::from_xml_checked_with_warnings(xml).map(|(md, _)| md)
+    }
+
+    /// [`ModelDescription::from_xml_checked`], with the warnings it does not refuse the file
+    /// for, located and in file order: what a master shows its user about an FMU it runs.
+    pub fn from_xml_checked_with_warnings(
+        xml: &str,
+    ) -> Result<(Self, Vec<LocatedProblem>), ParseError> {
         let (mut md, map) = read(xml)?;
         let lines = LineIndex::new(xml);
-        let mut errors: Vec<LocatedProblem> = md
+        let (mut errors, mut warnings): (Vec<LocatedProblem>, Vec<LocatedProblem>) = md
             .findings()
             .into_iter()
-            .filter(|(problem, _)| problem.severity == Severity::Error)
             .map(|(problem, subject)| {
                 let (line, column) = lines.position(map.position(subject));
                 LocatedProblem {
@@ -528,13 +535,14 @@ impl ModelDescription {
                     problem,
                 }
             })
-            .collect();
+            .partition(|p| p.problem.severity == Severity::Error);
         errors.sort_by_key(|e| (e.line, e.column));
+        warnings.sort_by_key(|w| (w.line, w.column));
         if let Some(d) = &mut md.default_experiment {
             d.ignore_non_positive_step();
         }
         match errors.first() {
-            None => Ok(md),
+            None => Ok((md, warnings)),
             Some(first) => Err(ParseError {
                 line: first.line,
                 column: first.column,

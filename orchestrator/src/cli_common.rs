@@ -168,6 +168,25 @@ pub(crate) fn open_system(path: &Path) -> Result<(SystemSpec, Option<ssp::SspArc
     Ok((spec, None))
 }
 
+/// Prints on stderr what the model descriptions of `fmus` break without being refused, each
+/// FMU once (several components may share one): `warning: FMU: modelDescription.xml line ...`.
+pub(crate) fn note_fmu_warnings<'a>(fmus: impl IntoIterator<Item = &'a orchestrator::Fmu>) {
+    let mut seen: Vec<&Path> = Vec::new();
+    for fmu in fmus {
+        if seen.contains(&fmu.shown()) {
+            continue;
+        }
+        seen.push(fmu.shown());
+        for warning in fmu.warnings() {
+            eprintln!(
+                "warning: FMU {}: {}",
+                fmu.shown().display(),
+                orchestrator::describe::warning_text(warning)
+            );
+        }
+    }
+}
+
 /// Says on stderr that a run takes the default step, because it is given nowhere (an
 /// unresolvable timing is left for the run to report).
 pub(crate) fn note_default_step(config: &SimulationConfig, experiment: &ExperimentSpec) {

@@ -145,13 +145,34 @@ fn yes_no(flag: bool) -> &'static str {
 
 /// `info` of the FMU file at `path`, FMI 2.0 or 3.0 (its binary is not loaded).
 pub fn describe_fmu_file(path: &Path) -> Result<String, FmuError> {
-    let (extracted, md, view, refusal) = read_model_for_info(path)?;
+    use std::fmt::Write;
+    let crate::fmu::ForInfo {
+        extracted,
+        description: md,
+        view,
+        refusal,
+        warnings,
+    } = read_model_for_info(path)?;
     let mut text = describe_fmu_view(&md, view.as_ref(), &extracted.platforms());
+    if !warnings.is_empty() {
+        let _ = writeln!(text, "\nWarnings ({})\n", warnings.len());
+        for warning in &warnings {
+            let _ = writeln!(text, "  {}", warning_text(warning));
+        }
+    }
     if let Some(reason) = refusal {
-        use std::fmt::Write;
         let _ = writeln!(text, "\nNot runnable by this master\n\n  {reason}");
     }
     Ok(text)
+}
+
+/// A warning of a model description as `info` lists it and a run prints it:
+/// `modelDescription.xml line 12, column 3: <element>: message (FMI 2.0 §x)`.
+pub fn warning_text(warning: &model_description::LocatedProblem) -> String {
+    format!(
+        "modelDescription.xml line {}, column {}: {}",
+        warning.line, warning.column, warning.problem
+    )
 }
 
 /// `info` of an FMU: `platforms` are the directories under its `binaries/`.

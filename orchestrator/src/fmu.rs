@@ -10,7 +10,9 @@ use std::sync::{Arc, OnceLock};
 use fmi2_import::fmi3::{Fmi3Library, Route, Routes, ValueKind};
 use fmi2_import::{ExtractLimits, ExtractedFmu, Fmi2Library, LogSink, fmi2Status};
 use model_description::fmi3::{ScalarView, is_fmi3};
-use model_description::{BaseType, Causality, ModelDescription, ScalarVariable, Variability};
+use model_description::{
+    BaseType, Causality, LocatedProblem, ModelDescription, ScalarVariable, Variability,
+};
 
 use crate::error::FmuError;
 use crate::spec::{ComponentSpec, ExperimentSpec, Origin, Placement, SystemSpec, instance_name};
@@ -54,6 +56,8 @@ pub struct Fmu {
     /// For an FMU that declares `canBeInstantiatedOnlyOncePerProcess`: whether an instance in
     /// this process holds its library (see [`Fmu::claim`]).
     claimed: AtomicBool,
+    /// What its modelDescription.xml breaks without being refused (see [`Fmu::warnings`]).
+    warnings: Vec<LocatedProblem>,
 }
 
 /// The one in-process instance an FMU that declares `canBeInstantiatedOnlyOncePerProcess`
@@ -97,7 +101,15 @@ impl std::fmt::Debug for Fmu {
 /// An FMI 3.0 FMU gives its scalar view (see [`read_model`]).
 pub fn read_model_description(path: &Path) -> Result<ModelDescription, FmuError> {
     let xml = fmi2_import::read_model_description_xml(path, &ExtractLimits::default())?;
-    parse_model(path, &xml).map(|(description, _)| description)
+    parse_model(path, &xml).map(|parsed| parsed.description)
+}
+
+/// A checked model description: the FMI 2.0 one (an FMI 3.0 FMU's scalar view), the view, and
+/// the warnings the file was not refused for, in file order.
+struct Parsed {
+    description: ModelDescription,
+    view: Option<ScalarView>,
+    warnings: Vec<LocatedProblem>,
 }
 
 /// The FMU at `path` unpacked, with its description: for either FMI version, an FMI 2.0
@@ -108,57 +120,78 @@ pub fn read_model_description(path: &Path) -> Result<ModelDescription, FmuError>
 pub fn read_model(
     path: &Path,
 ) -> Result<(ExtractedFmu, ModelDescription, Option<ScalarView>), FmuError> {
+    let (extracted, parsed) = read_parsed(path)?;
+    Ok((extracted, parsed.description, parsed.view))
+}
+
+fn read_parsed(path: &Path) -> Result<(ExtractedFmu, Parsed), FmuError> {
     let extracted = ExtractedFmu::extract(path, &ExtractLimits::default())?;
     let xml = extracted.model_description_xml()?;
-    let (description, view) = parse_model(path, &xml)?;
-    Ok((extracted, description, view))
+    let parsed = parse_model(path, &xml)?;
+    Ok((extracted, parsed))
 }
 
 /// What `info` shows of the FMU at `path`: [`read_model`]'s, except that an FMI 3.0 FMU this
 /// master cannot run (no `<CoSimulation>`, clocks, `needsExecutionTool`) is described too, with
 /// the reason it cannot run (the error `run` gives, with the line).
-pub(crate) fn read_model_for_info(
-    path: &Path,
-) -> Result<
-    (
-        ExtractedFmu,
-        ModelDescription,
-        Option<ScalarView>,
-        Option<String>,
-    ),
-    FmuError,
-> {
+pub(crate) fn read_model_for_info(path: &Path) -> Result<ForInfo, FmuError> {
     let extracted = ExtractedFmu::extract(path, &ExtractLimits::default())?;
     let xml = extracted.model_description_xml()?;
     if !is_fmi3(&xml) {
-        let (description, view) = parse_model(path, &xml)?;
-        return Ok((extracted, description, view, None));
+        let parsed = parse_model(path, &xml)?;
+        return Ok(ForInfo {
+            extracted,
+            description: parsed.description,
+            view: parsed.view,
+            refusal: None,
+            warnings: parsed.warnings,
+        });
     }
     let (view, refusal) =
         ScalarView::describe_xml(&xml).map_err(|source| FmuError::ModelDescription {
             fmu: path.to_path_buf(),
             source,
         })?;
-    Ok((
+    Ok(ForInfo {
         extracted,
-        view.description.clone(),
-        Some(view),
-        refusal.map(|e| e.to_string()),
-    ))
+        description: view.description.clone(),
+        warnings: view.warnings.clone(),
+        view: Some(view),
+        refusal: refusal.map(|e| e.to_string()),
+    })
+}
+
+/// What [`read_model_for_info`] returns.
+pub(crate) struct ForInfo {
+    pub(crate) extracted: ExtractedFmu,
+    pub(crate) description: ModelDescription,
+    pub(crate) view: Option<ScalarView>,
+    /// Why `run` refuses the FMU, if it does.
+    pub(crate) refusal: Option<String>,
+    pub(crate) warnings: Vec<LocatedProblem>,
 }
 
 /// `xml` of the FMU at `path` parsed and checked, as [`read_model`] describes.
-fn parse_model(path: &Path, xml: &str) -> Result<(ModelDescription, Option<ScalarView>), FmuError> {
+fn parse_model(path: &Path, xml: &str) -> Result<Parsed, FmuError> {
     let located = |source| FmuError::ModelDescription {
         fmu: path.to_path_buf(),
         source,
     };
     if is_fmi3(xml) {
         let view = ScalarView::from_xml_checked(xml).map_err(located)?;
-        return Ok((view.description.clone(), Some(view)));
+        return Ok(Parsed {
+            description: view.description.clone(),
+            warnings: view.warnings.clone(),
+            view: Some(view),
+        });
     }
-    let description = ModelDescription::from_xml_checked(xml).map_err(located)?;
-    Ok((description, None))
+    let (description, warnings) =
+        ModelDescription::from_xml_checked_with_warnings(xml).map_err(located)?;
+    Ok(Parsed {
+        description,
+        view: None,
+        warnings,
+    })
 }
 
 /// The routing table of an FMI 3.0 scalar view, for `fmi2_import::fmi3::Fmi3Instance`.
@@ -253,8 +286,12 @@ impl Fmu {
     /// `.ssp`: `archive.ssp!/resources/X.fmu`, not its temporary path).
     pub fn open_unloaded_as(path: &Path, shown: Option<&str>) -> Result<Arc<Fmu>, FmuError> {
         let shown = shown.map_or_else(|| path.to_path_buf(), PathBuf::from);
-        let (extracted, description, view) =
-            read_model(path).map_err(|error| error.shown_as(&shown))?;
+        let (extracted, parsed) = read_parsed(path).map_err(|error| error.shown_as(&shown))?;
+        let Parsed {
+            description,
+            view,
+            warnings,
+        } = parsed;
         let unsupported = |reason: String| FmuError::Unsupported {
             fmu: shown.clone(),
             reason,
@@ -294,7 +331,16 @@ impl Fmu {
             fmi3,
             extracted: Arc::new(extracted),
             claimed: AtomicBool::new(false),
+            warnings,
         }))
+    }
+
+    /// What its modelDescription.xml breaks without being refused (a `modelIdentifier` that is
+    /// no C identifier, a non-positive default `stepSize`, dependencies that disagree with
+    /// their kinds, ...): each with its line and column and the rule, in file order. The CLI
+    /// prints them when a run opens the FMU, and `info` lists them.
+    pub fn warnings(&self) -> &[LocatedProblem] {
+        &self.warnings
     }
 
     /// Another opening of this FMU for an in-process instance that cannot share its library
@@ -316,6 +362,7 @@ impl Fmu {
             }),
             extracted: Arc::new(extracted),
             claimed: AtomicBool::new(false),
+            warnings: self.warnings.clone(),
         }))
     }
 

@@ -324,6 +324,9 @@ fn run(args: &RunArgs) -> Result<(), Failure> {
     }
 
     if !args.quiet {
+        cli_common::note_fmu_warnings(
+            (0..system.len()).filter_map(|c| system.slave(c).map(|s| &**s.fmu())),
+        );
         cli_common::note_default_step(&config, system.experiment());
     }
     let mut simulation = Simulation::new(system, &config)?;

@@ -318,6 +318,9 @@ pub(crate) fn sweep(args: &SweepArgs) -> Result<(), Failure> {
             call_timeout,
             ..orchestrator::remote::HostOptions::default()
         });
+    if !args.quiet {
+        crate::cli_common::note_fmu_warnings(system.fmus().iter().map(|fmu| &**fmu));
+    }
     if let Some(archive) = &_archive {
         system = system.remove_on_abort(archive.dir());
     }

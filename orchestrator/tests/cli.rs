@@ -141,6 +141,77 @@ fn run_uses_the_default_experiment_and_records_patterns() {
 /// An FMU whose DefaultExperiment gives no step size runs, as in fmpy, at its automatic interval,
 /// and the run says so; it used to stop with "no step size".
 #[test]
+fn the_warnings_of_a_model_description_are_shown_by_run_sweep_and_info() {
+    // A DefaultExperiment stepSize of -1 is not refused but ignored: said with its line, where
+    // it was silent (the run only said that no step was given).
+    let dir = tempfile::tempdir().expect("dir");
+    let description = model_description(Model::Source);
+    let start = description
+        .find("<DefaultExperiment")
+        .expect("DefaultExperiment");
+    let end = start + description[start..].find("/>").expect("end") + 2;
+    let description = format!(
+        "{}<DefaultExperiment startTime=\"0\" stopTime=\"2\" stepSize=\"-1\"/>{}",
+        &description[..start],
+        &description[end..]
+    );
+    let line = description[..start].lines().count();
+    let binary = fs::read(library(Model::Source)).expect("read compiled model");
+    write_zip(
+        &dir.path().join("negstep.fmu"),
+        &[
+            ("modelDescription.xml", description.as_bytes()),
+            ("binaries/linux64/source.so", &binary),
+        ],
+    );
+    let expected = format!(
+        "modelDescription.xml line {line}, column 3: DefaultExperiment: stepSize -1 is not positive and is ignored (treated as absent) (FMI 2.0 §2.2.5)"
+    );
+    let output = orchestrator(&["run", "negstep.fmu", "--no-output"], dir.path());
+    assert_eq!(output.status.code(), Some(0), "{}", stderr(&output));
+    assert!(
+        stderr(&output).contains(&format!("warning: FMU negstep.fmu: {expected}")),
+        "{}",
+        stderr(&output)
+    );
+    let output = orchestrator(
+        &["run", "negstep.fmu", "--no-output", "--quiet"],
+        dir.path(),
+    );
+    assert!(!stderr(&output).contains("warning:"), "{}", stderr(&output));
+    let output = orchestrator(
+        &[
+            "sweep",
+            "negstep.fmu",
+            "--grid",
+            "negstep.k=1,2",
+            "--metric",
+            "max(negstep.steps)",
+        ],
+        dir.path(),
+    );
+    assert_eq!(output.status.code(), Some(0), "{}", stderr(&output));
+    assert_eq!(
+        stderr(&output).matches("warning: FMU").count(),
+        1,
+        "once per FMU: {}",
+        stderr(&output)
+    );
+    let output = orchestrator(&["info", "negstep.fmu"], dir.path());
+    let text = String::from_utf8_lossy(&output.stdout).into_owned();
+    assert!(
+        text.contains(&format!("Warnings (1)\n\n  {expected}\n")),
+        "{text}"
+    );
+    // A well-formed FMU has none.
+    write_fmu(dir.path(), Model::Source);
+    let output = orchestrator(&["run", "source.fmu", "--no-output"], dir.path());
+    assert!(!stderr(&output).contains("warning:"), "{}", stderr(&output));
+    let output = orchestrator(&["info", "source.fmu"], dir.path());
+    assert!(!String::from_utf8_lossy(&output.stdout).contains("Warnings"));
+}
+
+#[test]
 fn a_run_without_a_step_size_anywhere_takes_fmpys_default() {
     let dir = tempfile::tempdir().expect("dir");
     let description = model_description(Model::Source);

@@ -92,7 +92,11 @@ fn exception(py: Python<'_>, failure: Failure) -> PyErr {
             let code = error.exit_code();
             let message = error.to_string();
             let error = match &error {
-                OrchestratorError::Fmu(_) => FmuError::new_err(message),
+                // An FMU that cannot be opened is an FmuError however it was reached: alone,
+                // through a sweep, or as a component the builder opens.
+                OrchestratorError::Fmu(_) | OrchestratorError::Build(OBuildError::Fmu { .. }) => {
+                    FmuError::new_err(message)
+                }
                 // A start value the FMU refuses (out of its range) is the user's to fix, as the
                 // CLI's exit code 2 says.
                 OrchestratorError::Build(_)

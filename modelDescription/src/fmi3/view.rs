@@ -55,6 +55,9 @@ pub struct ScalarView {
     pub shapes: Vec<Vec<u64>>,
     /// The variables the view leaves out, which a master cannot exchange, in declaration order.
     pub left_out: Vec<LeftOut>,
+    /// The warnings of the FMI 2.0 checks on the view (the file is not refused for them), with
+    /// the line of the FMI 3.0 element, in file order.
+    pub warnings: Vec<LocatedProblem>,
 }
 
 /// A variable of the FMI 3.0 description that has no scalars in the view: the FMU runs, but
@@ -107,13 +110,12 @@ impl ScalarView {
         let lines = LineIndex::new(xml);
         shared_value_references(&model, &lines, &positions)?;
         let view = build(&model, xml, &positions, purpose)?;
-        let mut errors: Vec<LocatedProblem> = view
+        let (mut errors, mut warnings): (Vec<LocatedProblem>, Vec<LocatedProblem>) = view
             .description
             .findings()
             .into_iter()
-            .filter(|(problem, _)| {
-                problem.severity == Severity::Error && !problem.message.starts_with("fmiVersion")
-            })
+            // The view's fmiVersion is FMI 3.0's, which the FMI 2.0 rule would refuse.
+            .filter(|(problem, _)| !problem.message.starts_with("fmiVersion"))
             .map(|(mut problem, subject)| {
                 problem.rule = crate::validate::rule::shared_by_fmi3(problem.rule);
                 let pos = position(&positions, &view, subject);
@@ -124,9 +126,11 @@ impl ScalarView {
                     problem,
                 }
             })
-            .collect();
+            .partition(|p| p.problem.severity == Severity::Error);
         errors.sort_by_key(|e| (e.line, e.column));
+        warnings.sort_by_key(|w| (w.line, w.column));
         let mut view = view;
+        view.warnings = warnings;
         for d in [
             &mut view.description.default_experiment,
             &mut view.model.default_experiment,
@@ -570,6 +574,8 @@ fn build(
         model: model.clone(),
         shapes,
         left_out,
+        // Filled by the checked reader.
+        warnings: Vec::new(),
     })
 }
 

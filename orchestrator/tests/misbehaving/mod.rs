@@ -72,6 +72,10 @@ const MODEL_DESCRIPTION: &str = r#"<?xml version="1.0" encoding="UTF-8"?>
       <Unknown index="1" dependencies=""/>
       <Unknown index="2" dependencies=""/>
     </Outputs>
+    <InitialUnknowns>
+      <Unknown index="1" dependencies=""/>
+      <Unknown index="2" dependencies=""/>
+    </InitialUnknowns>
   </ModelStructure>
 </fmiModelDescription>
 "#;

@@ -217,11 +217,25 @@ pub fn model_description_with(model: Model, fmi_version: &str, interface: &str) 
         r#"    <ScalarVariable name="mode" valueReference="{VR_MODE}" causality="parameter" variability="fixed" initial="exact"><Enumeration declaredType="Mode" start="1"/></ScalarVariable>
 "#
     );
-    // 1-based indices in the order above.
-    let (y, steps, positive, last_h, inputs) = if with_inputs {
-        (2, 5, 6, 9, "1 7 8")
+    // 1-based indices in the order above, found rather than typed (typed, they went stale when
+    // a variable was added).
+    let index = |name: &str| {
+        let mark = format!("<ScalarVariable name=\"{name}\"");
+        1 + vars
+            .match_indices("<ScalarVariable name=")
+            .position(|(at, _)| vars[at..].starts_with(&mark))
+            .unwrap_or_else(|| panic!("no variable {name}"))
+    };
+    let (y, steps, positive, last_h) = (
+        index("y"),
+        index("steps"),
+        index("positive"),
+        index("last_h"),
+    );
+    let inputs = if with_inputs {
+        format!("{} {} {}", index("u"), index("hold"), index("offset"))
     } else {
-        (1, 4, 5, 6, "")
+        String::new()
     };
     let feedthrough = match model {
         Model::Gain => format!(r#" dependencies="{inputs}""#),
@@ -251,6 +265,12 @@ pub fn model_description_with(model: Model, fmi_version: &str, interface: &str) 
       <Unknown index="{positive}"{feedthrough}/>
       <Unknown index="{last_h}" dependencies=""/>
     </Outputs>
+    <InitialUnknowns>
+      <Unknown index="{y}"/>
+      <Unknown index="{steps}"/>
+      <Unknown index="{positive}"/>
+      <Unknown index="{last_h}"/>
+    </InitialUnknowns>
   </ModelStructure>
 </fmiModelDescription>
 "#
