@@ -668,6 +668,7 @@ impl OrchestratorError {
             Self::Record(RecordError::Output(
                 crate::output::OutputError::IsInput { .. }
                 | crate::output::OutputError::NotRegular { .. }
+                | crate::output::OutputError::NotOwn { .. }
                 | crate::output::OutputError::Location { .. },
             )) => ErrorKind::BadInput,
             Self::Record(RecordError::Output(_)) => ErrorKind::Other,

@@ -58,6 +58,19 @@ pub enum OutputError {
         /// The locked partial file.
         partial: PathBuf,
     },
+    /// `<target>.partial` is a link or no regular file (see [`LockError::NotOwn`]).
+    #[error(
+        "refusing to write results for {target} through {partial}: it is {what}; remove it or \
+         choose another output file"
+    )]
+    NotOwn {
+        /// The target.
+        target: PathBuf,
+        /// The partial file.
+        partial: PathBuf,
+        /// What it is.
+        what: String,
+    },
     /// The file system refused.
     #[error("cannot write {path}: {source}")]
     Io {
@@ -244,6 +257,10 @@ pub fn partial_path(target: &Path) -> PathBuf {
 pub enum LockError {
     /// Another process (or another handle in this one) holds the lock.
     Held,
+    /// What is at the path is not a file of this run's own: a symbolic link, a file with other
+    /// names (a hard link) or no regular file. Writing through it would change another file
+    /// (a link planted at `<output>.partial` could point at an input).
+    NotOwn(String),
     /// Opening or locking failed.
     Io(std::io::Error),
 }
@@ -255,13 +272,33 @@ pub enum LockError {
 /// file must still be the one at the path (the same device and inode), else it opens again: only
 /// a lock holder moves or removes the file, so once it matches it stays.
 pub fn open_locked(path: &Path) -> Result<File, LockError> {
+    use std::os::unix::fs::OpenOptionsExt as _;
+    // A symbolic link is refused by the open itself (not followed), and a FIFO does not block
+    // it; what was opened is then checked to be a regular file with no other name.
+    let flags = rustix::fs::OFlags::NOFOLLOW | rustix::fs::OFlags::NONBLOCK;
     for _ in 0..8 {
         let file = OpenOptions::new()
             .write(true)
             .create(true)
             .truncate(false)
+            .custom_flags(flags.bits() as i32)
             .open(path)
-            .map_err(LockError::Io)?;
+            .map_err(|e| match std::fs::symlink_metadata(path) {
+                Ok(m) if m.file_type().is_symlink() => {
+                    LockError::NotOwn("a symbolic link".to_owned())
+                }
+                _ => LockError::Io(e),
+            })?;
+        let opened = file.metadata().map_err(LockError::Io)?;
+        if !opened.is_file() {
+            return Err(LockError::NotOwn("not a regular file".to_owned()));
+        }
+        if opened.nlink() > 1 {
+            return Err(LockError::NotOwn(format!(
+                "a file with {} names (a hard link: writing it would change the others)",
+                opened.nlink()
+            )));
+        }
         if let Some(file) = lock_if_still_at(file, path)? {
             return Ok(file);
         }
@@ -312,6 +349,13 @@ impl ResultFile {
                 return Err(OutputError::Locked {
                     target: target.to_path_buf(),
                     partial,
+                });
+            }
+            Err(LockError::NotOwn(what)) => {
+                return Err(OutputError::NotOwn {
+                    target: target.to_path_buf(),
+                    partial,
+                    what,
                 });
             }
             Err(LockError::Io(source)) => return Err(io(source)),

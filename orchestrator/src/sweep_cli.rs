@@ -490,6 +490,13 @@ fn lock_summary(path: &Path, resume: bool) -> Result<std::fs::File, Failure> {
                 ),
             });
         }
+        Err(orchestrator::output::LockError::NotOwn(what)) => {
+            return Err(bad_input(format!(
+                "refusing to write the summary {}: it is {what}; remove it or choose another \
+                 --output",
+                path.display()
+            )));
+        }
         Err(orchestrator::output::LockError::Io(e)) => {
             return Err(bad_input(format!(
                 "cannot open or lock {}: {e}",

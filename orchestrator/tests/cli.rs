@@ -212,6 +212,48 @@ fn the_warnings_of_a_model_description_are_shown_by_run_sweep_and_info() {
 }
 
 #[test]
+fn a_partial_file_planted_as_a_link_is_refused_and_changes_nothing() {
+    // `<output>.partial` was opened through a symbolic or hard link: a link planted there to
+    // the run's own FMU (or any file) had it overwritten with CSV.
+    let dir = tempfile::tempdir().expect("dir");
+    let fmu = write_fmu(dir.path(), Model::Source);
+    let before = fs::read(&fmu).expect("fmu");
+    std::os::unix::fs::symlink(&fmu, dir.path().join("out.csv.partial")).expect("symlink");
+    let output = orchestrator(&["run", "source.fmu", "-q", "-o", "out.csv"], dir.path());
+    assert_eq!(output.status.code(), Some(2), "{}", stderr(&output));
+    assert!(
+        stderr(&output).contains("through out.csv.partial: it is a symbolic link; remove it"),
+        "{}",
+        stderr(&output)
+    );
+    fs::hard_link(&fmu, dir.path().join("hard.csv.partial")).expect("hard link");
+    let output = orchestrator(&["run", "source.fmu", "-q", "-o", "hard.csv"], dir.path());
+    assert_eq!(output.status.code(), Some(2), "{}", stderr(&output));
+    assert!(
+        stderr(&output).contains("it is a file with 2 names (a hard link"),
+        "{}",
+        stderr(&output)
+    );
+    std::os::unix::fs::symlink(&fmu, dir.path().join("summary.csv")).expect("symlink");
+    let output = orchestrator(
+        &[
+            "sweep",
+            "source.fmu",
+            "--grid",
+            "source.k=1,2",
+            "--metric",
+            "max(source.y)",
+            "-o",
+            "summary.csv",
+        ],
+        dir.path(),
+    );
+    assert_eq!(output.status.code(), Some(2), "{}", stderr(&output));
+    assert_eq!(fs::read(&fmu).expect("fmu"), before, "the FMU is untouched");
+    assert!(!dir.path().join("out.csv").exists() && !dir.path().join("hard.csv").exists());
+}
+
+#[test]
 fn a_run_without_a_step_size_anywhere_takes_fmpys_default() {
     let dir = tempfile::tempdir().expect("dir");
     let description = model_description(Model::Source);

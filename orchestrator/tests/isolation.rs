@@ -520,6 +520,12 @@ fn a_master_of_another_protocol_version_is_refused_at_the_hello() {
     hello.end();
     stream.write_all(hello.as_bytes()).expect("write");
     let mut reader = FrameReader::new(1 << 16);
+    // The listener's challenge comes first (protocol 3); the old master ignores it.
+    let (frame_kind, payload) = reader.read(&mut stream).expect("a frame").expect("a frame");
+    assert!(matches!(
+        wire::decode_reply(frame_kind, payload),
+        Ok(Reply::Challenge(_))
+    ));
     let (frame_kind, payload) = reader.read(&mut stream).expect("a reply").expect("a frame");
     let Ok(Reply::Failure(failure)) = wire::decode_reply(frame_kind, payload) else {
         panic!("not a failure: kind {frame_kind}");
@@ -807,6 +813,61 @@ fn a_listener_checks_the_token_and_refuses_a_public_address_without_one() {
         .expect("run");
     assert_eq!(output.status.code(), Some(0), "{}", stderr(&output));
     assert!(server.wait().expect("serve ends").success());
+}
+
+#[test]
+fn the_token_never_travels_a_peer_learns_only_a_proof_of_its_own_nonce() {
+    // A system file may name any address for a remote component, and the Hello carried the
+    // token in clear to whoever listened there. Now the listener challenges with a nonce and
+    // the master sends HMAC(token, nonce).
+    use orchestrator::remote::wire::{self, FrameReader, FrameWriter, Request};
+    let dir = tempfile::tempdir().expect("dir");
+    write_victim(dir.path());
+    let listener = std::net::TcpListener::bind("127.0.0.1:0").expect("bind");
+    let address = listener.local_addr().expect("address").to_string();
+    let nonce = [7u8; wire::NONCE_LEN];
+    let peer = std::thread::spawn(move || {
+        let (mut stream, _) = listener.accept().expect("accept");
+        let mut challenge = FrameWriter::default();
+        challenge.begin(wire::kind::CHALLENGE).bytes(&nonce);
+        challenge.end();
+        challenge.flush_to(&mut stream).expect("challenge");
+        let mut reader = FrameReader::new(4096);
+        let (kind, payload) = reader.read(&mut stream).expect("read").expect("a hello");
+        let raw = payload.to_vec();
+        let proof = match wire::decode_request(kind, payload).expect("decode") {
+            Request::Hello { token, .. } => token.to_vec(),
+            other => panic!("not a hello: {other:?}"),
+        };
+        (raw, proof)
+    });
+    let remote = format!("victim={address}");
+    let output = command(
+        dir.path(),
+        &args(&[
+            "run",
+            "victim.fmu",
+            "--no-output",
+            "--quiet",
+            "--remote",
+            &remote,
+        ]),
+    )
+    .env("HYDROARM_TOKEN", "s3cr3t-user-token")
+    .output()
+    .expect("run");
+    // The peer hung up after the Hello: the run fails, as against any broken host.
+    assert_eq!(output.status.code(), Some(3), "{}", stderr(&output));
+    let (raw, proof) = peer.join().expect("peer");
+    let token = b"s3cr3t-user-token";
+    assert!(
+        !raw.windows(token.len()).any(|w| w == token),
+        "the token travelled: {raw:?}"
+    );
+    assert_eq!(proof, wire::token_proof(token, &nonce));
+    assert!(wire::proves_token(token, &nonce, &proof));
+    assert!(!wire::proves_token(b"another", &nonce, &proof));
+    assert!(!wire::proves_token(token, &[8u8; wire::NONCE_LEN], &proof));
 }
 
 #[test]

@@ -187,20 +187,7 @@ impl Connection {
                         io::ErrorKind::WouldBlock | io::ErrorKind::TimedOut
                     ) =>
                 {
-                    let waited = started.elapsed().as_secs_f64();
-                    let cause = match self.timeout {
-                        Some(limit) => format!(
-                            "{function} did not return within {} s (call timeout) and was \
-                             abandoned after {waited:.1} s",
-                            limit.as_secs_f64()
-                        ),
-                        // Only the Hello is timed without a call timeout.
-                        None => format!(
-                            "{function} got no answer in {waited:.1} s: the peer does not \
-                             speak the host protocol (is it `orchestrator serve` or \
-                             `python -m hydroarm serve`?)"
-                        ),
-                    };
+                    let cause = self.timed_out(function, started);
                     return Err(self.lose(function, cause, true));
                 }
                 Err(error) => {
@@ -235,6 +222,10 @@ impl Connection {
                     let cause = format!("the host process {how}");
                     return Err(self.lose(function, cause, false));
                 }
+                Ok(Reply::Challenge(_)) => {
+                    let cause = "its reply broke the protocol: a challenge out of turn".to_owned();
+                    return Err(self.lose(function, cause, true));
+                }
                 Err(error) => {
                     let cause = format!("its reply broke the protocol: {error}");
                     return Err(self.lose(function, cause, true));
@@ -244,6 +235,51 @@ impl Connection {
         // The loop broke on an OK frame, which stays in the reader's buffer for the caller
         // (`self.reader.last_payload()`).
         Ok(())
+    }
+
+    /// Reads a listener's first frame, its challenge: the nonce to prove the token with.
+    fn challenge(&mut self) -> Result<Vec<u8>, FmiError> {
+        const FUNCTION: &str = "hello";
+        let started = Instant::now();
+        let cause = match self.reader.read(&mut self.input) {
+            Ok(Some((kind, payload))) => match wire::decode_reply(kind, payload) {
+                Ok(Reply::Challenge(nonce)) => return Ok(nonce.to_vec()),
+                Ok(Reply::Failure(remote)) => return Err(rebuild(&self.name, &remote)),
+                Ok(_) => "the listener did not open with a challenge (is it a host of protocol \
+                          3 or later?)"
+                    .to_owned(),
+                Err(error) => format!("its first frame broke the protocol: {error}"),
+            },
+            Ok(None) => "the connection closed".to_owned(),
+            Err(wire::WireError::Io(error))
+                if matches!(
+                    error.kind(),
+                    io::ErrorKind::WouldBlock | io::ErrorKind::TimedOut
+                ) =>
+            {
+                self.timed_out(FUNCTION, started)
+            }
+            Err(error) => format!("reading its first frame failed: {error}"),
+        };
+        Err(self.lose(FUNCTION, cause, true))
+    }
+
+    /// Why a read timed out: the call timeout, or (the Hello, without one) a peer that is no
+    /// host.
+    fn timed_out(&self, function: &str, started: Instant) -> String {
+        let waited = started.elapsed().as_secs_f64();
+        match self.timeout {
+            Some(limit) => format!(
+                "{function} did not return within {} s (call timeout) and was abandoned after \
+                 {waited:.1} s",
+                limit.as_secs_f64()
+            ),
+            // Only the Hello is timed without a call timeout.
+            None => format!(
+                "{function} got no answer in {waited:.1} s: the peer does not speak the host \
+                 protocol (is it `orchestrator serve` or `python -m hydroarm serve`?)"
+            ),
+        }
     }
 }
 
@@ -608,11 +644,24 @@ impl HostedInstance {
             .conn
             .timeout
             .map_or(0, |t| t.as_millis().min(u128::from(u64::MAX)) as u64);
+        // A listener challenges first; the token is proved on its nonce, never sent. A local
+        // host (started by this master) needs no token.
+        let proof = match self.placement {
+            Placement::Remote(_) => {
+                let nonce = self.conn.challenge()?;
+                if token.is_empty() {
+                    Vec::new()
+                } else {
+                    wire::token_proof(token, &nonce).to_vec()
+                }
+            }
+            _ => Vec::new(),
+        };
         let out = self.conn.out.begin(kind::HELLO);
         for byte in wire::MAGIC {
             out.u8(*byte);
         }
-        out.u16(wire::VERSION).bytes(token).u64(timeout_ms);
+        out.u16(wire::VERSION).bytes(&proof).u64(timeout_ms);
         out.end();
         self.conn.call("hello")?;
         let payload = self.conn.reader.last_payload();

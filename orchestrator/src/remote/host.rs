@@ -865,7 +865,7 @@ pub fn serve_connection(
         let Some((kind, payload)) = reader.read(&mut input)? else {
             return Ok(());
         };
-        match check_hello(kind, payload, config) {
+        match check_hello(kind, payload, config, &[]) {
             Ok(timeout) => {
                 host.call_timeout = shorter(host.call_timeout, timeout);
                 host.out.begin(kind::OK).u16(wire::VERSION);
@@ -939,7 +939,14 @@ fn shorter(a: Option<Duration>, b: Option<Duration>) -> Option<Duration> {
 }
 
 /// Checks the first frame; the master's call timeout on success, the reason on refusal.
-fn check_hello(kind: u8, payload: &[u8], config: &HostConfig) -> Result<Option<Duration>, String> {
+/// `nonce`: the challenge a listener sent, which the token's proof is over (empty for a local
+/// host, which has no token).
+fn check_hello(
+    kind: u8,
+    payload: &[u8],
+    config: &HostConfig,
+    nonce: &[u8],
+) -> Result<Option<Duration>, String> {
     if kind != wire::kind::HELLO {
         return Err(format!("the first frame must be a Hello, not kind {kind}"));
     }
@@ -956,7 +963,7 @@ fn check_hello(kind: u8, payload: &[u8], config: &HostConfig) -> Result<Option<D
                 ));
             }
             if let Some(expected) = &config.token
-                && !same_token(expected, token)
+                && !wire::proves_token(expected, nonce, token)
             {
                 return Err("wrong or missing token (give the listener's token with \
                             --token-file or HYDROARM_TOKEN)"
@@ -967,15 +974,6 @@ fn check_hello(kind: u8, payload: &[u8], config: &HostConfig) -> Result<Option<D
         Ok(_) => Err("the first frame must be a Hello".to_owned()),
         Err(error) => Err(error.to_string()),
     }
-}
-
-/// Compares in time independent of where the first difference is.
-fn same_token(expected: &[u8], given: &[u8]) -> bool {
-    let mut difference = u8::from(expected.len() != given.len());
-    for (i, e) in expected.iter().enumerate() {
-        difference |= e ^ given.get(i).copied().unwrap_or(0);
-    }
-    difference == 0
 }
 
 /// What `orchestrator serve` is told.
@@ -1082,8 +1080,19 @@ fn hand_over(stream: TcpStream, config: &ListenConfig) -> io::Result<()> {
     let mut reply = FrameWriter::default();
     let mut reader = FrameReader::new(4096);
     let mut input = stream.try_clone()?;
+    // The challenge first: the master proves the token on this nonce instead of sending it.
+    let mut nonce = [0u8; wire::NONCE_LEN];
+    let mut filled = 0;
+    while filled < nonce.len() {
+        filled +=
+            rustix::rand::getrandom(&mut nonce[filled..], rustix::rand::GetRandomFlags::empty())
+                .map_err(io::Error::from)?;
+    }
+    reply.begin(kind::CHALLENGE).bytes(&nonce);
+    reply.end();
+    reply.flush_to(&mut (&stream))?;
     let greeting = match reader.read(&mut input) {
-        Ok(Some((kind, payload))) => check_hello(kind, payload, &config.host),
+        Ok(Some((kind, payload))) => check_hello(kind, payload, &config.host, &nonce),
         Ok(None) => return Ok(()),
         Err(error) => Err(error.to_string()),
     };

@@ -9,7 +9,9 @@
 //! is an error naming what is wrong, never a panic or an oversized allocation
 //! (`fuzz/fuzz_targets/host_wire.rs` holds it to that).
 //!
-//! The conversation: the master sends [`Request::Hello`] (magic, [`VERSION`], token); the host
+//! The conversation: a `serve` listener first sends [`Reply::Challenge`] (a random nonce); the
+//! master sends [`Request::Hello`] (magic, [`VERSION`], and for a listener the proof that it
+//! knows the token, [`token_proof`] of the nonce: the token itself never travels); the host
 //! answers every request with exactly one [`Reply::Ok`] or [`Reply::Failure`], preceded by any
 //! number of [`Reply::Log`] frames (the FMU's messages, in order). A request whose kind has
 //! [`QUIET`] set (staged input values) gets no reply when it succeeds; when it fails, the host
@@ -20,8 +22,35 @@ use std::io::{self, Read, Write};
 
 /// The protocol version; a host refuses a Hello of another version. 2: input derivatives
 /// ([`Request::SetRealInputDerivatives`]), which a version 1 host would refuse as an unknown
-/// kind in the middle of a run rather than at the Hello.
-pub const VERSION: u16 = 2;
+/// kind in the middle of a run rather than at the Hello. 3: a listener's challenge and the
+/// token's proof in place of the token (a system file may name any address, and a Hello that
+/// carried the token gave it to whoever listened there).
+pub const VERSION: u16 = 3;
+/// The bytes of a listener's challenge.
+pub const NONCE_LEN: usize = 32;
+
+/// What a master sends for `token` to a listener that challenged it with `nonce`:
+/// HMAC-SHA256 keyed with the token over [`MAGIC`] and the nonce. Only a peer that knows the
+/// token can check it, and a peer that does not learns nothing it could present elsewhere.
+pub fn token_proof(token: &[u8], nonce: &[u8]) -> [u8; 32] {
+    use hmac::Mac;
+    // Any key length is accepted by HMAC.
+    let mut mac = hmac::Hmac::<sha2::Sha256>::new_from_slice(token)
+        .unwrap_or_else(|_| unreachable!("HMAC takes keys of any length"));
+    mac.update(MAGIC);
+    mac.update(nonce);
+    mac.finalize().into_bytes().into()
+}
+
+/// Whether `proof` is [`token_proof`] of `token` and `nonce` (compared in constant time).
+pub fn proves_token(token: &[u8], nonce: &[u8], proof: &[u8]) -> bool {
+    use hmac::Mac;
+    let mut mac = hmac::Hmac::<sha2::Sha256>::new_from_slice(token)
+        .unwrap_or_else(|_| unreachable!("HMAC takes keys of any length"));
+    mac.update(MAGIC);
+    mac.update(nonce);
+    mac.verify_slice(proof).is_ok()
+}
 /// The first bytes of a Hello, so that a stray connection is refused at once.
 pub const MAGIC: &[u8; 8] = b"HYDROFMI";
 /// The default cap on a frame (an FMU archive travels in one [`Request::Load`]).
@@ -68,6 +97,7 @@ pub mod kind {
     pub const FAILURE: u8 = 101;
     pub const LOG: u8 = 102;
     pub const ENDED: u8 = 103;
+    pub const CHALLENGE: u8 = 104;
 }
 
 /// Why a frame was refused.
@@ -109,7 +139,8 @@ pub enum Request<'a> {
     Hello {
         /// The master's protocol version.
         version: u16,
-        /// The shared token (empty if none).
+        /// For a listener, [`token_proof`] of its challenge (empty without a token); for a
+        /// local host, empty.
         token: &'a [u8],
         /// The master's call timeout in milliseconds (0: none); the host ends itself when a
         /// call takes longer, so that a remote host cannot spin forever after the master left.
@@ -577,6 +608,8 @@ pub enum Reply<'a> {
     },
     /// The host process ended (sent by a `serve` listener): how, in words.
     Ended(&'a str),
+    /// A listener's first frame: the nonce the master proves the token with.
+    Challenge(&'a [u8]),
 }
 
 /// The payload of a [`Reply::Ok`] (a comparable wrapper of the raw bytes).
@@ -628,6 +661,16 @@ pub fn decode_reply(kind: u8, payload: &[u8]) -> Result<Reply<'_>, WireError> {
             message: c.str("log message")?,
         },
         kind::ENDED => Reply::Ended(c.str("end")?),
+        kind::CHALLENGE => {
+            let nonce = c.bytes("challenge")?;
+            if nonce.len() != NONCE_LEN {
+                return Err(malformed(format!(
+                    "a challenge of {} bytes, not {NONCE_LEN}",
+                    nonce.len()
+                )));
+            }
+            Reply::Challenge(nonce)
+        }
         other => return Err(malformed(format!("unknown reply kind {other}"))),
     };
     c.finish("reply")?;
@@ -1160,6 +1203,27 @@ mod tests {
 
     #[test]
     fn replies_round_trip() {
+        let nonce = [9u8; NONCE_LEN];
+        let challenge = frame(|w| {
+            w.begin(kind::CHALLENGE).bytes(&nonce);
+        });
+        assert_eq!(
+            decode_reply(challenge[4], &challenge[5..]).unwrap(),
+            Reply::Challenge(&nonce)
+        );
+        let short = frame(|w| {
+            w.begin(kind::CHALLENGE).bytes(&nonce[..8]);
+        });
+        assert!(
+            decode_reply(short[4], &short[5..])
+                .unwrap_err()
+                .to_string()
+                .contains("a challenge of 8 bytes, not 32")
+        );
+        assert_ne!(
+            token_proof(b"t", &nonce),
+            token_proof(b"t", &[0; NONCE_LEN])
+        );
         let failure = frame(|w| {
             w.begin(kind::FAILURE)
                 .u8(error_kind::STATUS)
