@@ -585,11 +585,13 @@ fn a_scalar_start_with_more_than_one_value_is_refused() {
     // Float64 at all.
     let xml = MODEL3.replace(r#"start="0 0""#, r#"start="0 0 0 x""#);
     let error = Fmi3ModelDescription::from_xml(&xml).unwrap_err();
-    assert!(error.to_string().contains("more than 2 values"), "{error}");
     assert!(
-        error.to_string().contains("one per element of `w`"),
+        error.to_string().contains(
+            "<Float64> `w` gives more than 2 start values, where it takes 2 start values, one per element of `w`"
+        ),
         "{error}"
     );
+    assert!(!error.to_string().contains("is not a valid"), "{error}");
     // Two <Start> children on a scalar String.
     let xml = MODEL3.replace(
         r#"<Start value="hello"/>"#,

@@ -11,9 +11,15 @@ use crate::error::{BuildError, FmuError};
 use crate::fmu::{read_model_description, read_model_for_info};
 use crate::spec::SystemSpec;
 
+/// A Real as the orchestrator writes numbers: the shortest digits that read back to it, in
+/// exponent form outside 1e-5..1e16 (`1e308`, not 309 digits).
+fn real(x: f64) -> String {
+    crate::error::Num(x).to_string()
+}
+
 fn value_text(value: &crate::Value) -> String {
     match value {
-        crate::Value::Real(x) => x.to_string(),
+        crate::Value::Real(x) => real(*x),
         crate::Value::Integer(i) => i.to_string(),
         crate::Value::Boolean(b) => b.to_string(),
         crate::Value::String(s) => format!("{s:?}"),
@@ -21,12 +27,12 @@ fn value_text(value: &crate::Value) -> String {
 }
 
 /// `info` of a system: experiment, components (with their FMU's model name and GUID),
-/// connections and parameters.
-/// `info` of a system (its components' model descriptions are read, not their binaries).
+/// connections and parameters (the components' model descriptions are read, not their
+/// binaries).
 pub fn describe_system(spec: &SystemSpec) -> Result<String, BuildError> {
     use std::fmt::Write;
     let mut out = String::new();
-    let number = |v: Option<f64>| v.map_or_else(|| "-".to_owned(), |x| x.to_string());
+    let number = |v: Option<f64>| v.map_or_else(|| "-".to_owned(), real);
     let _ = writeln!(out, "System Info\n");
     let _ = writeln!(out, "  Name               {}", spec.name);
     let _ = writeln!(out, "  Components         {}", spec.components.len());
@@ -247,7 +253,7 @@ pub fn describe_fmu_view(
         if let Some(cs) = view.and_then(|v| v.model.co_simulation.as_ref()) {
             let fixed = cs
                 .fixed_internal_step_size
-                .map_or_else(|| "-".to_owned(), |h| h.to_string());
+                .map_or_else(|| "-".to_owned(), real);
             let fmi3_capabilities = [
                 ("Event Mode", yes_no(cs.has_event_mode)),
                 (
@@ -270,7 +276,7 @@ pub fn describe_fmu_view(
         }
     }
     if let Some(de) = &md.default_experiment {
-        let number = |v: Option<f64>| v.map_or_else(|| "-".to_owned(), |x| x.to_string());
+        let number = |v: Option<f64>| v.map_or_else(|| "-".to_owned(), real);
         let _ = writeln!(out, "\nDefault Experiment\n");
         let _ = writeln!(out, "  Start Time         {}", number(de.start_time));
         let _ = writeln!(out, "  Stop Time          {}", number(de.stop_time));
@@ -318,10 +324,7 @@ pub fn describe_fmu_view(
     for (index, v) in md.model_variables.iter().enumerate() {
         let text = |x: Option<String>| x.unwrap_or_default();
         let (min, max) = match &v.value {
-            VariableValue::Real { min, max, .. } => (
-                text(min.map(|x| x.to_string())),
-                text(max.map(|x| x.to_string())),
-            ),
+            VariableValue::Real { min, max, .. } => (text(min.map(real)), text(max.map(real))),
             VariableValue::Integer { min, max, .. } => (
                 text(min.map(|x| x.to_string())),
                 text(max.map(|x| x.to_string())),
@@ -373,7 +376,7 @@ pub fn describe_fmu_view(
                             _ => None,
                         })
                 });
-                (start.map(|x| x.to_string()), unit)
+                (start.map(real), unit)
             }
             VariableValue::Integer { start, .. } => (start.map(|x| x.to_string()), None),
             VariableValue::Enumeration {

@@ -213,6 +213,21 @@ pub fn check_target(target: &Path, inputs: &Inputs) -> Result<(), OutputError> {
     if target.file_name().is_none() {
         return Err(location("it names no file".to_owned()));
     }
+    // `Path` drops a trailing slash (`out.csv/` has the file name `out.csv`), which the open of
+    // the results would then trip over after the whole run.
+    if target.as_os_str().as_encoded_bytes().ends_with(b"/") {
+        return Err(location(
+            "it ends with `/`, which names a directory; give a file name".to_owned(),
+        ));
+    }
+    // The results go to `<name>.partial` first, which must be a legal name too.
+    let name = target.file_name().map_or(0, |n| n.len());
+    if name + PARTIAL_SUFFIX.len() > MAX_NAME {
+        return Err(location(format!(
+            "its file name has {name} bytes; with `{PARTIAL_SUFFIX}` (where results are written \
+             first) that is more than the {MAX_NAME} a file name may have"
+        )));
+    }
     let parent = match absolute(target).parent() {
         Some(parent) => parent.to_path_buf(),
         None => return Err(location("it names no file".to_owned())),
@@ -248,9 +263,15 @@ fn absolute(path: &Path) -> PathBuf {
 /// `out.csv` → `out.csv.partial`.
 pub fn partial_path(target: &Path) -> PathBuf {
     let mut name = target.file_name().unwrap_or_default().to_os_string();
-    name.push(".partial");
+    name.push(PARTIAL_SUFFIX);
     target.with_file_name(name)
 }
+
+/// What a result file is called while it is written.
+const PARTIAL_SUFFIX: &str = ".partial";
+
+/// The longest file name (bytes) of Linux file systems (`NAME_MAX`).
+const MAX_NAME: usize = 255;
 
 /// Why [`open_locked`] gave no file.
 #[derive(Debug)]

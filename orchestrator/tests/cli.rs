@@ -254,6 +254,50 @@ fn a_partial_file_planted_as_a_link_is_refused_and_changes_nothing() {
 }
 
 #[test]
+fn outputs_and_token_files_that_cannot_work_are_refused_before_the_run() {
+    let dir = tempfile::tempdir().expect("dir");
+    write_fmu(dir.path(), Model::Source);
+    // A trailing slash (the run went to its end, then failed with "Not a directory", exit 1).
+    let output = orchestrator(&["run", "source.fmu", "-q", "-o", "out.csv/"], dir.path());
+    assert_eq!(output.status.code(), Some(2), "{}", stderr(&output));
+    assert!(
+        stderr(&output).contains("it ends with `/`, which names a directory"),
+        "{}",
+        stderr(&output)
+    );
+    // A name that fits, but not with `.partial` (exit 1, "File name too long", late).
+    let long = format!("{}.csv", "x".repeat(246));
+    let output = orchestrator(&["run", "source.fmu", "-q", "-o", &long], dir.path());
+    assert_eq!(output.status.code(), Some(2), "{}", stderr(&output));
+    assert!(
+        stderr(&output).contains("its file name has 250 bytes; with `.partial`"),
+        "{}",
+        stderr(&output)
+    );
+    // A token file that is a FIFO: the read blocked for ever, and Ctrl-C with it.
+    let fifo = dir.path().join("token.fifo");
+    let made = Command::new("mkfifo").arg(&fifo).status().expect("mkfifo");
+    assert!(made.success());
+    let output = orchestrator(
+        &[
+            "run",
+            "source.fmu",
+            "-q",
+            "--no-output",
+            "--token-file",
+            "token.fifo",
+        ],
+        dir.path(),
+    );
+    assert_eq!(output.status.code(), Some(2), "{}", stderr(&output));
+    assert!(
+        stderr(&output).contains("--token-file token.fifo: not a regular file"),
+        "{}",
+        stderr(&output)
+    );
+}
+
+#[test]
 fn a_run_without_a_step_size_anywhere_takes_fmpys_default() {
     let dir = tempfile::tempdir().expect("dir");
     let description = model_description(Model::Source);

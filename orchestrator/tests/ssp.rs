@@ -737,6 +737,15 @@ fn step_size_annotations_and_hints() {
         [1, 5]
     );
     assert_error(&hinted("0.0025"), 12, "not a whole multiple");
+    // Numbers written short, and a hint that is no step said to be one.
+    assert_error(
+        &hinted("1e-300"),
+        12,
+        "step size hint 1e-300 is not a whole multiple of the base step 0.001",
+    );
+    for bad in ["0", "-0.002", "NaN", "INF"] {
+        assert_error(&hinted(bad), 12, "must be positive and finite");
+    }
 }
 
 /// Builds an .ssp in memory from (entry name, contents).

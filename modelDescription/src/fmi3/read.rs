@@ -399,16 +399,16 @@ fn start_values(
     let mut start = Vec::new();
     for value in values {
         if let Some(count) = count.filter(|&count| start.len() as u64 == count) {
-            return Err(n.error(ParseErrorKind::InvalidAttribute {
-                element: n.name().to_owned(),
-                attribute: "start".to_owned(),
-                value: format!("more than {count} values"),
-                expected: if n.element.children.iter().any(|c| c.name == "Dimension") {
-                    format!("{count} values (one per element of `{name}`)")
-                } else {
-                    format!("1 value (`{name}` is a scalar)")
-                },
-            }));
+            let expected = if n.element.children.iter().any(|c| c.name == "Dimension") {
+                let plural = if count == 1 { "" } else { "s" };
+                format!("{count} start value{plural}, one per element of `{name}`")
+            } else {
+                format!("1 start value: `{name}` is a scalar")
+            };
+            return Err(n.error(ParseErrorKind::Schema(format!(
+                "<{}> `{name}` gives more than {count} start values, where it takes {expected}",
+                n.name()
+            ))));
         }
         start.push(value?);
     }

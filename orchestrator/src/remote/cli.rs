@@ -151,6 +151,13 @@ pub fn timeout_seconds(what: &str, value: Option<f64>) -> Result<Option<Duration
 pub fn read_token(file: Option<&Path>) -> Result<Option<Vec<u8>>, String> {
     let text = match file {
         Some(path) => {
+            // A FIFO or a device would block the read (a run that needs no token at all waited
+            // for a writer and ignored Ctrl-C).
+            let metadata =
+                std::fs::metadata(path).map_err(|e| format!("{}: {e}", path.display()))?;
+            if !metadata.is_file() {
+                return Err(format!("{}: not a regular file", path.display()));
+            }
             std::fs::read_to_string(path).map_err(|e| format!("{}: {e}", path.display()))?
         }
         None => std::env::var("HYDROARM_TOKEN").unwrap_or_default(),

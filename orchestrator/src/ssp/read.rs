@@ -1017,10 +1017,17 @@ fn apply_step_hints(drafts: &mut [Draft], base: Option<f64>, file: &str) -> Resu
                 draft.spec.name
             )));
         };
+        let (shown, shown_base) = (crate::error::Num(hint), crate::error::Num(base));
+        if !(hint.is_finite() && hint > 0.0) {
+            return Err(err(format!(
+                "component `{}`: step size hint {shown} must be positive and finite",
+                draft.spec.name
+            )));
+        }
         let Some(decimation) = crate::spec::decimation_of(hint, base) else {
             return Err(err(format!(
-                "component `{}`: step size hint {hint} is not a whole multiple of the base step \
-                 {base}",
+                "component `{}`: step size hint {shown} is not a whole multiple of the base step \
+                 {shown_base}",
                 draft.spec.name
             )));
         };
