@@ -846,10 +846,11 @@ def test_one_output_pattern_may_be_given_as_a_string(paper_ssp):
         lambda p: hydroarm.sweep(p, np.array([1.0, 2.0]), stop_time=0.02),
         lambda p: hydroarm.sweep(p, pd.DataFrame([[1.0, 2.0]], columns=["plant.payload.m", "plant.payload.m"]), stop_time=0.02),
         lambda p: hydroarm.simulate(hydroarm.System.load(p), algorithm=3),
+        lambda p: hydroarm.sweep(p, [{"plant.payload.m": 1.0}, {"plant.payload.m": "abc"}], stop_time=0.02),
     ],
     ids=["sets-differ", "output-kind", "decimation", "empty-name", "record-every", "sweep-name", "metric-name",
          "start-values-none", "start-values-list", "record-every-huge", "stop-time-huge", "stop-time-text",
-         "output-bytes", "sets-text", "sets-array", "sets-duplicate-column", "algorithm-type"],
+         "output-bytes", "sets-text", "sets-array", "sets-duplicate-column", "algorithm-type", "sweep-value"],
 )
 def test_bad_arguments_are_build_errors_with_exit_code_2(paper_ssp, call):
     with pytest.raises(hydroarm.BuildError) as raised:

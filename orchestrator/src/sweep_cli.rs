@@ -328,6 +328,18 @@ pub(crate) fn sweep(args: &SweepArgs) -> Result<(), Failure> {
     system
         .check_names(sets.first(), &metrics, &args.record)
         .map_err(bad_input)?;
+    // A value no run could read (`abc` for a Real, a non-item) is the sweep's bad input, found
+    // before the first run, not one failed run per set with the exit code of an FMU failure.
+    system.check_values(&sets).map_err(|(k, message)| {
+        let place = match &args.sets {
+            // Only the file's sets: run k is its row k + 2 (after the header).
+            Some(file) if args.grid.is_empty() && args.samples.is_none() => {
+                format!("{} line {}", file.display(), k + 2)
+            }
+            _ => format!("the set of run {k}"),
+        };
+        bad_input(format!("{place}: {message}"))
+    })?;
     crate::cli_common::started_uninterrupted(&interrupt, "opening the system")?;
     // Held for the whole sweep: a second sweep (or a --resume of this one) writing the same
     // summary interleaved its rows with this one's, and both exited 0. Taken once the sweep is

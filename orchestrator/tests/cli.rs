@@ -298,6 +298,43 @@ fn outputs_and_token_files_that_cannot_work_are_refused_before_the_run() {
 }
 
 #[test]
+fn sweep_values_no_run_could_read_are_bad_input_before_the_first_run() {
+    // They were one failed run each, and the sweep exited 3 as for an FMU failure.
+    let dir = tempfile::tempdir().expect("dir");
+    write_fmu(dir.path(), Model::Source);
+    fs::write(dir.path().join("bad.csv"), "source.k\n1\nabc\n").expect("csv");
+    let sweep = |extra: &[&str]| {
+        let mut args = vec!["sweep", "source.fmu", "--metric", "max(source.y)", "-q"];
+        args.extend_from_slice(extra);
+        orchestrator(&args, dir.path())
+    };
+    let output = sweep(&["--sets", "bad.csv", "-o", "a.csv"]);
+    assert_eq!(output.status.code(), Some(2), "{}", stderr(&output));
+    assert!(
+        stderr(&output)
+            .contains("bad.csv line 3: parameter `source.k`: `abc` is not a Real number"),
+        "{}",
+        stderr(&output)
+    );
+    assert!(!dir.path().join("a.csv").exists(), "nothing ran");
+    let output = sweep(&["--grid", "source.k=1,nan", "-o", "b.csv"]);
+    assert_eq!(output.status.code(), Some(2), "{}", stderr(&output));
+    assert!(
+        stderr(&output)
+            .contains("the set of run 1: parameter `source.k`: the value NaN is not finite"),
+        "{}",
+        stderr(&output)
+    );
+    let output = sweep(&["--grid", "source.mode=slow,nope", "-o", "c.csv"]);
+    assert_eq!(output.status.code(), Some(2), "{}", stderr(&output));
+    assert!(
+        stderr(&output).contains("`nope` is not an item of the enumeration"),
+        "{}",
+        stderr(&output)
+    );
+}
+
+#[test]
 fn a_run_without_a_step_size_anywhere_takes_fmpys_default() {
     let dir = tempfile::tempdir().expect("dir");
     let description = model_description(Model::Source);

@@ -231,6 +231,20 @@ fn resume_skips_the_finished_runs() {
         csv::Reader::from_path(&summary).unwrap().records().count(),
         6
     );
+    // An edited row (a run number or a status no sweep writes): refused with its line, rather
+    // than taken to stand for a set.
+    let text = std::fs::read_to_string(&summary).unwrap();
+    for (from, to, message) in [
+        ("\n2,", "\nabc,", "line 4: run `abc` is not a run number"),
+        (",ok,", ",done,", "status `done` is none this sweep writes"),
+    ] {
+        let edited = dir.path().join("edited.csv");
+        assert!(text.contains(from), "{text}");
+        std::fs::write(&edited, text.replacen(from, to, 1)).unwrap();
+        let error =
+            run_to_summary(&system, &all, &options, &edited, true, &mut |_, _| {}).unwrap_err();
+        assert!(error.to_string().contains(message), "{error}");
+    }
 }
 
 #[test]

@@ -640,6 +640,12 @@ fn sweep(
         opened
             .check_names(indexed.first().map(|(_, set)| set), &options.metrics, &[])
             .map_err(Failure::Build)?;
+        // As `orchestrator sweep`: a value no run could read is the sweep's error, not a row.
+        opened
+            .check_values(indexed.iter().map(|(_, set)| set))
+            .map_err(|(k, message)| {
+                Failure::Build(format!("the set of run {}: {message}", indexed[k].0))
+            })?;
         if check_only {
             return Ok(Vec::new());
         }

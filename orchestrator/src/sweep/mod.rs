@@ -250,6 +250,39 @@ impl SweepSystem {
         Ok(())
     }
 
+    /// Checks every value of every set as a run's build would read it (a number of the
+    /// variable's type, a Boolean, an enumeration item, finite): `Err((position, message))` at
+    /// the first that no run could take, `position` the set's place in `sets`. A value the FMU
+    /// itself refuses (out of its range) is still a failed run of its own.
+    pub fn check_values<'a>(
+        &self,
+        sets: impl IntoIterator<Item = &'a ParameterSet>,
+    ) -> Result<(), (usize, String)> {
+        let mut resolved: HashMap<&str, (usize, crate::fmu::VariableInfo)> = HashMap::new();
+        for (position, set) in sets.into_iter().enumerate() {
+            for (name, text) in &set.values {
+                let (c, info) = match resolved.get(name.as_str()) {
+                    Some(found) => *found,
+                    None => {
+                        let found = self
+                            .resolve(name)
+                            .map_err(|e| (position, format!("parameter `{name}`: {e}")))?;
+                        resolved.insert(name, found);
+                        found
+                    }
+                };
+                crate::system::builder::check_text_value(
+                    self.fmus[c].description(),
+                    info.index,
+                    info.base_type,
+                    text,
+                )
+                .map_err(|e| (position, format!("parameter `{name}`: {e}")))?;
+            }
+        }
+        Ok(())
+    }
+
     /// `instance.variable` (every dot tried as the separator; the variable alone in a system
     /// of one component) to its variable, or the builder's error with its suggestions.
     fn resolve(&self, reference: &str) -> Result<(usize, crate::fmu::VariableInfo), String> {

@@ -160,10 +160,28 @@ pub fn finished(
         .map(|p| position(p))
         .collect::<Result<_, _>>()?;
     let status = position("status")?;
+    let run = position("run")?;
     let mut done = HashMap::new();
     for record in reader.records() {
         let record = record.map_err(|e| error(path, e.to_string()))?;
-        if record.get(status).is_none_or(|s| s == "interrupted") {
+        // A row this sweep did not write (edited, or of another tool): resuming on it would
+        // skip sets on the strength of rows that may not be theirs.
+        let line = record.position().map_or(0, |p| p.line());
+        let number = record.get(run).unwrap_or_default();
+        if number.parse::<usize>().is_err() {
+            return Err(error(
+                path,
+                format!("line {line}: run `{number}` is not a run number (is the summary edited?)"),
+            ));
+        }
+        let state = record.get(status).unwrap_or_default();
+        if !["ok", "terminated", "failed", "interrupted"].contains(&state) {
+            return Err(error(
+                path,
+                format!("line {line}: status `{state}` is none this sweep writes"),
+            ));
+        }
+        if state == "interrupted" {
             continue;
         }
         *done

@@ -672,6 +672,23 @@ fn enumeration_value(text: &str, items: &[EnumItem]) -> Result<Value, String> {
     }
 }
 
+/// Whether `text` is a value variable `index` of `description` (of `base_type`) takes, as the
+/// build reads it: a number of its type, a Boolean, an enumeration item, finite. The check a
+/// sweep makes of every set before its first run (a typo in one would otherwise be one failed
+/// run among millions, with the exit code of an FMU failure).
+pub(crate) fn check_text_value(
+    description: &ModelDescription,
+    index: usize,
+    base_type: BaseType,
+    text: &str,
+) -> Result<(), String> {
+    let items = enumeration_items(description, index);
+    match typed_value(&ParameterValue::Text(text.to_owned()), base_type, items)? {
+        Value::Real(x) if !x.is_finite() => Err(format!("the value {x} is not finite")),
+        _ => Ok(()),
+    }
+}
+
 /// `value` as a value of a variable of `base_type`; `items` are the enumeration items if the
 /// variable is an Enumeration (item names are accepted for it, given as text or as a String).
 fn typed_value(
