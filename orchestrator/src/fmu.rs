@@ -104,6 +104,25 @@ pub fn read_model_description(path: &Path) -> Result<ModelDescription, FmuError>
     parse_model(path, &xml).map(|parsed| parsed.description)
 }
 
+/// Memory the model-description reader takes per byte of XML (measured: 140 MB of XML, 2.27 GB),
+/// rounded up.
+const XML_MEMORY_FACTOR: u64 = 20;
+
+/// Whether reading `len` bytes of XML fits in `available` bytes of memory (unknown: yes).
+fn xml_fits(len: usize, available: Option<u64>) -> Result<(), String> {
+    let needed = (len as u64).saturating_mul(XML_MEMORY_FACTOR);
+    match available {
+        Some(available) if needed > available => Err(format!(
+            "its modelDescription.xml has {}; reading it takes about {}, more than the {} this \
+             machine has available",
+            crate::error::Bytes(len as u64),
+            crate::error::Bytes(needed),
+            crate::error::Bytes(available)
+        )),
+        _ => Ok(()),
+    }
+}
+
 /// A checked model description: the FMI 2.0 one (an FMI 3.0 FMU's scalar view), the view, and
 /// the warnings the file was not refused for, in file order.
 struct Parsed {
@@ -177,6 +196,12 @@ fn parse_model(path: &Path, xml: &str) -> Result<Parsed, FmuError> {
         fmu: path.to_path_buf(),
         source,
     };
+    // The reader's tree takes about 16 bytes per byte of XML: a 484 MB file (under the unpack
+    // limit) made the allocator abort the process. Refused when it cannot fit.
+    xml_fits(xml.len(), crate::memory::available()).map_err(|reason| FmuError::Unsupported {
+        fmu: path.to_path_buf(),
+        reason,
+    })?;
     if is_fmi3(xml) {
         let view = ScalarView::from_xml_checked(xml).map_err(located)?;
         return Ok(Parsed {
@@ -643,5 +668,21 @@ impl LogSink for StderrLog {
             "[{}] {instance} ({category}): {message}",
             status.name()
         );
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::xml_fits;
+
+    #[test]
+    fn a_model_description_too_large_for_the_memory_is_refused_before_it_is_read() {
+        assert_eq!(
+            xml_fits(484 << 20, Some(4 << 30)).unwrap_err(),
+            "its modelDescription.xml has 484.0 MiB; reading it takes about 9.5 GiB, more than \
+             the 4.0 GiB this machine has available"
+        );
+        assert!(xml_fits(1 << 20, Some(4 << 30)).is_ok());
+        assert!(xml_fits(484 << 20, None).is_ok(), "unknown memory: read");
     }
 }

@@ -43,6 +43,7 @@ pub mod describe;
 pub mod error;
 pub mod fmu;
 pub mod interrupt;
+mod memory;
 pub mod output;
 pub mod record;
 pub mod remote;

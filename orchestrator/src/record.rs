@@ -754,7 +754,7 @@ impl Recorder for MemoryRecorder {
         let rows = steps / self.sampler.every + 2;
         let columns = self.sampler.columns.len();
         let needed = rows.saturating_mul(row_bytes(columns));
-        if let Some(available) = available_memory()
+        if let Some(available) = crate::memory::available()
             && needed > available
         {
             return Err(RecordError::TooLarge {
@@ -823,15 +823,6 @@ impl MemoryRecorder {
 /// allocator's header for it.
 fn row_bytes(columns: usize) -> u64 {
     (8 + 24 + 16 + 8 * columns) as u64
-}
-
-/// `MemAvailable` of `/proc/meminfo` in bytes (what can be allocated without swapping), if the
-/// system says.
-fn available_memory() -> Option<u64> {
-    let text = std::fs::read_to_string("/proc/meminfo").ok()?;
-    let line = text.lines().find(|l| l.starts_with("MemAvailable:"))?;
-    let kib: u64 = line.split_whitespace().nth(1)?.parse().ok()?;
-    Some(kib.saturating_mul(1024))
 }
 
 #[cfg(test)]

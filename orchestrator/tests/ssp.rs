@@ -465,6 +465,23 @@ fn parameter_errors_name_the_line() {
         20,
         "no value of a supported type",
     );
+    // Twice is a slip, as a second --param of a name: one value would be lost (the last won).
+    assert_error(
+        &with_bindings(&inline_set(
+            "            <ssv:Parameter name=\"x\"><ssv:Real value=\"1\"/></ssv:Parameter>\n            <ssv:Parameter name=\"x\"><ssv:Real value=\"2\"/></ssv:Parameter>\n",
+        )),
+        21,
+        "parameter `x` is given twice in this set (first at line 20)",
+    );
+    assert_error(
+        &with_bindings(&inline_set(
+            "            <ssv:Parameter name=\"x\"><ssv:Real value=\"1\"/>\n<ssv:Real value=\"2\"/></ssv:Parameter>\n",
+        )),
+        21,
+        "parameter `x` has two values (<ssv:Real> is its second)",
+    );
+    let units = "          <ssd:ParameterBinding><ssd:ParameterValues><ssv:ParameterSet version=\"1.0\" name=\"s\"><ssv:Parameters>\n            <ssv:Parameter name=\"x\"><ssv:Real value=\"1\" unit=\"mm\"/></ssv:Parameter>\n          </ssv:Parameters><ssv:Units>\n<ssc:Unit name=\"mm\"><ssc:BaseUnit m=\"1\" factor=\"0.001\"/></ssc:Unit>\n<ssc:Unit name=\"mm\"><ssc:BaseUnit m=\"1\" factor=\"1000\"/></ssc:Unit>\n</ssv:Units></ssv:ParameterSet></ssd:ParameterValues></ssd:ParameterBinding>\n";
+    assert_error(&with_bindings(units), 23, "unit `mm` is defined twice");
     assert_error(
         &with_bindings("          <ssd:ParameterBinding source=\"nowhere.ssv\"/>\n"),
         19,
@@ -721,6 +738,11 @@ fn step_size_annotations_and_hints() {
         "disagrees with the OSP baseStepSize",
     );
     assert_error(&with_experiment("", "-1"), 21, "must be positive");
+    let twice = with_experiment("", "0.01").replace(
+        "  </ssd:System>\n",
+        &format!("  </ssd:System>\n{}", experiment("0.02")),
+    );
+    assert_error(&twice, 22, "a second <ssd:DefaultExperiment>");
 
     let hinted = |value: &str| {
         with_experiment("", "0.001").replace(
@@ -737,6 +759,11 @@ fn step_size_annotations_and_hints() {
         [1, 5]
     );
     assert_error(&hinted("0.0025"), 12, "not a whole multiple");
+    assert_error(
+        &hinted("0.005\"/><osp:StepSizeHint xmlns:osp=\"y\" value=\"0.004"),
+        12,
+        "component `b` has a second StepSizeHint",
+    );
     // Numbers written short, and a hint that is no step said to be one.
     assert_error(
         &hinted("1e-300"),

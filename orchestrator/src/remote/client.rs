@@ -284,7 +284,7 @@ impl Connection {
 }
 
 /// How long a master waits for a host's answer to its Hello without a call timeout.
-const HELLO_PATIENCE: Duration = Duration::from_secs(30);
+const HELLO_PATIENCE: Duration = Duration::from_secs(10);
 
 /// Waits up to `limit` for `child` to end.
 fn wait_for(child: &mut Child, limit: Duration) -> Option<std::process::ExitStatus> {

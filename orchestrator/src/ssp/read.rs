@@ -373,10 +373,18 @@ fn read_component(
     let mut parameters = Vec::new();
     read_bindings(element, file, place, units, &mut parameters)?;
 
-    let step_hint = osp_annotations(element)
+    let mut hints = osp_annotations(element)
         .into_iter()
-        .flat_map(|a| a.children_named("StepSizeHint"))
-        .next()
+        .flat_map(|a| a.children_named("StepSizeHint"));
+    let first_hint = hints.next();
+    if let Some(second) = hints.next() {
+        return Err(SspError::at(
+            file,
+            second.line,
+            format!("component `{name}` has a second StepSizeHint: give one"),
+        ));
+    }
+    let step_hint = first_hint
         .map(|hint| -> Result<(f64, usize), SspError> {
             let value = parse_real(hint.required("value", file)?, file, hint.line)?;
             Ok((value, hint.line))
@@ -654,6 +662,13 @@ fn read_experiment(
     };
     // (step, line) from each annotation style, to check that they agree.
     let mut osp_step = None;
+    if let Some(second) = root.children_named("DefaultExperiment").nth(1) {
+        return Err(SspError::at(
+            file,
+            second.line,
+            "a second <ssd:DefaultExperiment>: a system has one".to_owned(),
+        ));
+    }
     if let Some(default) = root.child("DefaultExperiment") {
         experiment.start_time = time(default, "startTime")?;
         experiment.stop_time = time(default, "stopTime")?;

@@ -51,8 +51,19 @@ pub(crate) fn read_parameter_set(
     })?;
     let mut units = read_units(set, file)?;
     units.extend(outer_units.iter().cloned());
+    let mut seen: Vec<(&str, usize)> = Vec::new();
     for parameter in parameters.children_named("Parameter") {
         let name = parameter.required("name", file)?;
+        // Twice is a slip (the CLI refuses a second --param of a name), not an override: one of
+        // the two values would be silently lost.
+        if let Some((_, first)) = seen.iter().find(|(n, _)| *n == name) {
+            return Err(SspError::at(
+                file,
+                parameter.line,
+                format!("parameter `{name}` is given twice in this set (first at line {first})"),
+            ));
+        }
+        seen.push((name, parameter.line));
         let (value, unit) = parameter_value(parameter, name, file)?;
         out.push(ParameterSpec {
             variable: format!("{prefix}{name}"),
@@ -125,6 +136,13 @@ pub(crate) fn read_units(owner: &Element, file: &str) -> Result<Vec<Unit>, SspEr
                 Some(base_unit)
             }
         };
+        if units.iter().any(|u: &Unit| u.name == name) {
+            return Err(SspError::at(
+                file,
+                unit.line,
+                format!("unit `{name}` is defined twice"),
+            ));
+        }
         units.push(Unit {
             name: name.to_owned(),
             base_unit,
@@ -148,6 +166,37 @@ fn parameter_value<'a>(
             format!(
                 "parameter `{name}` is an array (SSP 2.0 <ssc:Dimension>); array parameters are \
                  not supported (give each element as a parameter of its own, `{name}[1]`, ...)"
+            ),
+        ));
+    }
+    const VALUE_KINDS: [&str; 15] = [
+        "Real",
+        "Float64",
+        "Float32",
+        "Integer",
+        "Int8",
+        "UInt8",
+        "Int16",
+        "UInt16",
+        "Int32",
+        "UInt32",
+        "Int64",
+        "UInt64",
+        "Boolean",
+        "String",
+        "Enumeration",
+    ];
+    let mut values = parameter
+        .children
+        .iter()
+        .filter(|c| VALUE_KINDS.contains(&c.name.as_str()));
+    if let (Some(_), Some(second)) = (values.next(), values.next()) {
+        return Err(SspError::at(
+            file,
+            second.line,
+            format!(
+                "parameter `{name}` has two values (<ssv:{}> is its second)",
+                second.name
             ),
         ));
     }
