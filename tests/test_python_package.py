@@ -727,6 +727,15 @@ def test_bad_placement_options_are_build_errors(paper_ssp, options, message):
     assert caught.value.exit_code == 2
 
 
+def test_a_token_is_read_as_a_token_file_is():
+    """`token=open(path).read()` ends in a newline, which the listener's token file reading drops:
+    the first line, trimmed, as for --token-file."""
+    assert hydroarm._hosting(None, None, None, "s3cret\nrest\n")["token"] == b"s3cret"
+    assert hydroarm._hosting(None, None, None, b"  s3cret  ")["token"] == b"s3cret"
+    with pytest.raises(hydroarm.BuildError, match="not UTF-8"):
+        hydroarm._hosting(None, None, None, b"\xff")
+
+
 def test_dask_sweep_with_isolation_keeps_its_workers(dask_client, victim_fmu):
     """Isolated on the workers, the set that aborts ends only its host: a failed row with the
     host's story, and no worker dies."""

@@ -308,6 +308,8 @@ pub fn open_locked(path: &Path) -> Result<File, LockError> {
                 Ok(m) if m.file_type().is_symlink() => {
                     LockError::NotOwn("a symbolic link".to_owned())
                 }
+                // A FIFO without a reader fails the non-blocking open (ENXIO).
+                Ok(m) if !m.is_file() => LockError::NotOwn("not a regular file".to_owned()),
                 _ => LockError::Io(e),
             })?;
         let opened = file.metadata().map_err(LockError::Io)?;

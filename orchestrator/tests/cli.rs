@@ -138,8 +138,6 @@ fn run_uses_the_default_experiment_and_records_patterns() {
     assert!(stderr(&output).contains("10 steps"), "{}", stderr(&output));
 }
 
-/// An FMU whose DefaultExperiment gives no step size runs, as in fmpy, at its automatic interval,
-/// and the run says so; it used to stop with "no step size".
 #[test]
 fn the_warnings_of_a_model_description_are_shown_by_run_sweep_and_info() {
     // A DefaultExperiment stepSize of -1 is not refused but ignored: said with its line, where
@@ -251,6 +249,19 @@ fn a_partial_file_planted_as_a_link_is_refused_and_changes_nothing() {
     assert_eq!(output.status.code(), Some(2), "{}", stderr(&output));
     assert_eq!(fs::read(&fmu).expect("fmu"), before, "the FMU is untouched");
     assert!(!dir.path().join("out.csv").exists() && !dir.path().join("hard.csv").exists());
+    // A FIFO there (no reader: the open fails) is refused the same way, not as an I/O error.
+    let made = Command::new("mkfifo")
+        .arg(dir.path().join("fifo.csv.partial"))
+        .status()
+        .expect("mkfifo");
+    assert!(made.success());
+    let output = orchestrator(&["run", "source.fmu", "-q", "-o", "fifo.csv"], dir.path());
+    assert_eq!(output.status.code(), Some(2), "{}", stderr(&output));
+    assert!(
+        stderr(&output).contains("it is not a regular file"),
+        "{}",
+        stderr(&output)
+    );
 }
 
 #[test]
@@ -334,6 +345,8 @@ fn sweep_values_no_run_could_read_are_bad_input_before_the_first_run() {
     );
 }
 
+/// An FMU whose DefaultExperiment gives no step size runs, as in fmpy, at its automatic interval,
+/// and the run says so; it used to stop with "no step size".
 #[test]
 fn a_run_without_a_step_size_anywhere_takes_fmpys_default() {
     let dir = tempfile::tempdir().expect("dir");

@@ -308,9 +308,15 @@ def _hosting(isolate: Any, remote: Any, call_timeout: Any, token: Any) -> Dict[s
         if isinstance(call_timeout, (bool, np.bool_)) or not isinstance(call_timeout, (int, float, np.integer, np.floating)):
             raise _build_error(f"call_timeout {call_timeout!r}: expected None or a number of seconds")
         call_timeout = float(call_timeout)
+    if isinstance(token, bytes):
+        try:
+            token = token.decode()
+        except UnicodeDecodeError:
+            raise _build_error("token: bytes that are not UTF-8 text") from None
     if isinstance(token, str):
-        token = token.encode()
-    elif token is not None and not isinstance(token, bytes):
+        # As a token file is read: its first line, trimmed (`open(path).read()` ends in "\n").
+        token = (token.splitlines() or [""])[0].strip().encode()
+    elif token is not None:
         raise _build_error(f"token: expected None, a str or bytes, not {type(token).__name__}")
     return {"isolate": names, "remote": pairs, "call_timeout": call_timeout, "token": token}
 

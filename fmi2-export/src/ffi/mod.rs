@@ -156,35 +156,55 @@ impl<M: CoSimModel> Slot<M> {
             .busy
             .compare_exchange(false, true, Ordering::Acquire, Ordering::Relaxed)
             .is_ok();
-        drop(live);
         if entered {
-            Ok(slot)
-        } else {
-            slot.refuse(function);
-            Err(Refused::Busy)
+            drop(live);
+            return Ok(slot);
         }
+        // Refused: another call holds the slot, which may be freed as soon as the lock is let
+        // go (that call ends, then a free runs). What the refusal needs is taken now.
+        let refusal = slot.refusal();
+        drop(live);
+        if let Some(refusal) = refusal {
+            refusal.log(function);
+        }
+        Err(Refused::Busy)
     }
 
-    /// Logs (the first time) that a call was refused because another one runs on the instance.
-    fn refuse(&self, function: &str) {
-        if !self.refusal_logged.swap(true, Ordering::Relaxed) {
-            // The shims FMI 3.0 shares with FMI 2.0 pass the FMI 2.0 name.
-            let function = match function.strip_prefix("fmi2") {
-                Some(rest) if self.fmi3 => format!("fmi3{rest}")
-                    .replace("FMUstate", "FMUState")
-                    .replace("DeSerialize", "Deserialize"),
-                _ => function.to_owned(),
-            };
-            self.logger.log(
-                fmi2Status::fmi2Error,
-                crate::logging::Category::StatusError,
-                &format!(
-                    "{function}: refused, another call on this instance is still running (from \
-                     another thread, or from inside one of its callbacks); FMI allows one call \
-                     at a time per instance (logged once)"
-                ),
-            );
-        }
+    /// What logs a refusal, the first time one happens (`None` after): taken while the slot is
+    /// certainly alive (under the registry's lock), logged after the lock is let go, since the
+    /// host's logger may call into the FMU again.
+    fn refusal(&self) -> Option<Refusal> {
+        (!self.refusal_logged.swap(true, Ordering::Relaxed)).then(|| Refusal {
+            logger: self.logger.detached(),
+            fmi3: self.fmi3,
+        })
+    }
+}
+
+/// The first refusal of a call on a busy instance, with a copy of the instance's logger.
+struct Refusal {
+    logger: Logger,
+    fmi3: bool,
+}
+
+impl Refusal {
+    fn log(&self, function: &str) {
+        // The shims FMI 3.0 shares with FMI 2.0 pass the FMI 2.0 name.
+        let function = match function.strip_prefix("fmi2") {
+            Some(rest) if self.fmi3 => format!("fmi3{rest}")
+                .replace("FMUstate", "FMUState")
+                .replace("DeSerialize", "Deserialize"),
+            _ => function.to_owned(),
+        };
+        self.logger.log(
+            fmi2Status::fmi2Error,
+            crate::logging::Category::StatusError,
+            &format!(
+                "{function}: refused, another call on this instance is still running (from \
+                 another thread, or from inside one of its callbacks); FMI allows one call at \
+                 a time per instance (logged once)"
+            ),
+        );
     }
 }
 
@@ -192,7 +212,7 @@ impl<M: CoSimModel> Slot<M> {
 enum Refused {
     /// NULL, freed, foreign or random: not a live instance of this model.
     Unknown,
-    /// Another call runs on it (logged by [`Slot::refuse`]).
+    /// Another call runs on it (logged, the first time, by [`Refusal::log`]).
     Busy,
 }
 
@@ -403,8 +423,11 @@ pub unsafe fn free_instance<M: CoSimModel>(c: fmi2Component) {
         .compare_exchange(false, true, Ordering::Acquire, Ordering::Relaxed)
         .is_err()
     {
+        let refusal = slot.refusal();
         drop(live);
-        slot.refuse("fmi2FreeInstance");
+        if let Some(refusal) = refusal {
+            refusal.log("fmi2FreeInstance");
+        }
         return;
     }
     live.remove(&key);

@@ -268,13 +268,19 @@ impl Connection {
     /// host.
     fn timed_out(&self, function: &str, started: Instant) -> String {
         let waited = started.elapsed().as_secs_f64();
-        match self.timeout {
+        // The Hello waits the shorter of the call timeout and HELLO_PATIENCE, and a host answers
+        // it at once: a peer that does not is no host, whatever the call timeout.
+        let timeout = if function == "hello" {
+            None
+        } else {
+            self.timeout
+        };
+        match timeout {
             Some(limit) => format!(
                 "{function} did not return within {} s (call timeout) and was abandoned after \
                  {waited:.1} s",
                 limit.as_secs_f64()
             ),
-            // Only the Hello is timed without a call timeout.
             None => format!(
                 "{function} got no answer in {waited:.1} s: the peer does not speak the host \
                  protocol (is it `orchestrator serve` or `python -m hydroarm serve`?)"

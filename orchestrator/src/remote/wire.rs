@@ -30,8 +30,10 @@ pub const VERSION: u16 = 3;
 pub const NONCE_LEN: usize = 32;
 
 /// What a master sends for `token` to a listener that challenged it with `nonce`:
-/// HMAC-SHA256 keyed with the token over [`MAGIC`] and the nonce. Only a peer that knows the
-/// token can check it, and a peer that does not learns nothing it could present elsewhere.
+/// HMAC-SHA256 keyed with the token over [`MAGIC`] and the nonce. The token never travels; a
+/// peer that does not know it learns only the proof for a nonce it chose. (A peer that relays a
+/// real listener's nonce is let in there for that connection: the proof names no listener. See
+/// docs/ISOLATION.md.)
 pub fn token_proof(token: &[u8], nonce: &[u8]) -> [u8; 32] {
     use hmac::Mac;
     // Any key length is accepted by HMAC.
