@@ -332,9 +332,12 @@ pub(crate) fn sweep(args: &SweepArgs) -> Result<(), Failure> {
     // before the first run, not one failed run per set with the exit code of an FMU failure.
     system.check_values(&sets).map_err(|(k, message)| {
         let place = match &args.sets {
-            // Only the file's sets: run k is its row k + 2 (after the header).
+            // Only the file's sets: run k is its k-th record.
             Some(file) if args.grid.is_empty() && args.samples.is_none() => {
-                format!("{} line {}", file.display(), k + 2)
+                match orchestrator::sweep::params::line_of_set(file, k) {
+                    Some(line) => format!("{} line {line}", file.display()),
+                    None => format!("{} set {}", file.display(), k + 1),
+                }
             }
             _ => format!("the set of run {k}"),
         };

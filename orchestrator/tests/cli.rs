@@ -313,7 +313,8 @@ fn sweep_values_no_run_could_read_are_bad_input_before_the_first_run() {
     // They were one failed run each, and the sweep exited 3 as for an FMU failure.
     let dir = tempfile::tempdir().expect("dir");
     write_fmu(dir.path(), Model::Source);
-    fs::write(dir.path().join("bad.csv"), "source.k\n1\nabc\n").expect("csv");
+    // A blank line in between: the csv reader skips it, and the line named is the record's.
+    fs::write(dir.path().join("bad.csv"), "source.k\n1\n\nabc\n").expect("csv");
     let sweep = |extra: &[&str]| {
         let mut args = vec!["sweep", "source.fmu", "--metric", "max(source.y)", "-q"];
         args.extend_from_slice(extra);
@@ -323,7 +324,7 @@ fn sweep_values_no_run_could_read_are_bad_input_before_the_first_run() {
     assert_eq!(output.status.code(), Some(2), "{}", stderr(&output));
     assert!(
         stderr(&output)
-            .contains("bad.csv line 3: parameter `source.k`: `abc` is not a Real number"),
+            .contains("bad.csv line 4: parameter `source.k`: `abc` is not a Real number"),
         "{}",
         stderr(&output)
     );

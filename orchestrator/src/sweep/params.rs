@@ -573,6 +573,25 @@ pub fn read_sets(path: &Path) -> Result<Vec<ParameterSet>, ParamError> {
     Ok(sets)
 }
 
+/// The line of the `k`-th set (0-based) of the `--sets` file at `path`, for a message about it
+/// (blank lines and quoted line breaks make it other than `k + 2`).
+pub fn line_of_set(path: &Path, k: usize) -> Option<u64> {
+    let data = std::fs::read(path).ok()?;
+    let mut reader = csv::ReaderBuilder::new()
+        .trim(csv::Trim::All)
+        .from_reader(&data[..]);
+    let record = reader.records().nth(k)?.ok()?;
+    // From the record's byte offset, past the blank lines it was read across (the reader's own
+    // line count does not advance over the blank lines it skips, and the offset is where its
+    // reading began).
+    let mut at = usize::try_from(record.position()?.byte()).ok()?;
+    while matches!(data.get(at), Some(b'\n' | b'\r')) {
+        at += 1;
+    }
+    let newlines = data.get(..at)?.iter().filter(|&&b| b == b'\n').count();
+    Some(newlines as u64 + 1)
+}
+
 /// Every combination of one set from each non-empty group (the last group varying fastest).
 pub fn product(groups: Vec<Vec<ParameterSet>>) -> Result<Vec<ParameterSet>, ParamError> {
     let groups: Vec<Vec<ParameterSet>> = groups.into_iter().filter(|g| !g.is_empty()).collect();
