@@ -20,6 +20,13 @@ fn stderr(output: &Output) -> String {
     String::from_utf8_lossy(&output.stderr).into_owned()
 }
 
+/// The command ended with exit code `code` and said `needle` on standard error.
+fn assert_refused(output: &Output, code: i32, needle: &str) {
+    let text = stderr(output);
+    assert_eq!(output.status.code(), Some(code), "{text}");
+    assert!(text.contains(needle), "`{needle}` missing in: {text}");
+}
+
 #[test]
 fn run_single_fmu_writes_csv() {
     let dir = tempfile::tempdir().expect("dir");
@@ -166,12 +173,7 @@ fn the_warnings_of_a_model_description_are_shown_by_run_sweep_and_info() {
         "modelDescription.xml line {line}, column 3: DefaultExperiment: stepSize -1 is not positive and is ignored (treated as absent) (FMI 2.0 §2.2.5)"
     );
     let output = orchestrator(&["run", "negstep.fmu", "--no-output"], dir.path());
-    assert_eq!(output.status.code(), Some(0), "{}", stderr(&output));
-    assert!(
-        stderr(&output).contains(&format!("warning: FMU negstep.fmu: {expected}")),
-        "{}",
-        stderr(&output)
-    );
+    assert_refused(&output, 0, &format!("warning: FMU negstep.fmu: {expected}"));
     let output = orchestrator(
         &["run", "negstep.fmu", "--no-output", "--quiet"],
         dir.path(),
@@ -218,20 +220,14 @@ fn a_partial_file_planted_as_a_link_is_refused_and_changes_nothing() {
     let before = fs::read(&fmu).expect("fmu");
     std::os::unix::fs::symlink(&fmu, dir.path().join("out.csv.partial")).expect("symlink");
     let output = orchestrator(&["run", "source.fmu", "-q", "-o", "out.csv"], dir.path());
-    assert_eq!(output.status.code(), Some(2), "{}", stderr(&output));
-    assert!(
-        stderr(&output).contains("through out.csv.partial: it is a symbolic link; remove it"),
-        "{}",
-        stderr(&output)
+    assert_refused(
+        &output,
+        2,
+        "through out.csv.partial: it is a symbolic link; remove it",
     );
     fs::hard_link(&fmu, dir.path().join("hard.csv.partial")).expect("hard link");
     let output = orchestrator(&["run", "source.fmu", "-q", "-o", "hard.csv"], dir.path());
-    assert_eq!(output.status.code(), Some(2), "{}", stderr(&output));
-    assert!(
-        stderr(&output).contains("it is a file with 2 names (a hard link"),
-        "{}",
-        stderr(&output)
-    );
+    assert_refused(&output, 2, "it is a file with 2 names (a hard link");
     std::os::unix::fs::symlink(&fmu, dir.path().join("summary.csv")).expect("symlink");
     let output = orchestrator(
         &[
@@ -256,12 +252,7 @@ fn a_partial_file_planted_as_a_link_is_refused_and_changes_nothing() {
         .expect("mkfifo");
     assert!(made.success());
     let output = orchestrator(&["run", "source.fmu", "-q", "-o", "fifo.csv"], dir.path());
-    assert_eq!(output.status.code(), Some(2), "{}", stderr(&output));
-    assert!(
-        stderr(&output).contains("it is not a regular file"),
-        "{}",
-        stderr(&output)
-    );
+    assert_refused(&output, 2, "it is not a regular file");
 }
 
 #[test]
@@ -270,21 +261,11 @@ fn outputs_and_token_files_that_cannot_work_are_refused_before_the_run() {
     write_fmu(dir.path(), Model::Source);
     // A trailing slash (the run went to its end, then failed with "Not a directory", exit 1).
     let output = orchestrator(&["run", "source.fmu", "-q", "-o", "out.csv/"], dir.path());
-    assert_eq!(output.status.code(), Some(2), "{}", stderr(&output));
-    assert!(
-        stderr(&output).contains("it ends with `/`, which names a directory"),
-        "{}",
-        stderr(&output)
-    );
+    assert_refused(&output, 2, "it ends with `/`, which names a directory");
     // A name that fits, but not with `.partial` (exit 1, "File name too long", late).
     let long = format!("{}.csv", "x".repeat(246));
     let output = orchestrator(&["run", "source.fmu", "-q", "-o", &long], dir.path());
-    assert_eq!(output.status.code(), Some(2), "{}", stderr(&output));
-    assert!(
-        stderr(&output).contains("its file name has 250 bytes; with `.partial`"),
-        "{}",
-        stderr(&output)
-    );
+    assert_refused(&output, 2, "its file name has 250 bytes; with `.partial`");
     // A token file that is a FIFO: the read blocked for ever, and Ctrl-C with it.
     let fifo = dir.path().join("token.fifo");
     let made = Command::new("mkfifo").arg(&fifo).status().expect("mkfifo");
@@ -300,12 +281,7 @@ fn outputs_and_token_files_that_cannot_work_are_refused_before_the_run() {
         ],
         dir.path(),
     );
-    assert_eq!(output.status.code(), Some(2), "{}", stderr(&output));
-    assert!(
-        stderr(&output).contains("--token-file token.fifo: not a regular file"),
-        "{}",
-        stderr(&output)
-    );
+    assert_refused(&output, 2, "--token-file token.fifo: not a regular file");
 }
 
 #[test]
@@ -321,29 +297,20 @@ fn sweep_values_no_run_could_read_are_bad_input_before_the_first_run() {
         orchestrator(&args, dir.path())
     };
     let output = sweep(&["--sets", "bad.csv", "-o", "a.csv"]);
-    assert_eq!(output.status.code(), Some(2), "{}", stderr(&output));
-    assert!(
-        stderr(&output)
-            .contains("bad.csv line 4: parameter `source.k`: `abc` is not a Real number"),
-        "{}",
-        stderr(&output)
+    assert_refused(
+        &output,
+        2,
+        "bad.csv line 4: parameter `source.k`: `abc` is not a Real number",
     );
     assert!(!dir.path().join("a.csv").exists(), "nothing ran");
     let output = sweep(&["--grid", "source.k=1,nan", "-o", "b.csv"]);
-    assert_eq!(output.status.code(), Some(2), "{}", stderr(&output));
-    assert!(
-        stderr(&output)
-            .contains("the set of run 1: parameter `source.k`: the value NaN is not finite"),
-        "{}",
-        stderr(&output)
+    assert_refused(
+        &output,
+        2,
+        "the set of run 1: parameter `source.k`: the value NaN is not finite",
     );
     let output = sweep(&["--grid", "source.mode=slow,nope", "-o", "c.csv"]);
-    assert_eq!(output.status.code(), Some(2), "{}", stderr(&output));
-    assert!(
-        stderr(&output).contains("`nope` is not an item of the enumeration"),
-        "{}",
-        stderr(&output)
-    );
+    assert_refused(&output, 2, "`nope` is not an item of the enumeration");
 }
 
 /// An FMU whose DefaultExperiment gives no step size runs, as in fmpy, at its automatic interval,
@@ -401,12 +368,7 @@ fn a_run_without_a_step_size_anywhere_takes_fmpys_default() {
         ],
         dir.path(),
     );
-    assert_eq!(output.status.code(), Some(0), "{}", stderr(&output));
-    assert!(
-        stderr(&output).contains("using 0.004 s (500 steps)"),
-        "{}",
-        stderr(&output)
-    );
+    assert_refused(&output, 0, "using 0.004 s (500 steps)");
     let summary = fs::read_to_string(dir.path().join("nostep_sweep.csv")).expect("summary");
     assert!(
         summary
@@ -722,12 +684,7 @@ fn boolean_parameters_take_true_false_one_zero() {
         ],
         dir.path(),
     );
-    assert_eq!(output.status.code(), Some(2), "{}", stderr(&output));
-    assert!(
-        stderr(&output).contains("gain.offset is given twice (`1` and ` 2`)"),
-        "{}",
-        stderr(&output)
-    );
+    assert_refused(&output, 2, "gain.offset is given twice (`1` and ` 2`)");
 }
 
 #[test]
@@ -750,12 +707,7 @@ fn coupling_options_run_the_coupling_loop_and_report_it() {
         "src.y,g1.y",
     ]);
     // src and g1 do not feed each other: not a bond.
-    assert_eq!(output.status.code(), Some(2), "{}", stderr(&output));
-    assert!(
-        stderr(&output).contains("bond src.y / g1.y"),
-        "{}",
-        stderr(&output)
-    );
+    assert_refused(&output, 2, "bond src.y / g1.y");
 
     let output = run(&[
         "--extrapolate",
@@ -783,12 +735,7 @@ fn coupling_options_run_the_coupling_loop_and_report_it() {
         "--iterate-by",
         "newton",
     ]);
-    assert_eq!(output.status.code(), Some(0), "{}", stderr(&output));
-    assert!(
-        stderr(&output).contains("interface Jacobians"),
-        "{}",
-        stderr(&output)
-    );
+    assert_refused(&output, 0, "interface Jacobians");
 
     // Alone, --iterate-by changes only the method of the loop the system declares.
     let mut spec = orchestrator::ssp::read_ssd(&dir.path().join("chain.ssd")).expect("chain.ssd");
@@ -1007,12 +954,7 @@ fn outputs_never_overwrite_inputs_or_each_other() {
         &["run", "sys", "-o", "sys/SystemStructure.ssd", "--quiet"],
         dir.path(),
     );
-    assert_eq!(output.status.code(), Some(2), "{}", stderr(&output));
-    assert!(
-        stderr(&output).contains("the system file"),
-        "{}",
-        stderr(&output)
-    );
+    assert_refused(&output, 2, "the system file");
     assert_eq!(fs::read(sys.join("SystemStructure.ssd")).expect("ssd"), ssd);
     assert!(!sys.join("SystemStructure.ssd.partial").exists());
 
@@ -1193,12 +1135,7 @@ fn resume_refuses_other_settings_and_drops_a_cut_off_row() {
     assert_eq!(rows.len(), 4, "{rows:?}");
 
     let output = sweep("0.3", &["--resume"]);
-    assert_eq!(output.status.code(), Some(2), "{}", stderr(&output));
-    assert!(
-        stderr(&output).contains("stop_time: 0.5"),
-        "{}",
-        stderr(&output)
-    );
+    assert_refused(&output, 2, "stop_time: 0.5");
     let mut grid = vec!["--resume"];
     grid.extend(["--grid", "source.y0=0,1"]);
     let output = sweep("0.5", &grid);
@@ -1210,12 +1147,7 @@ fn resume_refuses_other_settings_and_drops_a_cut_off_row() {
     let text = fs::read_to_string(dir.path().join("r.csv")).expect("summary");
     fs::write(dir.path().join("r.csv"), &text[..text.len() - 6]).expect("cut");
     let output = sweep("0.5", &["--resume"]);
-    assert_eq!(output.status.code(), Some(0), "{}", stderr(&output));
-    assert!(
-        stderr(&output).contains("dropped its incomplete last line"),
-        "{}",
-        stderr(&output)
-    );
+    assert_refused(&output, 0, "dropped its incomplete last line");
     let again = summary_rows(&dir.path().join("r.csv"));
     assert_eq!(again.len(), 4, "{again:?}");
     let mut runs: Vec<&str> = again[1..].iter().map(|r| &r[..1]).collect();

@@ -36,23 +36,26 @@ pub const NONCE_LEN: usize = 32;
 /// docs/ISOLATION.md.)
 pub fn token_proof(token: &[u8], nonce: &[u8]) -> [u8; 32] {
     use hmac::Mac;
-    // Any key length is accepted by HMAC.
-    let mut mac = hmac::Hmac::<sha2::Sha256>::new_from_slice(token)
-        .unwrap_or_else(|_| unreachable!("HMAC takes keys of any length"));
-    mac.update(MAGIC);
-    mac.update(nonce);
-    mac.finalize().into_bytes().into()
+    proof_mac(token, nonce).finalize().into_bytes().into()
 }
 
 /// Whether `proof` is [`token_proof`] of `token` and `nonce` (compared in constant time).
 pub fn proves_token(token: &[u8], nonce: &[u8], proof: &[u8]) -> bool {
     use hmac::Mac;
+    proof_mac(token, nonce).verify_slice(proof).is_ok()
+}
+
+/// The HMAC both sides compute: keyed with the token, over [`MAGIC`] and the nonce.
+fn proof_mac(token: &[u8], nonce: &[u8]) -> hmac::Hmac<sha2::Sha256> {
+    use hmac::Mac;
+    // Any key length is accepted by HMAC.
     let mut mac = hmac::Hmac::<sha2::Sha256>::new_from_slice(token)
         .unwrap_or_else(|_| unreachable!("HMAC takes keys of any length"));
     mac.update(MAGIC);
     mac.update(nonce);
-    mac.verify_slice(proof).is_ok()
+    mac
 }
+
 /// The first bytes of a Hello, so that a stray connection is refused at once.
 pub const MAGIC: &[u8; 8] = b"HYDROFMI";
 /// The default cap on a frame (an FMU archive travels in one [`Request::Load`]).
