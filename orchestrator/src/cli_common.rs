@@ -178,11 +178,11 @@ pub(crate) fn note_fmu_warnings<'a>(fmus: impl IntoIterator<Item = &'a orchestra
         }
         seen.push(fmu.shown());
         for warning in fmu.warnings() {
-            eprintln!(
+            orchestrator::error::note(format_args!(
                 "warning: FMU {}: {}",
                 fmu.shown().display(),
                 orchestrator::describe::warning_text(warning)
-            );
+            ));
         }
     }
 }

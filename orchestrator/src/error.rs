@@ -278,7 +278,28 @@ pub enum BuildError {
 /// The CLI's messages and the library's own go through here.
 pub fn note(line: std::fmt::Arguments<'_>) {
     use std::io::Write as _;
-    let _ = writeln!(std::io::stderr().lock(), "{line}");
+    let line = line.to_string();
+    let _ = writeln!(std::io::stderr().lock(), "{}", printable(&line));
+}
+
+/// `text` as a terminal may show it: every control character but newline and tab written as
+/// its escape (`\u{1b}`, `\r`). Messages and `info` quote names, descriptions and log text
+/// from the files they read; an escape sequence in a model description must not be able to
+/// rewrite the screen, retitle the window or hide the lines above it.
+pub fn printable(text: &str) -> std::borrow::Cow<'_, str> {
+    let escaped = |c: char| c.is_control() && c != '\n' && c != '\t';
+    if !text.contains(escaped) {
+        return std::borrow::Cow::Borrowed(text);
+    }
+    let mut out = String::with_capacity(text.len() + 8);
+    for c in text.chars() {
+        if escaped(c) {
+            out.extend(c.escape_default());
+        } else {
+            out.push(c);
+        }
+    }
+    std::borrow::Cow::Owned(out)
 }
 
 /// An FMU's reported last successful time, as messages show it.

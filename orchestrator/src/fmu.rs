@@ -2,7 +2,6 @@
 //! the parsed and checked model description, the loaded library and a name index.
 
 use std::collections::HashMap;
-use std::io::Write;
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::{Arc, OnceLock};
@@ -662,12 +661,10 @@ impl LogSink for StderrLog {
         if level < self.level || self.level == LogLevel::Off {
             return;
         }
-        // A failed write to stderr has nowhere better to be reported.
-        let _ = writeln!(
-            std::io::stderr().lock(),
+        crate::error::note(format_args!(
             "[{}] {instance} ({category}): {message}",
             status.name()
-        );
+        ));
     }
 }
 

@@ -471,6 +471,7 @@ fn info(path: &Path) -> Result<(), Failure> {
     cli_common::started_uninterrupted(&interrupt, "reading the file")?;
     // A closed standard output (`| head`) took what it wanted; that is not an error.
     use std::io::Write as _;
+    let text = orchestrator::error::printable(&text);
     let _ = std::io::stdout().write_all(text.as_bytes());
     Ok(())
 }

@@ -212,6 +212,60 @@ fn the_warnings_of_a_model_description_are_shown_by_run_sweep_and_info() {
 }
 
 #[test]
+fn control_characters_from_the_files_read_reach_the_terminal_escaped() {
+    // A carriage return in a model description (legal XML as `&#13;`) made `info` overwrite
+    // the start of its own line, and an escape sequence in a file name or a message could
+    // clear the screen or retitle the window: `info` and every message print them escaped.
+    let dir = tempfile::tempdir().expect("dir");
+    let description = model_description(Model::Source);
+    let at = description.find("modelName=").expect("modelName");
+    let description = format!(
+        "{}description=\"shown&#13;hidden\" {}",
+        &description[..at],
+        &description[at..]
+    );
+    let binary = fs::read(library(Model::Source)).expect("read compiled model");
+    write_zip(
+        &dir.path().join("cr.fmu"),
+        &[
+            ("modelDescription.xml", description.as_bytes()),
+            ("binaries/linux64/source.so", &binary),
+        ],
+    );
+    let output = orchestrator(&["info", "cr.fmu"], dir.path());
+    assert_eq!(output.status.code(), Some(0), "{}", stderr(&output));
+    let text = String::from_utf8_lossy(&output.stdout).into_owned();
+    assert!(!text.contains('\r'), "{text:?}");
+    assert!(
+        text.contains("Description        shown\\rhidden\n"),
+        "{text}"
+    );
+    // The raw byte cannot enter through XML (the reader refuses it), but a file name can.
+    let output = orchestrator(&["info", "\u{1b}[2J\u{1b}]0;owned\u{7}.fmu"], dir.path());
+    assert_refused(&output, 2, "\\u{1b}[2J\\u{1b}]0;owned\\u{7}.fmu");
+    assert!(
+        !stderr(&output).contains(['\u{1b}', '\u{7}']),
+        "{:?}",
+        stderr(&output)
+    );
+}
+
+#[test]
+fn serve_refuses_limits_under_which_no_master_could_connect() {
+    // `--max-message 0` refused every Hello with a message about frame sizes, and
+    // `--connections 0` exited at once; both were accepted.
+    let dir = tempfile::tempdir().expect("dir");
+    for (option, value) in [("--max-message", "1023"), ("--connections", "0")] {
+        let output = orchestrator(&["serve", option, value], dir.path());
+        assert_refused(
+            &output,
+            2,
+            &format!("invalid value '{value}' for '{option}"),
+        );
+    }
+}
+
+#[test]
 fn a_partial_file_planted_as_a_link_is_refused_and_changes_nothing() {
     // `<output>.partial` was opened through a symbolic or hard link: a link planted there to
     // the run's own FMU (or any file) had it overwritten with CSV.

@@ -204,6 +204,10 @@ fn csv_files_of_sets() {
         error.contains("sets.csv:2") && error.contains("empty"),
         "{error}"
     );
+    // Blank lines do not advance the csv reader's own line count; the message counts them.
+    std::fs::write(&path, "a.k,b.mode\n\n1.5,fast\n\n\n2,\n").unwrap();
+    let error = read_sets(&path).unwrap_err().0;
+    assert!(error.contains("sets.csv:6: an empty value"), "{error}");
     std::fs::write(&path, "a.k,b.mode\n1.5\n").unwrap();
     assert!(read_sets(&path).unwrap_err().0.contains("sets.csv"));
 }

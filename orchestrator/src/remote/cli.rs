@@ -52,8 +52,8 @@ pub struct HostArgs {
     /// The Hello was checked by the `serve` listener.
     #[arg(long)]
     greeted: bool,
-    /// The largest frame accepted, in bytes.
-    #[arg(long, value_name = "BYTES")]
+    /// The largest frame accepted, in bytes (at least 1024).
+    #[arg(long, value_name = "BYTES", value_parser = frame_size())]
     max_message: Option<u32>,
     /// End this host if one call takes longer than SECONDS.
     #[arg(long, value_name = "SECONDS")]
@@ -70,15 +70,22 @@ pub struct ServeArgs {
     /// $HYDROARM_TOKEN].
     #[arg(long, value_name = "FILE")]
     token_file: Option<PathBuf>,
-    /// The largest message accepted, in bytes (an FMU archive travels in one).
-    #[arg(long, value_name = "BYTES", default_value_t = wire::DEFAULT_MAX_FRAME)]
+    /// The largest message accepted, in bytes, at least 1024 (an FMU archive travels in one).
+    #[arg(long, value_name = "BYTES", default_value_t = wire::DEFAULT_MAX_FRAME, value_parser = frame_size())]
     max_message: u32,
     /// End a host whose FMU call takes longer than SECONDS [default: the master's timeout].
     #[arg(long, value_name = "SECONDS")]
     call_timeout: Option<f64>,
-    /// Serve this many connections, then exit [default: serve until killed].
-    #[arg(long, value_name = "N")]
-    connections: Option<usize>,
+    /// Serve this many connections (at least 1), then exit [default: serve until killed].
+    #[arg(long, value_name = "N", value_parser = clap::value_parser!(u64).range(1..))]
+    connections: Option<u64>,
+}
+
+/// `--max-message`: a limit below the protocol's own small messages (a Hello, a step and its
+/// reply are tens of bytes; a variable name can be longer) would refuse every master with a
+/// message about frame sizes, so it is refused at the command line instead.
+fn frame_size() -> clap::builder::RangedI64ValueParser<u32> {
+    clap::value_parser!(u32).range(1024..)
 }
 
 /// The two commands, for an embedding that parses its own command line ([`main`]).
@@ -221,7 +228,9 @@ pub fn serve(args: &ServeArgs, program: HostCommand) -> Result<(), Failure> {
             greeted: true,
         },
         program,
-        connections: args.connections,
+        connections: args
+            .connections
+            .map(|n| usize::try_from(n).unwrap_or(usize::MAX)),
         // A stopped `serve` kills its hosts and removes what they unpacked.
         interrupt: Interrupt::on_termination_signals()
             .map_err(|e| bad_input(format!("serve: cannot install the signal handlers: {e}")))?,

@@ -532,10 +532,10 @@ pub fn samples(
 /// Reads a CSV file of parameter sets: a header of `instance.variable` names, one set per row.
 pub fn read_sets(path: &Path) -> Result<Vec<ParameterSet>, ParamError> {
     let file = path.display();
+    let data = std::fs::read(path).map_err(|e| ParamError(format!("{file}: {e}")))?;
     let mut reader = csv::ReaderBuilder::new()
         .trim(csv::Trim::All)
-        .from_path(path)
-        .map_err(|e| ParamError(format!("{file}: {e}")))?;
+        .from_reader(&data[..]);
     let names: Vec<String> = reader
         .headers()
         .map_err(|e| ParamError(format!("{file}: {e}")))?
@@ -550,7 +550,7 @@ pub fn read_sets(path: &Path) -> Result<Vec<ParameterSet>, ParamError> {
     let mut sets = Vec::new();
     for record in reader.records() {
         let record = record.map_err(|e| ParamError(format!("{file}: {e}")))?;
-        let line = record.position().map_or(0, csv::Position::line);
+        let line = line_of(&data, &record).unwrap_or(0);
         if record.iter().any(str::is_empty) {
             return err(format!("{file}:{line}: an empty value"));
         }
@@ -581,9 +581,13 @@ pub fn line_of_set(path: &Path, k: usize) -> Option<u64> {
         .trim(csv::Trim::All)
         .from_reader(&data[..]);
     let record = reader.records().nth(k)?.ok()?;
-    // From the record's byte offset, past the blank lines it was read across (the reader's own
-    // line count does not advance over the blank lines it skips, and the offset is where its
-    // reading began).
+    line_of(&data, &record)
+}
+
+/// The line a record of the CSV text `data` starts on: from the record's byte offset, past the
+/// blank lines it was read across (the reader's own line count does not advance over the blank
+/// lines it skips, and the offset is where its reading began).
+fn line_of(data: &[u8], record: &csv::StringRecord) -> Option<u64> {
     let mut at = usize::try_from(record.position()?.byte()).ok()?;
     while matches!(data.get(at), Some(b'\n' | b'\r')) {
         at += 1;
