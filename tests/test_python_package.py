@@ -253,7 +253,7 @@ def test_ctrl_c_interrupts_a_run(paper_ssp):
     started = time.perf_counter()
     timer.start()
     try:
-        with pytest.raises(KeyboardInterrupt):
+        with pytest.raises(KeyboardInterrupt) as caught:
             hydroarm.simulate(paper_ssp, stop_time=LONG, output=["plant.joint[1].q"])
     finally:
         # A run that ended before the timer must not leave a SIGINT for pytest itself.
@@ -263,6 +263,12 @@ def test_ctrl_c_interrupts_a_run(paper_ssp):
     assert sent, "the timer never fired"
     assert arrived - sent[0] < 1.5, f"KeyboardInterrupt took {arrived - sent[0]:.2f} s"
     assert arrived - started < 3.0
+    # The rows completed before the interrupt go with it: exactly a run stopped there. (They
+    # were dropped: the interrupt carried nothing, though a StepError carried its rows.)
+    partial = caught.value.result
+    assert len(partial) > 100 and partial["time"][0] == 0.0
+    again = hydroarm.simulate(paper_ssp, stop_time=float(partial["time"][-1]), output=["plant.joint[1].q"])
+    assert np.array_equal(partial, again)
     # The master is usable afterwards.
     assert len(hydroarm.simulate(paper_ssp, stop_time=0.1)) == 51
 
@@ -501,6 +507,30 @@ def test_ctrl_c_interrupts_a_sweep(paper_ssp):
     arrived = time.perf_counter()
     timer.join()
     assert sent and arrived - sent[0] < 1.5, f"KeyboardInterrupt took {arrived - sent[0]:.2f} s"
+
+
+def test_ctrl_c_during_a_sweep_keeps_the_finished_runs(paper_ssp):
+    # Many short runs, interrupted part-way: the finished ones come with the KeyboardInterrupt
+    # as `error.result` (they were dropped, while the CLI keeps them for --resume).
+    sets = [{"plant.payload.m": float(k % 8)} for k in range(3000)]
+    metric = "final(plant.joint[1].q)"
+    timer = threading.Timer(0.5, lambda: os.kill(os.getpid(), signal.SIGINT))
+    timer.start()
+    try:
+        with pytest.raises(KeyboardInterrupt) as caught:
+            hydroarm.sweep(paper_ssp, sets, [metric], jobs=2, stop_time=0.5)
+    finally:
+        timer.cancel()
+    timer.join()
+    partial = caught.value.result
+    assert 0 < len(partial) < len(sets), len(partial)
+    assert set(partial["status"]) == {"ok"}
+    assert partial["run"].is_unique
+    # Each row is its set's: the same metric as the set run alone.
+    for _, row in partial.head(3).iterrows():
+        alone = hydroarm.sweep(paper_ssp, [sets[int(row["run"])]], [metric], stop_time=0.5)
+        assert row["plant.payload.m"] == sets[int(row["run"])]["plant.payload.m"]
+        assert row[metric] == alone[metric][0]
 
 
 @pytest.fixture(scope="module")

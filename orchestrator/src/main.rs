@@ -167,6 +167,13 @@ enum LogArg {
 }
 
 fn main() -> ExitCode {
+    // A file-size limit (`ulimit -f`) would otherwise kill the process with SIGXFSZ in the
+    // middle of a row, with no message; handled, the write fails with EFBIG instead and the
+    // run reports it, keeping the file at its last whole row. (Python ignores it the same way.)
+    let _ = signal_hook::flag::register(
+        signal_hook::consts::signal::SIGXFSZ,
+        Arc::new(std::sync::atomic::AtomicBool::new(false)),
+    );
     let cli = Cli::parse();
     let result = match cli.command {
         Command::Run(args) => run(&args),
@@ -400,6 +407,7 @@ fn run(args: &RunArgs) -> Result<(), Failure> {
     let result = simulation.run_with_progress(recorder, &mut |tick, _| bar.set_position(tick));
     bar.finish_and_clear();
     let rows = csv.as_ref().map_or(0, CsvRecorder::rows);
+    let on_disk = csv.as_ref().map_or(0, CsvRecorder::rows_on_disk);
     let summary = match result {
         Ok(summary) => summary,
         Err(error) => {
@@ -416,10 +424,17 @@ fn run(args: &RunArgs) -> Result<(), Failure> {
             if let Some(path) = &partial {
                 if failure.code >= 128 {
                     failure.message =
-                        format!("{}; {rows} rows in {}", failure.message, path.display());
-                } else if path.exists() {
+                        format!("{}; {on_disk} rows in {}", failure.message, path.display());
+                } else if path.exists() && on_disk == rows {
                     failure.message = format!(
                         "{}\nevery completed row ({rows}) is in {} (the run did not finish)",
+                        failure.message,
+                        path.display()
+                    );
+                } else if path.exists() {
+                    failure.message = format!(
+                        "{}\n{on_disk} of the {rows} completed rows are in {}, which ends at the \
+                         last whole row (the run did not finish)",
                         failure.message,
                         path.display()
                     );

@@ -58,6 +58,30 @@ pub enum OutputError {
         /// The locked partial file.
         partial: PathBuf,
     },
+    /// The target itself is locked: another command is writing it in place (a sweep's summary)
+    /// or it is another run's `.partial` file. Renaming onto it would replace that command's
+    /// file under it: it would go on writing to a file no longer on disk.
+    #[error(
+        "{target} is being written by another command (it is locked); wait for it or choose \
+         another output file"
+    )]
+    TargetLocked {
+        /// The target.
+        target: PathBuf,
+    },
+    /// `<target>.partial` is no longer the file this run wrote: another process replaced or
+    /// removed it, so the rows written are not at that name and renaming would commit another
+    /// command's file under this run's target.
+    #[error(
+        "{partial} was replaced or removed by another process while this run wrote it; the \
+         result was not put at {target}"
+    )]
+    PartialReplaced {
+        /// The target.
+        target: PathBuf,
+        /// The partial file.
+        partial: PathBuf,
+    },
     /// `<target>.partial` is a link or no regular file (see [`LockError::NotOwn`]).
     #[error(
         "refusing to write results for {target} through {partial}: it is {what}; remove it or \
@@ -273,6 +297,36 @@ const PARTIAL_SUFFIX: &str = ".partial";
 /// The longest file name (bytes) of Linux file systems (`NAME_MAX`).
 const MAX_NAME: usize = 255;
 
+/// Refuses `target` if another open file holds a lock on it (see
+/// [`OutputError::TargetLocked`]); a target that does not exist, or is no regular file (which
+/// [`check_target`] refuses), is not locked.
+pub fn refuse_locked_target(target: &Path) -> Result<(), OutputError> {
+    use std::os::unix::fs::OpenOptionsExt as _;
+    // Read-only and non-blocking, links not followed: only a look at the lock.
+    let flags = rustix::fs::OFlags::NOFOLLOW | rustix::fs::OFlags::NONBLOCK;
+    let Ok(file) = OpenOptions::new()
+        .read(true)
+        .custom_flags(flags.bits() as i32)
+        .open(target)
+    else {
+        return Ok(());
+    };
+    if !file.metadata().is_ok_and(|m| m.is_file()) {
+        return Ok(());
+    }
+    match file.try_lock_shared() {
+        // Released when `file` is dropped.
+        Ok(()) => Ok(()),
+        Err(TryLockError::WouldBlock) => Err(OutputError::TargetLocked {
+            target: target.to_path_buf(),
+        }),
+        Err(TryLockError::Error(source)) => Err(OutputError::Io {
+            path: target.to_path_buf(),
+            source,
+        }),
+    }
+}
+
 /// Why [`open_locked`] gave no file.
 #[derive(Debug)]
 pub enum LockError {
@@ -361,6 +415,7 @@ impl ResultFile {
     /// run holds it) and truncates it.
     pub fn create(target: &Path, inputs: &Inputs) -> Result<Self, OutputError> {
         check_target(target, inputs)?;
+        refuse_locked_target(target)?;
         let partial = partial_path(target);
         let io = |source| OutputError::Io {
             path: partial.clone(),
@@ -424,6 +479,20 @@ impl ResultFile {
             path: self.partial.clone(),
             source,
         })?;
+        // Both checked again now: another command may have started on either name during the
+        // run (the time between these checks and the rename is microseconds, not the run's).
+        let opened = self.file.metadata().map_err(|source| OutputError::Io {
+            path: self.partial.clone(),
+            source,
+        })?;
+        let here = std::fs::symlink_metadata(&self.partial).ok();
+        if here.is_none_or(|m| (m.dev(), m.ino()) != (opened.dev(), opened.ino())) {
+            return Err(OutputError::PartialReplaced {
+                target: self.target,
+                partial: self.partial,
+            });
+        }
+        refuse_locked_target(&self.target)?;
         std::fs::rename(&self.partial, &self.target).map_err(|source| OutputError::Io {
             path: self.target.clone(),
             source,
@@ -507,6 +576,73 @@ mod tests {
         first.file().write_all(b"1\n").unwrap();
         first.commit().unwrap();
         assert_eq!(std::fs::read_to_string(&target).unwrap(), "time\n0\n1\n");
+    }
+
+    #[test]
+    fn a_target_another_command_writes_in_place_is_refused_before_and_after_the_run() {
+        // A sweep writes its summary in place, under a lock on the summary itself; a run
+        // renaming its result onto that name took the file from under the sweep, which went on
+        // writing rows to a file no longer on disk. The same for a target that is another run's
+        // `.partial`.
+        let dir = tempfile::tempdir().unwrap();
+        let target = dir.path().join("s.csv");
+        let summary = open_locked(&target).unwrap();
+        let refused = ResultFile::create(&target, &Inputs::new());
+        assert!(
+            matches!(refused, Err(OutputError::TargetLocked { .. })),
+            "{refused:?}"
+        );
+        drop(summary);
+        // Taken while the run writes: the rename is refused, and the rows stay in `.partial`.
+        let mut run = ResultFile::create(&target, &Inputs::new()).unwrap();
+        run.file().write_all(b"time\n0\n").unwrap();
+        let mut summary = open_locked(&target).unwrap();
+        summary.write_all(b"run,status\n").unwrap();
+        let refused = run.commit();
+        assert!(
+            matches!(refused, Err(OutputError::TargetLocked { .. })),
+            "{refused:?}"
+        );
+        assert_eq!(std::fs::read_to_string(&target).unwrap(), "run,status\n");
+        assert_eq!(
+            std::fs::read_to_string(partial_path(&target)).unwrap(),
+            "time\n0\n"
+        );
+        drop(summary);
+        // Another run's `.partial` as this run's target.
+        let first = ResultFile::create(&target, &Inputs::new()).unwrap();
+        let refused = ResultFile::create(first.partial(), &Inputs::new());
+        assert!(
+            matches!(refused, Err(OutputError::TargetLocked { .. })),
+            "{refused:?}"
+        );
+    }
+
+    #[test]
+    fn a_partial_file_replaced_during_the_run_is_not_committed() {
+        // Another process renamed its own file onto this run's `.partial`: committing would have
+        // put that file at this run's target and reported success.
+        let dir = tempfile::tempdir().unwrap();
+        let target = dir.path().join("out.csv");
+        let mut run = ResultFile::create(&target, &Inputs::new()).unwrap();
+        run.file().write_all(b"time\n0\n").unwrap();
+        let other = dir.path().join("other.csv");
+        std::fs::write(&other, "someone else's\n").unwrap();
+        std::fs::rename(&other, partial_path(&target)).unwrap();
+        let refused = run.commit();
+        assert!(
+            matches!(refused, Err(OutputError::PartialReplaced { .. })),
+            "{refused:?}"
+        );
+        assert!(!target.exists());
+        // Removed instead of replaced: the same.
+        let run = ResultFile::create(&target, &Inputs::new()).unwrap();
+        std::fs::remove_file(partial_path(&target)).unwrap();
+        assert!(matches!(
+            run.commit(),
+            Err(OutputError::PartialReplaced { .. })
+        ));
+        assert!(!target.exists());
     }
 
     #[test]

@@ -2,7 +2,7 @@
 //! where to (CSV file or memory).
 
 use std::fs::File;
-use std::io::Write;
+use std::io::{Seek, SeekFrom, Write};
 use std::path::{Path, PathBuf};
 use std::sync::{Arc, Mutex, MutexGuard};
 use std::time::{Duration, Instant};
@@ -380,6 +380,8 @@ struct Pending {
     bytes: Vec<u8>,
     /// Rows on disk (written).
     written: u64,
+    /// Bytes on disk: the header and the whole rows written.
+    on_disk: u64,
     /// Rows in `bytes`.
     waiting: u64,
 }
@@ -392,11 +394,43 @@ impl Pending {
         let Some(file) = &mut self.file else {
             return Err(std::io::Error::other("the result file is already complete"));
         };
-        let result = file.write_all(&self.bytes);
-        self.bytes.clear();
-        if result.is_ok() {
-            self.written += self.waiting;
+        // `write_all`, counting what went out: a full disk or a file-size limit can take part
+        // of the bytes.
+        let mut done = 0;
+        let result = loop {
+            if done == self.bytes.len() {
+                break Ok(());
+            }
+            match file.write(&self.bytes[done..]) {
+                Ok(0) => break Err(std::io::ErrorKind::WriteZero.into()),
+                Ok(n) => done += n,
+                Err(e) if e.kind() == std::io::ErrorKind::Interrupted => {}
+                Err(e) => break Err(e),
+            }
+        };
+        match &result {
+            Ok(()) => {
+                self.written += self.waiting;
+                self.on_disk += self.bytes.len() as u64;
+            }
+            // Keep the whole rows that made it and cut the file back after the last of them,
+            // so that what is on disk still reads as a CSV file (best effort: the file system
+            // already refused once).
+            Err(_) => {
+                let whole = self.bytes[..done]
+                    .iter()
+                    .rposition(|&b| b == b'\n')
+                    .map_or(0, |i| i + 1);
+                let lines = self.bytes[..whole].iter().filter(|&&b| b == b'\n').count() as u64;
+                // Nothing on disk yet: the first line is the header, not a row.
+                let header = u64::from(self.on_disk == 0 && lines > 0);
+                self.written += lines - header;
+                self.on_disk += whole as u64;
+                let _ = file.set_len(self.on_disk);
+                let _ = file.seek(SeekFrom::Start(self.on_disk));
+            }
         }
+        self.bytes.clear();
         self.waiting = 0;
         result
     }
@@ -469,6 +503,7 @@ impl CsvRecorder {
                 file: Some(handle),
                 bytes: Vec::new(),
                 written: 0,
+                on_disk: 0,
                 waiting: 0,
             })),
             last_write: Instant::now(),
@@ -488,6 +523,12 @@ impl CsvRecorder {
     /// run has returned.
     pub fn rows(&self) -> u64 {
         self.rows
+    }
+
+    /// Data rows on disk: [`CsvRecorder::rows`] unless writing failed (a full disk), which
+    /// leaves the file at its last whole row.
+    pub fn rows_on_disk(&self) -> u64 {
+        lock(&self.pending).written
     }
 
     /// A handle that writes the pending rows from elsewhere (see [`RowFlusher`]).

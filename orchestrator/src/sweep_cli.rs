@@ -493,6 +493,22 @@ pub(crate) fn sweep(args: &SweepArgs) -> Result<(), Failure> {
 /// Locks the summary `path` (creating it empty if missing) for this sweep; refused while another
 /// sweep holds it, and, without `resume`, if another sweep wrote it since the check for it.
 fn lock_summary(path: &Path, resume: bool) -> Result<std::fs::File, Failure> {
+    // A run writing its result to the same name: its rename at the end would replace the
+    // summary.
+    let partial = orchestrator::output::partial_path(path);
+    if let Err(orchestrator::output::OutputError::TargetLocked { .. }) =
+        orchestrator::output::refuse_locked_target(&partial)
+    {
+        return Err(Failure {
+            code: 1,
+            message: format!(
+                "{} is being written by another run (its {} is locked); wait for it or choose \
+                 another --output",
+                path.display(),
+                partial.display()
+            ),
+        });
+    }
     let file = match orchestrator::output::open_locked(path) {
         Ok(file) => file,
         Err(orchestrator::output::LockError::Held) => {

@@ -251,6 +251,46 @@ fn control_characters_from_the_files_read_reach_the_terminal_escaped() {
 }
 
 #[test]
+fn a_file_size_limit_ends_the_run_with_a_message_and_whole_rows() {
+    // `ulimit -f` (as a full disk) killed the run with SIGXFSZ in the middle of a row, with no
+    // message; with the signal ignored it said "every completed row (N)" of a file holding
+    // fewer, the last one cut.
+    let dir = tempfile::tempdir().expect("dir");
+    write_fmu(dir.path(), Model::Source);
+    let output = Command::new("sh")
+        .arg("-c")
+        // 32 KiB: a few thousand rows of the 100,000.
+        .arg(
+            "ulimit -f 64 && exec \"$0\" run source.fmu --stop-time 10000 --step 0.1 -q -o out.csv",
+        )
+        .arg(env!("CARGO_BIN_EXE_orchestrator"))
+        .current_dir(dir.path())
+        .output()
+        .expect("sh");
+    let text = stderr(&output);
+    assert_eq!(output.status.code(), Some(1), "{text}");
+    assert!(text.contains("File too large"), "{text}");
+    let data = fs::read_to_string(dir.path().join("out.csv.partial")).expect("partial");
+    assert!(data.ends_with('\n'), "a cut row at the end");
+    let rows = data.lines().count() - 1;
+    assert!(rows > 100, "{rows}");
+    let header: Vec<&str> = data.lines().next().expect("header").split(',').collect();
+    let steps = header
+        .iter()
+        .position(|&c| c == "source.steps")
+        .expect("column");
+    for (k, line) in data.lines().skip(1).enumerate() {
+        let fields: Vec<&str> = line.split(',').collect();
+        assert_eq!(fields.len(), header.len(), "row {k}: {line}");
+        assert_eq!(fields[steps], k.to_string(), "row {k}: {line}");
+    }
+    assert!(
+        text.contains(&format!("{rows} of the ")),
+        "the message counts the rows on disk ({rows}): {text}"
+    );
+}
+
+#[test]
 fn serve_refuses_limits_under_which_no_master_could_connect() {
     // `--max-message 0` refused every Hello with a message about frame sizes, and
     // `--connections 0` exited at once; both were accepted.

@@ -648,27 +648,39 @@ def sweep(
     failing run is a row, not an exception. ``output='arrow'`` gives a pyarrow Table,
     ``'records'`` a list of dicts. A sweep with no sets has the same columns and types, its
     parameter columns float64.
+
+    Ctrl-C starts no further run and stops the ones under way after their current step, then
+    raises ``KeyboardInterrupt`` carrying the rows of the runs that finished before it as
+    ``error.result`` (the table this function would have returned, without the other sets'
+    rows), as ``orchestrator sweep`` keeps them in its summary for ``--resume``.
     """
     _check_table_type(output)
     system = _system(system)
     names, sets = _sets(parameter_sets)
-    labels, rows = _sweep_rows(
-        system,
-        names,
-        sets,
-        metrics,
-        jobs=jobs,
-        reuse=reuse,
-        start_time=start_time,
-        stop_time=stop_time,
-        step_size=step_size,
-        algorithm=algorithm,
-        tolerance=tolerance,
-        isolate=isolate,
-        remote=remote,
-        call_timeout=call_timeout,
-        token=token,
-    )
+    try:
+        labels, rows = _sweep_rows(
+            system,
+            names,
+            sets,
+            metrics,
+            jobs=jobs,
+            reuse=reuse,
+            start_time=start_time,
+            stop_time=stop_time,
+            step_size=step_size,
+            algorithm=algorithm,
+            tolerance=tolerance,
+            isolate=isolate,
+            remote=remote,
+            call_timeout=call_timeout,
+            token=token,
+        )
+    except KeyboardInterrupt as error:
+        partial = getattr(error, "_partial", None)
+        if partial is not None:
+            del error._partial
+            error.result = _table(names, sets, partial[0], partial[1], output)
+        raise
     return _table(names, sets, labels, rows, output)
 
 

@@ -26,7 +26,7 @@ use orchestrator::interrupt::Interrupt;
 use orchestrator::remote::{HostCommand, HostOptions, Placements};
 use orchestrator::spec::{ComponentSpec, ConnectionSpec, ExperimentSpec, Origin, SystemSpec};
 use orchestrator::ssp::SspArchive;
-use orchestrator::sweep::{Metric, ParameterSet, SweepOptions, SweepSystem, run_sets};
+use orchestrator::sweep::{Metric, ParameterSet, RunOutcome, SweepOptions, SweepSystem, run_sets};
 use orchestrator::{
     Algorithm, BuildError as OBuildError, ErrorKind, MemoryRecorder, OrchestratorError,
     RecordError, RecordOptions, Simulation, SimulationConfig, SystemBuilder,
@@ -137,7 +137,7 @@ fn run_detached<T: Send + 'static>(
     py: Python<'_>,
     interrupt: &Interrupt,
     job: impl FnOnce() -> T + Send + 'static,
-) -> PyResult<T> {
+) -> Result<T, Stopped<T>> {
     let (sender, receiver) = mpsc::channel();
     // Not a scoped thread: a scope would join it, and a hung FMU call would hang the caller.
     std::thread::Builder::new()
@@ -146,7 +146,10 @@ fn run_detached<T: Send + 'static>(
             // The receiver is gone only if the caller stopped waiting; nothing to report to.
             let _ = sender.send(job());
         })
-        .map_err(|e| PyRuntimeError::new_err(format!("cannot start the run's thread: {e}")))?;
+        .map_err(|e| Stopped {
+            error: PyRuntimeError::new_err(format!("cannot start the run's thread: {e}")),
+            value: None,
+        })?;
     let mut receiver = receiver;
     let mut first: Option<PyErr> = None;
     loop {
@@ -158,25 +161,45 @@ fn run_detached<T: Send + 'static>(
         match received {
             Ok(value) => {
                 return match first {
-                    Some(error) => Err(error),
+                    Some(error) => Err(Stopped {
+                        error,
+                        value: Some(value),
+                    }),
                     None => Ok(value),
                 };
             }
             Err(RecvTimeoutError::Timeout) => {}
             Err(RecvTimeoutError::Disconnected) => {
-                return Err(first.unwrap_or_else(|| {
-                    PyRuntimeError::new_err("the run's thread ended without a result")
-                }));
+                return Err(Stopped {
+                    error: first.unwrap_or_else(|| {
+                        PyRuntimeError::new_err("the run's thread ended without a result")
+                    }),
+                    value: None,
+                });
             }
         }
         if let Err(error) = py.check_signals() {
             if first.is_some() {
-                return Err(error);
+                return Err(Stopped { error, value: None });
             }
             // The run stops after its current step and terminates its FMUs.
             interrupt.request();
             first = Some(error);
         }
+    }
+}
+
+/// A job [`run_detached`] did not see through: the exception to raise (a signal handler's, or
+/// the job's thread ending without a value) and, when the job still ended after a first
+/// interrupt, what it gave: the rows it completed, which go with the exception.
+struct Stopped<T> {
+    error: PyErr,
+    value: Option<T>,
+}
+
+impl<T> From<Stopped<T>> for PyErr {
+    fn from(stopped: Stopped<T>) -> Self {
+        stopped.error
     }
 }
 
@@ -518,7 +541,7 @@ fn simulate<'py>(
     // Owned by the run's thread, which may outlive this call (a second Ctrl-C abandons it).
     let spec = system.spec.clone();
     let token = interrupt.clone();
-    let result = run_detached(py, &interrupt, move || {
+    let run = run_detached(py, &interrupt, move || {
         let prepared = (|| -> Result<Simulation, Failure> {
             let mut builder = hosting.apply(SystemBuilder::from_spec(&spec));
             for (reference, value) in &start_values {
@@ -541,7 +564,18 @@ fn simulate<'py>(
             // CLI keeps them on disk.
             Err(error) => Err((Failure::from(error), Some(recorded(&recorder)))),
         }
-    })?;
+    });
+    let result = match run {
+        Ok(result) => result,
+        // Interrupted (Ctrl-C): the run stopped after its current step, and the rows completed
+        // before it go with the `KeyboardInterrupt` as with any other error.
+        Err(Stopped { error, value }) => {
+            if let Some(Ok(partial) | Err((_, Some(partial)))) = value {
+                let _ = error.value(py).setattr("_partial", to_python(py, partial));
+            }
+            return Err(error);
+        }
+    };
     match result {
         Ok(recorded) => Ok(to_python(py, recorded)),
         Err((failure, partial)) => {
@@ -654,10 +688,33 @@ fn sweep(
             outcomes.push(outcome)
         });
         Ok::<_, Failure>(outcomes)
-    })?;
-    let mut outcomes = outcomes.map_err(|f| exception(py, f))?;
+    });
+    let outcomes = match outcomes {
+        Ok(outcomes) => outcomes,
+        // Interrupted (Ctrl-C): no run started after it and the ones under way stopped; the rows
+        // of the runs that finished go with the `KeyboardInterrupt` (`error.result` in Python),
+        // as the CLI's summary keeps them for `--resume`.
+        Err(Stopped { error, value }) => {
+            if let Some(Ok(outcomes)) = value {
+                let finished = outcomes
+                    .into_iter()
+                    .filter(|o| o.status.is_finished())
+                    .collect();
+                let _ = error
+                    .value(py)
+                    .setattr("_partial", (labels.clone(), sweep_rows(finished)));
+            }
+            return Err(error);
+        }
+    };
+    let outcomes = outcomes.map_err(|f| exception(py, f))?;
+    Ok((labels, sweep_rows(outcomes)))
+}
+
+/// The rows of a sweep's outcomes for Python, in the sets' order.
+fn sweep_rows(mut outcomes: Vec<RunOutcome>) -> Vec<(usize, String, Vec<f64>, f64, String)> {
     outcomes.sort_by_key(|o| o.index);
-    let rows = outcomes
+    outcomes
         .into_iter()
         .map(|o| {
             (
@@ -668,8 +725,7 @@ fn sweep(
                 o.status.message(),
             )
         })
-        .collect();
-    Ok((labels, rows))
+        .collect()
 }
 
 /// `x` as the text the orchestrator writes numbers in (the shortest digits that read back to
@@ -704,7 +760,7 @@ fn off_the_gil<T: Send + 'static>(
     py: Python<'_>,
     job: impl FnOnce() -> T + Send + 'static,
 ) -> PyResult<T> {
-    run_detached(py, &Interrupt::new(), job)
+    Ok(run_detached(py, &Interrupt::new(), job)?)
 }
 
 fn opt<T>(py: Python<'_>, value: Option<T>) -> PyResult<Py<PyAny>>
