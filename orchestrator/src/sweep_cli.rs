@@ -414,7 +414,10 @@ pub(crate) fn sweep(args: &SweepArgs) -> Result<(), Failure> {
     })?;
     bar.finish_and_clear();
 
-    if let Some(parquet) = &args.parquet {
+    // Only a finished sweep has a Parquet table: an interrupted one's would look complete (its
+    // metadata names every run), and `--resume` writes it once the summary is whole.
+    let interrupted = interrupt.requested();
+    if let Some(parquet) = args.parquet.as_ref().filter(|_| interrupted.is_none()) {
         let mut units = std::collections::HashMap::new();
         for metric in &options.metrics {
             if let Some(unit) = metric_unit(metric, &system) {
@@ -461,11 +464,15 @@ pub(crate) fn sweep(args: &SweepArgs) -> Result<(), Failure> {
             output.display()
         );
     }
-    if let Some(signal) = interrupt.requested() {
+    if let Some(signal) = interrupted {
+        let parquet = args
+            .parquet
+            .as_ref()
+            .map_or(String::new(), |p| format!(" and writes {}", p.display()));
         return Err(Failure {
             code: Interrupt::exit_status(signal) as u8,
             message: format!(
-                "interrupted by {}: {} finished runs are in {} ({} left); --resume continues",
+                "interrupted by {}: {} finished runs are in {} ({} left); --resume continues{parquet}",
                 Interrupt::signal_name(signal),
                 report.executed + report.skipped,
                 output.display(),

@@ -816,3 +816,81 @@ fn a_summary_being_written_is_refused_to_a_second_sweep() {
     let text = fs::read_to_string(&summary).expect("summary");
     assert_eq!(text.lines().count(), 1 + 6, "{text}");
 }
+
+/// A sweep stopped by SIGINT writes no Parquet table (it had one under the final name holding
+/// the finished rows, with metadata naming every run), says that `--resume` writes it, and
+/// `--resume` does; a run pointed at the summary while the sweep writes it is refused (it
+/// replaced the summary under the sweep, which lost every row).
+#[test]
+fn an_interrupted_sweep_leaves_its_summary_whole_and_its_parquet_to_the_resume() {
+    let dir = tempfile::tempdir().expect("dir");
+    write_victim(dir.path());
+    let list = |resume: bool| {
+        let mut list = args(&[
+            "sweep",
+            "victim.fmu",
+            "--grid",
+            "victim.sleep_us=2000:lin:2000:40",
+            "--stop-time",
+            "0.05",
+            "--metric",
+            "final(victim.y)",
+            "-j",
+            "1",
+            "-o",
+            "s.csv",
+            "--parquet",
+            "s.parquet",
+            "--quiet",
+        ]);
+        if resume {
+            list.push("--resume".to_owned());
+        }
+        list
+    };
+    let first = command(dir.path(), &list(false))
+        .stderr(Stdio::piped())
+        .spawn()
+        .expect("spawn");
+    let summary = dir.path().join("s.csv");
+    let started = Instant::now();
+    while fs::read_to_string(&summary).map_or(0, |t| t.lines().count()) < 3 {
+        assert!(started.elapsed() < Duration::from_secs(30), "no rows");
+        std::thread::sleep(Duration::from_millis(10));
+    }
+    let output = run(
+        dir.path(),
+        &args(&["run", "victim.fmu", "-o", "s.csv", "--quiet"]),
+    );
+    let message = stderr(&output);
+    assert_eq!(output.status.code(), Some(1), "{message}");
+    assert!(
+        message.contains("being written by another command"),
+        "{message}"
+    );
+    let status = std::process::Command::new("kill")
+        .args(["-INT", &first.id().to_string()])
+        .status()
+        .expect("kill");
+    assert!(status.success());
+    let output = first.wait_with_output().expect("wait");
+    let message = stderr(&output);
+    assert_eq!(output.status.code(), Some(130), "{message}");
+    assert!(
+        message.contains("--resume continues and writes s.parquet"),
+        "{message}"
+    );
+    assert!(!dir.path().join("s.parquet").exists());
+    let text = fs::read_to_string(&summary).expect("summary");
+    assert!(text.starts_with("run,victim.sleep_us,status"), "{text}");
+    let finished = text.lines().count() - 1;
+    assert!((2..40).contains(&finished), "{finished}");
+
+    let output = run(dir.path(), &list(true));
+    assert_eq!(output.status.code(), Some(0), "{}", stderr(&output));
+    use parquet::file::reader::{FileReader as _, SerializedFileReader};
+    let file = fs::File::open(dir.path().join("s.parquet")).expect("parquet");
+    let reader = SerializedFileReader::new(file).expect("read parquet");
+    assert_eq!(reader.metadata().file_metadata().num_rows(), 40);
+    assert!(!dir.path().join("s.parquet.partial").exists());
+}

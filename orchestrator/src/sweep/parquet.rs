@@ -9,7 +9,6 @@
 //! axes, the seed, the timing).
 
 use std::collections::HashMap;
-use std::fs::File;
 use std::path::Path;
 use std::sync::Arc;
 
@@ -20,6 +19,7 @@ use parquet::file::metadata::KeyValue;
 use parquet::file::properties::WriterProperties;
 
 use super::summary::SummaryError;
+use crate::output::{Inputs, ResultFile};
 
 fn error(path: &Path, message: impl std::fmt::Display) -> SummaryError {
     SummaryError {
@@ -102,10 +102,15 @@ pub fn summary_to_parquet(
             KeyValue::new("hydroarm.units".to_owned(), units_json),
         ]))
         .build();
-    let file = File::create(output).map_err(|e| error(output, e))?;
+    // Written as a result is: into a locked `<output>.partial`, renamed into place once whole,
+    // so that a stopped sweep or a second sweep on the same name leaves no half table under the
+    // final name.
+    let file = ResultFile::create(output, &Inputs::new()).map_err(|e| error(output, e))?;
+    let handle = file.try_clone().map_err(|e| error(output, e))?;
     let mut writer =
-        ArrowWriter::try_new(file, schema, Some(properties)).map_err(|e| error(output, e))?;
+        ArrowWriter::try_new(handle, schema, Some(properties)).map_err(|e| error(output, e))?;
     writer.write(&batch).map_err(|e| error(output, e))?;
     writer.close().map_err(|e| error(output, e))?;
+    file.commit().map_err(|e| error(output, e))?;
     Ok(())
 }
