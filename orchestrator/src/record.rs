@@ -53,6 +53,13 @@ pub trait Recorder {
     fn records(&self) -> bool {
         true
     }
+
+    /// What writes the completed rows from another thread while the run is stuck in an FMU
+    /// call (after an interrupt, before a second signal ends the process), for a recorder that
+    /// holds rows back: none by default.
+    fn flusher(&self) -> Option<RowFlusher> {
+        None
+    }
 }
 
 /// Records nothing (for benchmarks and runs that only need the final state).
@@ -447,9 +454,15 @@ fn lock(pending: &Mutex<Pending>) -> MutexGuard<'_, Pending> {
 #[derive(Debug, Clone)]
 pub struct RowFlusher {
     pending: Arc<Mutex<Pending>>,
+    partial: PathBuf,
 }
 
 impl RowFlusher {
+    /// The file the rows go to (the `.partial` file while the run lasts).
+    pub fn path(&self) -> &Path {
+        &self.partial
+    }
+
     /// Writes the pending rows; returns the number of data rows on disk. Waits at most 100 ms
     /// for the recorder (which holds the rows only while it appends one), so it never hangs.
     pub fn flush(&self) -> std::io::Result<u64> {
@@ -535,6 +548,7 @@ impl CsvRecorder {
     pub fn flusher(&self) -> RowFlusher {
         RowFlusher {
             pending: Arc::clone(&self.pending),
+            partial: self.partial.clone(),
         }
     }
 
@@ -681,6 +695,10 @@ impl CsvRecorder {
 }
 
 impl Recorder for CsvRecorder {
+    fn flusher(&self) -> Option<RowFlusher> {
+        Some(CsvRecorder::flusher(self))
+    }
+
     fn start(&mut self, system: &mut System) -> Result<(), RecordError> {
         self.sampler = Sampler::new(system, &self.options)?;
         let header: usize = self.sampler.names.iter().map(|n| 2 * n.len() + 3).sum();

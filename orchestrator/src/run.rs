@@ -488,10 +488,18 @@ impl Simulation {
                 Some((c, component.slave.name().to_owned(), canceller))
             })
             .collect();
+        // With hosts, to end a hosted call the interrupt cannot get through; in process, to say
+        // that the run waits for a call and write its rows out (with call tracking, which names
+        // the call).
         let interrupt_watch = match &self.interrupt {
-            Some(interrupt) if !hosts.is_empty() => Some(
-                InterruptWatch::start(interrupt.clone(), context.clone(), hosts)
-                    .map_err(|source| thread_error("interrupt-watch thread", source))?,
+            Some(interrupt) if !hosts.is_empty() || self.plan.track => Some(
+                InterruptWatch::start(
+                    interrupt.clone(),
+                    context.clone(),
+                    hosts,
+                    recorder.flusher(),
+                )
+                .map_err(|source| thread_error("interrupt-watch thread", source))?,
             ),
             _ => None,
         };

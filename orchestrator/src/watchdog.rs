@@ -306,18 +306,32 @@ impl InterruptWatch {
     /// component's call, that host is killed; if the word names no component (call tracking is
     /// off, or the coupling loop is stepping), every host is. A word of an in-process component,
     /// or the start of the run, is left alone and watched on.
+    ///
+    /// A call of an in-process component that holds the interrupt up is reported once, with
+    /// its rows written out through `flusher` first: a second signal then ends the process at
+    /// once, and the rows completed before the call must already be on disk (they were held
+    /// back until the next row, which a hung call never gives).
     pub(crate) fn start(
         interrupt: crate::interrupt::Interrupt,
         context: Context,
         hosts: Vec<(usize, String, crate::remote::client::Canceller)>,
+        flusher: Option<crate::record::RowFlusher>,
     ) -> std::io::Result<Self> {
         let killed = Arc::new(std::sync::Mutex::new(Vec::new()));
         let record = Arc::clone(&killed);
         let calls = Arc::clone(&context.calls);
         let period = Duration::from_millis(20);
+        let (mut flushed, mut reported) = (false, false);
         let sampler = CallSampler::start("interrupt-watch", period, calls, move |word, held| {
             if interrupt.requested().is_none() {
                 return Verdict::Restart;
+            }
+            if !flushed {
+                // At once, not after the grace: a second signal may follow within it.
+                flushed = true;
+                if let Some(flusher) = &flusher {
+                    let _ = flusher.flush();
+                }
             }
             if held < INTERRUPT_GRACE {
                 return Verdict::Wait;
@@ -335,6 +349,10 @@ impl InterruptWatch {
             };
             if targets.is_empty() {
                 // Stuck in process (only a second signal ends that), or not started.
+                if named && !context.hosted.get(busy).copied().unwrap_or(false) && !reported {
+                    reported = true;
+                    report_stuck(&context, &interrupt, flusher.as_ref());
+                }
                 return Verdict::Restart;
             }
             let mut names = record.lock().unwrap_or_else(|p| p.into_inner());
@@ -355,6 +373,35 @@ impl InterruptWatch {
         drop(self.sampler.take());
         std::mem::take(&mut *self.killed.lock().unwrap_or_else(|p| p.into_inner()))
     }
+}
+
+/// Says that the run waits for an in-process call after an interrupt, having written the
+/// completed rows out.
+fn report_stuck(
+    context: &Context,
+    interrupt: &crate::interrupt::Interrupt,
+    flusher: Option<&crate::record::RowFlusher>,
+) {
+    let signal = interrupt
+        .requested()
+        .map_or("the interrupt", crate::interrupt::Interrupt::signal_name);
+    let rows = match flusher.map(|f| (f.flush(), f.path())) {
+        Some((Ok(rows), path)) => {
+            format!("every completed row ({rows}) is in {}; ", path.display())
+        }
+        Some((Err(e), path)) => {
+            format!(
+                "the last rows could not be written to {}: {e}; ",
+                path.display()
+            )
+        }
+        None => String::new(),
+    };
+    crate::error::note(format_args!(
+        "note: {signal}: waiting for {} to return (a call in process cannot be stopped); \
+         {rows}a second {signal} ends the process at once",
+        context.in_flight()
+    ));
 }
 
 /// Makes an FMU's `exit()` during the run end the process with status 3 after a report (see the

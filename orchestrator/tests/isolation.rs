@@ -659,7 +659,10 @@ fn a_stopped_serve_ends_its_hosts_and_leaves_nothing_behind() {
         &remote,
     ]);
     list.extend(act(Action::Hang, 100));
-    let master = command(dir.path(), &list).spawn().expect("spawn run");
+    let master = command(dir.path(), &list)
+        .stderr(Stdio::piped())
+        .spawn()
+        .expect("spawn run");
     // The host has unpacked the FMU (its directory exists) and, a moment later, hangs in its
     // 100th step.
     let started = Instant::now();
@@ -684,8 +687,14 @@ fn a_stopped_serve_ends_its_hosts_and_leaves_nothing_behind() {
         .collect();
     assert!(left.is_empty(), "left in serve's TMPDIR: {left:?}");
     let output = master.wait_with_output().expect("run ends");
-    assert_eq!(output.status.code(), Some(3), "{}", stderr(&output));
+    let message = stderr(&output);
+    assert_eq!(output.status.code(), Some(3), "{message}");
     assert_eq!(rows(&dir.path().join("out.csv.partial")).len(), 100);
+    // Said as what it was; it read as a crash ("was killed by signal 9 (SIGKILL)").
+    assert!(
+        message.contains("was ended by its `serve` listener, which was stopped by SIGTERM"),
+        "{message}"
+    );
 }
 
 /// A peer that accepts the connection and never answers the Hello is given up after the call

@@ -523,46 +523,52 @@ fn negative_numbers_reach_the_real_checks() {
 }
 
 #[test]
-fn a_second_signal_ends_a_stuck_run_at_once_with_whole_rows() {
-    let dir = tempfile::tempdir().expect("dir");
-    write_victim(dir.path());
-    let mut list = args(&[
-        "run",
-        "victim.fmu",
-        "-o",
-        "out.csv",
-        "--quiet",
-        "--param",
-        "victim.sleep_us=1000",
-    ]);
-    // Stuck for ever in its 50th step: the first SIGINT waits for that step.
-    list.extend(act(Action::Hang, 50));
-    let child = command(dir.path(), &list)
-        .stderr(Stdio::piped())
-        .spawn()
-        .expect("spawn");
-    std::thread::sleep(Duration::from_millis(400));
-    let kill = |signal: &str| {
-        std::process::Command::new("kill")
-            .args([signal, &child.id().to_string()])
-            .status()
-            .expect("kill")
-    };
-    kill("-INT");
-    std::thread::sleep(Duration::from_millis(200));
-    let sent = Instant::now();
-    kill("-INT");
-    let output = child.wait_with_output().expect("wait");
-    assert_eq!(output.status.code(), Some(130), "{}", stderr(&output));
-    assert!(
-        sent.elapsed() < Duration::from_secs(2),
-        "{:?}",
-        sent.elapsed()
-    );
-    // Whole rows only (checked by `rows`), and nothing under the final name.
-    let rows = rows(&dir.path().join("out.csv.partial"));
-    assert!(rows.len() <= 50, "{}", rows.len());
-    assert!(!dir.path().join("out.csv").exists());
+fn a_second_signal_ends_a_stuck_run_at_once_with_every_completed_row() {
+    // The victim's steps take no time, so its rows wait to be written with the next one, which
+    // a hung step never gives: the second signal lost them all. The first one now has them
+    // written at once and, once the step has not returned for a second, says what it waits for.
+    for gap in [Duration::from_millis(200), Duration::from_millis(1500)] {
+        let dir = tempfile::tempdir().expect("dir");
+        write_victim(dir.path());
+        let mut list = args(&["run", "victim.fmu", "-o", "out.csv", "--quiet"]);
+        // Stuck for ever in its 50th step: the first SIGINT waits for that step.
+        list.extend(act(Action::Hang, 50));
+        let child = command(dir.path(), &list)
+            .stderr(Stdio::piped())
+            .spawn()
+            .expect("spawn");
+        std::thread::sleep(Duration::from_millis(400));
+        let kill = |signal: &str| {
+            std::process::Command::new("kill")
+                .args([signal, &child.id().to_string()])
+                .status()
+                .expect("kill")
+        };
+        kill("-INT");
+        std::thread::sleep(gap);
+        let sent = Instant::now();
+        kill("-INT");
+        let output = child.wait_with_output().expect("wait");
+        let message = stderr(&output);
+        assert_eq!(output.status.code(), Some(130), "{message}");
+        assert!(
+            sent.elapsed() < Duration::from_secs(2),
+            "{:?}",
+            sent.elapsed()
+        );
+        // Whole rows only (checked by `rows`): t = 0 and the 49 steps before the hung one.
+        let rows = rows(&dir.path().join("out.csv.partial"));
+        assert_eq!(rows.len(), 50, "{gap:?}: {message}");
+        assert!(!dir.path().join("out.csv").exists());
+        let note = "note: SIGINT: waiting for fmi2DoStep of component `victim` at t = 0.049 to \
+                    return (a call in process cannot be stopped); every completed row (50) is in \
+                    out.csv.partial; a second SIGINT ends the process at once";
+        assert_eq!(
+            message.contains(note),
+            gap > Duration::from_secs(1),
+            "{gap:?}: {message}"
+        );
+    }
 }
 
 #[test]

@@ -1144,19 +1144,26 @@ fn hand_over(stream: TcpStream, config: &ListenConfig) -> io::Result<()> {
         .tempdir()?;
     command.env("TMPDIR", scratch.path());
     let mut child = command.stdin(Stdio::from(socket)).spawn()?;
-    let status = loop {
+    let (status, stopped) = loop {
         if let Some(status) = child.try_wait()? {
-            break status;
+            break (status, None);
         }
-        if config.interrupt.requested().is_some() {
-            // The listener is stopping: the master sees its host end, as after a crash.
+        if let Some(signal) = config.interrupt.requested() {
+            // The listener is stopping: the master sees its host end, and why (not as a
+            // crash: the kill is the listener's).
             let _ = child.kill();
-            break child.wait()?;
+            break (child.wait()?, Some(signal));
         }
         std::thread::sleep(POLL);
     };
     drop(scratch);
-    let how = describe_exit(status);
+    let how = match stopped {
+        Some(signal) => format!(
+            "was ended by its `serve` listener, which was stopped by {}",
+            crate::interrupt::Interrupt::signal_name(signal)
+        ),
+        None => describe_exit(status),
+    };
     if !status.success() {
         crate::error::note(format_args!("serve: host process {} {how}", child.id()));
     }
