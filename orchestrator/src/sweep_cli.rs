@@ -303,10 +303,14 @@ pub(crate) fn sweep(args: &SweepArgs) -> Result<(), Failure> {
             .map_err(|e| bad_input(format!("{}: --step {step}: {e}", args.system.display())))?;
     }
     check_outputs(args, &output, &spec)?;
-    if let Some(dir) = &args.series_dir {
-        std::fs::create_dir_all(dir)
-            .map_err(|e| bad_input(format!("--series-dir {}: {e}", dir.display())))?;
-    }
+    let _series_lock = match &args.series_dir {
+        Some(dir) => {
+            std::fs::create_dir_all(dir)
+                .map_err(|e| bad_input(format!("--series-dir {}: {e}", dir.display())))?;
+            Some(lock_series_dir(dir, args.resume)?)
+        }
+        None => None,
+    };
     let config = args.timing.config(spec.experiment.algorithm);
     if !args.quiet {
         crate::cli_common::note_default_step(&config, &spec.experiment);
@@ -605,6 +609,64 @@ fn check_outputs(args: &SweepArgs, summary: &Path, spec: &SystemSpec) -> Result<
         }
     }
     Ok(())
+}
+
+/// Locks the series directory for this sweep (held until it ends) and, without `--resume`,
+/// refuses one that already holds series files: a second sweep on the same directory replaced
+/// the first one's `run_NNNNN.csv` (silently, even while the first was writing them), so that
+/// the first summary no longer matched its series.
+fn lock_series_dir(dir: &Path, resume: bool) -> Result<std::fs::File, Failure> {
+    let handle = std::fs::File::open(dir)
+        .map_err(|e| bad_input(format!("--series-dir {}: {e}", dir.display())))?;
+    match handle.try_lock() {
+        Ok(()) => {}
+        Err(std::fs::TryLockError::WouldBlock) => {
+            return Err(Failure {
+                code: 1,
+                message: format!(
+                    "--series-dir {} is being written by another sweep (it is locked); wait for \
+                     it or choose another --series-dir",
+                    dir.display()
+                ),
+            });
+        }
+        Err(std::fs::TryLockError::Error(e)) => {
+            return Err(bad_input(format!(
+                "--series-dir {}: cannot lock it: {e}",
+                dir.display()
+            )));
+        }
+    }
+    if resume {
+        return Ok(handle);
+    }
+    let entries = std::fs::read_dir(dir)
+        .map_err(|e| bad_input(format!("--series-dir {}: {e}", dir.display())))?;
+    let mut series: Vec<String> = entries
+        .filter_map(|entry| entry.ok()?.file_name().into_string().ok())
+        .filter(|name| {
+            let stem = name
+                .strip_suffix(".csv.partial")
+                .or_else(|| name.strip_suffix(".csv"));
+            stem.and_then(|s| s.strip_prefix("run_"))
+                .is_some_and(|n| !n.is_empty() && n.bytes().all(|b| b.is_ascii_digit()))
+        })
+        .collect();
+    if series.is_empty() {
+        return Ok(handle);
+    }
+    series.sort();
+    let more = if series.len() > 1 {
+        format!(" and {} more", series.len() - 1)
+    } else {
+        String::new()
+    };
+    Err(bad_input(format!(
+        "--series-dir {} already holds series files ({}{more}) of another sweep: remove them, \
+         choose another --series-dir, or add --resume to continue that sweep",
+        dir.display(),
+        series[0]
+    )))
 }
 
 /// The unit of a metric's value: the variable's unit, times seconds for `integral`.

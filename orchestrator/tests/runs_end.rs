@@ -900,3 +900,76 @@ fn an_interrupted_sweep_leaves_its_summary_whole_and_its_parquet_to_the_resume()
     assert_eq!(reader.metadata().file_metadata().num_rows(), 40);
     assert!(!dir.path().join("s.parquet.partial").exists());
 }
+
+/// A second sweep on another summary but the same `--series-dir` is refused: after the first
+/// (without `--resume`) because the directory holds its series, during it because the first
+/// holds the directory's lock. It replaced the first sweep's `run_NNNNN.csv` silently, so that
+/// the first summary no longer matched its series.
+#[test]
+fn a_series_directory_of_another_sweep_is_not_overwritten() {
+    let dir = tempfile::tempdir().expect("dir");
+    write_victim(dir.path());
+    let sweep = |summary: &str, sleep: &str, extra: &[&str]| {
+        let mut list = args(&[
+            "sweep",
+            "victim.fmu",
+            "--grid",
+            &format!("victim.sleep_us={sleep}"),
+            "--stop-time",
+            "0.02",
+            "--metric",
+            "final(victim.y)",
+            "-j",
+            "1",
+            "-o",
+            summary,
+            "--series-dir",
+            "series",
+            "--quiet",
+        ]);
+        list.extend(extra.iter().map(|s| (*s).to_owned()));
+        list
+    };
+    let output = run(dir.path(), &sweep("a.csv", "0,1", &[]));
+    assert_eq!(output.status.code(), Some(0), "{}", stderr(&output));
+    let first = fs::read(dir.path().join("series/run_00000.csv")).expect("series");
+    let output = run(dir.path(), &sweep("b.csv", "0,1,2", &[]));
+    let message = stderr(&output);
+    assert_eq!(output.status.code(), Some(2), "{message}");
+    assert!(
+        message.contains("already holds series files (run_00000.csv and 1 more) of another sweep"),
+        "{message}"
+    );
+    assert!(!dir.path().join("b.csv").exists());
+    assert_eq!(
+        fs::read(dir.path().join("series/run_00000.csv")).unwrap(),
+        first
+    );
+    // Its own series are no obstacle to --resume.
+    let output = run(dir.path(), &sweep("a.csv", "0,1", &["--resume"]));
+    assert_eq!(output.status.code(), Some(0), "{}", stderr(&output));
+
+    // While a sweep writes the directory, a second one (emptied directory, --resume or not)
+    // is refused by its lock.
+    fs::remove_dir_all(dir.path().join("series")).expect("empty it");
+    let mut slow = command(dir.path(), &sweep("c.csv", "5000:lin:5000:20", &[]))
+        .spawn()
+        .expect("spawn");
+    let started = Instant::now();
+    while fs::read_to_string(dir.path().join("c.csv")).map_or(0, |t| t.lines().count()) < 2 {
+        assert!(started.elapsed() < Duration::from_secs(30), "no rows");
+        std::thread::sleep(Duration::from_millis(10));
+    }
+    let output = run(dir.path(), &sweep("d.csv", "0", &["--resume"]));
+    let message = stderr(&output);
+    assert_eq!(output.status.code(), Some(1), "{message}");
+    assert!(
+        message.contains("is being written by another sweep"),
+        "{message}"
+    );
+    assert!(
+        slow.try_wait().expect("wait").is_none(),
+        "ended too early for the test"
+    );
+    assert!(slow.wait().expect("slow ends").success());
+}
