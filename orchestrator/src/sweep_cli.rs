@@ -359,8 +359,8 @@ pub(crate) fn sweep(args: &SweepArgs) -> Result<(), Failure> {
         match orchestrator::sweep::summary::drop_incomplete_line(&output) {
             Ok(None) => {}
             Ok(Some(line)) => note!(
-                "{}: dropped its incomplete last line (the sweep writing it was killed while \
-                 writing a row), `{line}`; that set is run again",
+                "{}: dropped its incomplete last line (the sweep writing it was killed, or the \
+                 disk filled, in the middle of a row), `{line}`; that set is run again",
                 output.display()
             ),
             Err(e) => return Err(bad_input(e.to_string())),

@@ -973,3 +973,56 @@ fn a_series_directory_of_another_sweep_is_not_overwritten() {
     );
     assert!(slow.wait().expect("slow ends").success());
 }
+
+/// A summary that cannot grow (a file-size limit, as a full disk) stops the sweep at once with
+/// the number of runs it holds and the way on (it ran every remaining set for nothing, and
+/// said only "File too large"); `--resume` then completes it.
+#[test]
+fn a_summary_that_cannot_grow_stops_the_sweep_and_resume_completes_it() {
+    let dir = tempfile::tempdir().expect("dir");
+    write_victim(dir.path());
+    let list = |resume: bool| {
+        let mut list = args(&[
+            "sweep",
+            "victim.fmu",
+            "--grid",
+            "victim.sleep_us=0:1:1000",
+            "--stop-time",
+            "0.01",
+            "--metric",
+            "final(victim.y)",
+            "-j",
+            "2",
+            "-o",
+            "s.csv",
+            "--quiet",
+        ]);
+        if resume {
+            list.push("--resume".to_owned());
+        }
+        list
+    };
+    // 30 KiB: the FMU unpacks, the summary of 1001 runs does not fit.
+    let output = std::process::Command::new("sh")
+        .arg("-c")
+        .arg("ulimit -f 60 && exec \"$0\" \"$@\"")
+        .arg(env!("CARGO_BIN_EXE_orchestrator"))
+        .args(list(false))
+        .current_dir(dir.path())
+        .output()
+        .expect("sh");
+    let message = stderr(&output);
+    assert_eq!(output.status.code(), Some(1), "{message}");
+    let kept = fs::read_to_string(dir.path().join("s.csv")).expect("summary");
+    let whole = kept.lines().count() - 2;
+    assert!(
+        message.contains("File too large")
+            && (message.contains(&format!("the {whole} runs written before it"))
+                || message.contains(&format!("the {} runs written before it", whole + 1))),
+        "{message}"
+    );
+    let output = run(dir.path(), &list(true));
+    assert_eq!(output.status.code(), Some(0), "{}", stderr(&output));
+    let rows = fs::read_to_string(dir.path().join("s.csv")).expect("summary");
+    assert_eq!(rows.lines().count(), 1 + 1001);
+}

@@ -972,6 +972,7 @@ pub fn run_to_summary(
         ..SweepReport::default()
     };
     let mut write_error = None;
+    let mut written = report.skipped;
     run_sets(system, &pending, options, &mut |outcome| {
         if !outcome.status.is_finished() {
             report.interrupted += 1;
@@ -984,15 +985,27 @@ pub fn run_to_summary(
             if outcome.reused {
                 report.reused += 1;
             }
-            if write_error.is_none()
-                && let Err(error) = writer.write(&sets[outcome.index], &outcome)
-            {
-                write_error = Some(error);
+            if write_error.is_none() {
+                match writer.write(&sets[outcome.index], &outcome) {
+                    Ok(()) => written += 1,
+                    Err(error) => {
+                        // A full disk: no row could be kept, so no more runs start.
+                        if let Some(interrupt) = &options.interrupt {
+                            interrupt.request();
+                        }
+                        write_error = Some(error);
+                    }
+                }
             }
         }
         progress(&outcome, &report);
     });
-    if let Some(error) = write_error {
+    if let Some(mut error) = write_error {
+        error.message = format!(
+            "{}; the {written} runs written before it are in the summary, and --resume runs the \
+             others once it can be written",
+            error.message
+        );
         return Err(error);
     }
     report.wall_seconds = started.elapsed().as_secs_f64();
