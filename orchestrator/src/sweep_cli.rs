@@ -473,10 +473,28 @@ pub(crate) fn sweep(args: &SweepArgs) -> Result<(), Failure> {
             .parquet
             .as_ref()
             .map_or(String::new(), |p| format!(" and writes {}", p.display()));
+        // The series of the runs the interrupt stopped: their rows so far, which `--resume`
+        // replaces when it runs those sets again.
+        let stopped = args.series_dir.as_ref().map_or(0, |dir| {
+            std::fs::read_dir(dir).map_or(0, |entries| {
+                entries
+                    .filter_map(|e| e.ok()?.file_name().into_string().ok())
+                    .filter(|name| name.starts_with("run_") && name.ends_with(".csv.partial"))
+                    .count()
+            })
+        });
+        let series = match (&args.series_dir, stopped) {
+            (Some(dir), 1..) => format!(
+                "; what the stopped runs recorded is in {}/run_*.csv.partial ({stopped} {})",
+                dir.display(),
+                if stopped == 1 { "file" } else { "files" }
+            ),
+            _ => String::new(),
+        };
         return Err(Failure {
             code: Interrupt::exit_status(signal) as u8,
             message: format!(
-                "interrupted by {}: {} finished runs are in {} ({} left); --resume continues{parquet}",
+                "interrupted by {}: {} finished runs are in {} ({} left); --resume continues{parquet}{series}",
                 Interrupt::signal_name(signal),
                 report.executed + report.skipped,
                 output.display(),

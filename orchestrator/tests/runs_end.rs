@@ -847,6 +847,8 @@ fn an_interrupted_sweep_leaves_its_summary_whole_and_its_parquet_to_the_resume()
             "s.csv",
             "--parquet",
             "s.parquet",
+            "--series-dir",
+            "series",
             "--quiet",
         ]);
         if resume {
@@ -886,6 +888,11 @@ fn an_interrupted_sweep_leaves_its_summary_whole_and_its_parquet_to_the_resume()
         message.contains("--resume continues and writes s.parquet"),
         "{message}"
     );
+    // The run the interrupt stopped left its series so far, which the message names.
+    assert!(
+        message.contains("what the stopped runs recorded is in series/run_*.csv.partial (1 file)"),
+        "{message}"
+    );
     assert!(!dir.path().join("s.parquet").exists());
     let text = fs::read_to_string(&summary).expect("summary");
     assert!(text.starts_with("run,victim.sleep_us,status"), "{text}");
@@ -899,6 +906,13 @@ fn an_interrupted_sweep_leaves_its_summary_whole_and_its_parquet_to_the_resume()
     let reader = SerializedFileReader::new(file).expect("read parquet");
     assert_eq!(reader.metadata().file_metadata().num_rows(), 40);
     assert!(!dir.path().join("s.parquet.partial").exists());
+    // --resume ran the stopped set again, whose series replaced its `.partial`.
+    let left: Vec<_> = fs::read_dir(dir.path().join("series"))
+        .expect("series")
+        .filter_map(|e| e.ok()?.file_name().into_string().ok())
+        .filter(|name| name.ends_with(".partial"))
+        .collect();
+    assert!(left.is_empty(), "{left:?}");
 }
 
 /// A second sweep on another summary but the same `--series-dir` is refused: after the first
