@@ -488,18 +488,15 @@ impl Simulation {
                 Some((c, component.slave.name().to_owned(), canceller))
             })
             .collect();
-        // With hosts, to end a hosted call the interrupt cannot get through; in process, to say
-        // that the run waits for a call and write its rows out (with call tracking, which names
-        // the call).
+        // With hosts, to end a hosted call the interrupt cannot get through; in process, to
+        // write out the rows a file recorder holds back and say which call the run waits for
+        // (with call tracking, which names the call). Not for a run without either: a sweep's
+        // runs would each start a thread for nothing.
+        let flusher = recorder.flusher();
         let interrupt_watch = match &self.interrupt {
-            Some(interrupt) if !hosts.is_empty() || self.plan.track => Some(
-                InterruptWatch::start(
-                    interrupt.clone(),
-                    context.clone(),
-                    hosts,
-                    recorder.flusher(),
-                )
-                .map_err(|source| thread_error("interrupt-watch thread", source))?,
+            Some(interrupt) if !hosts.is_empty() || (self.plan.track && flusher.is_some()) => Some(
+                InterruptWatch::start(interrupt.clone(), context.clone(), hosts, flusher)
+                    .map_err(|source| thread_error("interrupt-watch thread", source))?,
             ),
             _ => None,
         };
