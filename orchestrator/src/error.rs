@@ -663,6 +663,13 @@ impl OrchestratorError {
     /// Who is to blame; see [`ErrorKind`].
     pub fn kind(&self) -> ErrorKind {
         match self {
+            // A full disk or a file-size limit while an FMU is unpacked is the machine's, not
+            // the input's (as for the result file).
+            Self::Fmu(FmuError::Archive(ImportError::Extract { source, .. }))
+            | Self::Build(BuildError::Fmu {
+                source: FmuError::Archive(ImportError::Extract { source, .. }),
+                ..
+            }) if no_room(source) => ErrorKind::Other,
             Self::Fmu(_) | Self::Config(_) => ErrorKind::BadInput,
             Self::Build(BuildError::Instantiate { .. }) => ErrorKind::FmuFailure,
             Self::Build(_) => ErrorKind::BadInput,
@@ -712,4 +719,14 @@ impl OrchestratorError {
             },
         }
     }
+}
+
+/// Whether a write failed for want of room: a full disk, a file-size limit or a quota.
+fn no_room(error: &std::io::Error) -> bool {
+    matches!(
+        error.kind(),
+        std::io::ErrorKind::StorageFull
+            | std::io::ErrorKind::FileTooLarge
+            | std::io::ErrorKind::QuotaExceeded
+    )
 }

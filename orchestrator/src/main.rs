@@ -411,7 +411,33 @@ fn run(args: &RunArgs) -> Result<(), Failure> {
     let summary = match result {
         Ok(summary) => summary,
         Err(error) => {
+            // The run finished but its result could not be put in place: not "did not finish".
+            let refused_commit = match &error {
+                OrchestratorError::Record(orchestrator::RecordError::Output(
+                    orchestrator::output::OutputError::TargetLocked { .. },
+                )) => Some(true),
+                OrchestratorError::Record(orchestrator::RecordError::Output(
+                    orchestrator::output::OutputError::PartialReplaced { .. },
+                )) => Some(false),
+                _ => None,
+            };
             let mut failure = Failure::from(error);
+            if let (Some(kept), Some(path)) = (refused_commit, &partial) {
+                failure.message = if kept {
+                    format!(
+                        "{}\nthe run finished: its complete result ({rows} rows) is in {}, not \
+                         renamed",
+                        failure.message,
+                        path.display()
+                    )
+                } else {
+                    format!(
+                        "{}\nthe run finished, but its {rows} rows went with the replaced file",
+                        failure.message
+                    )
+                };
+                return Err(failure);
+            }
             if rows == 0
                 && let Some(csv) = csv
             {

@@ -424,11 +424,7 @@ impl Pending {
             // so that what is on disk still reads as a CSV file (best effort: the file system
             // already refused once).
             Err(_) => {
-                let whole = self.bytes[..done]
-                    .iter()
-                    .rposition(|&b| b == b'\n')
-                    .map_or(0, |i| i + 1);
-                let lines = self.bytes[..whole].iter().filter(|&&b| b == b'\n').count() as u64;
+                let (whole, lines) = whole_lines(&self.bytes[..done]);
                 // Nothing on disk yet: the first line is the header, not a row.
                 let header = u64::from(self.on_disk == 0 && lines > 0);
                 self.written += lines - header;
@@ -441,6 +437,25 @@ impl Pending {
         self.waiting = 0;
         result
     }
+}
+
+/// The length of the whole CSV lines at the start of `bytes` (which starts at a line's start),
+/// and how many they are. A newline inside a quoted field (a String value, a quoted column name)
+/// ends no line.
+fn whole_lines(bytes: &[u8]) -> (usize, u64) {
+    let (mut quoted, mut end, mut lines) = (false, 0, 0);
+    for (i, &b) in bytes.iter().enumerate() {
+        match b {
+            // An escaped quote (`""`) toggles twice.
+            b'"' => quoted = !quoted,
+            b'\n' if !quoted => {
+                end = i + 1;
+                lines += 1;
+            }
+            _ => {}
+        }
+    }
+    (end, lines)
 }
 
 fn lock(pending: &Mutex<Pending>) -> MutexGuard<'_, Pending> {
@@ -886,7 +901,23 @@ fn row_bytes(columns: usize) -> u64 {
 
 #[cfg(test)]
 mod tests {
-    use super::matches;
+    use super::{matches, whole_lines};
+
+    #[test]
+    fn a_cut_after_a_refused_write_ends_at_a_whole_row_not_inside_a_quoted_field() {
+        // A String value holding a line break is quoted; that break ends no row.
+        let rows = b"time,\"a.s\"\n0.0,\"two\nlines\"\n0.1,\"say \"\"hi\"\"\"\n0.2,\"cut";
+        let (end, lines) = whole_lines(rows);
+        assert_eq!(
+            &rows[..end],
+            b"time,\"a.s\"\n0.0,\"two\nlines\"\n0.1,\"say \"\"hi\"\"\"\n"
+        );
+        assert_eq!(lines, 3);
+        // Cut inside the quoted line break: only the header is whole.
+        let (end, lines) = whole_lines(&rows[..20]);
+        assert_eq!((end, lines), (11, 1));
+        assert_eq!(whole_lines(b"0.0,1"), (0, 0));
+    }
 
     #[test]
     fn glob() {

@@ -307,7 +307,10 @@ pub(crate) fn sweep(args: &SweepArgs) -> Result<(), Failure> {
         Some(dir) => {
             std::fs::create_dir_all(dir)
                 .map_err(|e| bad_input(format!("--series-dir {}: {e}", dir.display())))?;
-            Some(lock_series_dir(dir, args.resume)?)
+            // The series already there are the resumed sweep's only if there is a summary
+            // with rows to resume.
+            let resuming = args.resume && std::fs::metadata(&output).is_ok_and(|m| m.len() > 0);
+            Some(lock_series_dir(dir, resuming)?)
         }
         None => None,
     };
@@ -680,8 +683,9 @@ fn lock_series_dir(dir: &Path, resume: bool) -> Result<std::fs::File, Failure> {
         String::new()
     };
     Err(bad_input(format!(
-        "--series-dir {} already holds series files ({}{more}) of another sweep: remove them, \
-         choose another --series-dir, or add --resume to continue that sweep",
+        "--series-dir {} already holds series files ({}{more}), of another sweep or of an \
+         earlier start of this one: remove them, choose another --series-dir, or add --resume \
+         to continue the sweep whose summary they belong to",
         dir.display(),
         series[0]
     )))

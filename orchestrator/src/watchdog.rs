@@ -382,9 +382,19 @@ fn report_stuck(
     interrupt: &crate::interrupt::Interrupt,
     flusher: Option<&crate::record::RowFlusher>,
 ) {
-    let signal = interrupt
-        .requested()
-        .map_or("the interrupt", crate::interrupt::Interrupt::signal_name);
+    // Only for a signal: a library's request (Python's Ctrl-C) has its own second step, and
+    // its own words for it.
+    let signal = match interrupt.requested() {
+        Some(signal) if signal != crate::interrupt::Interrupt::REQUESTED => {
+            crate::interrupt::Interrupt::signal_name(signal)
+        }
+        _ => {
+            if let Some(flusher) = flusher {
+                let _ = flusher.flush();
+            }
+            return;
+        }
+    };
     let rows = match flusher.map(|f| (f.flush(), f.path())) {
         Some((Ok(rows), path)) => {
             format!("every completed row ({rows}) is in {}; ", path.display())

@@ -288,6 +288,89 @@ fn a_file_size_limit_ends_the_run_with_a_message_and_whole_rows() {
         text.contains(&format!("{rows} of the ")),
         "the message counts the rows on disk ({rows}): {text}"
     );
+    // No room to unpack the FMU: the machine's failure (1), not bad input (2).
+    let output = Command::new("sh")
+        .arg("-c")
+        .arg("ulimit -f 1 && exec \"$0\" run source.fmu --no-output -q")
+        .arg(env!("CARGO_BIN_EXE_orchestrator"))
+        .current_dir(dir.path())
+        .output()
+        .expect("sh");
+    assert_refused(&output, 1, "cannot unpack");
+}
+
+#[test]
+fn a_finished_run_whose_result_cannot_be_put_in_place_says_where_it_is() {
+    // Another command took the target's lock, or replaced the `.partial`, while the run wrote:
+    // the rename is refused, and the message said "the run did not finish" (and, for a
+    // replaced file, that the rows were in it).
+    for replace in [false, true] {
+        let dir = tempfile::tempdir().expect("dir");
+        write_fmu(dir.path(), Model::Source);
+        let target = dir.path().join("out.csv");
+        fs::write(&target, "old\n").expect("old result");
+        let child = Command::new(env!("CARGO_BIN_EXE_orchestrator"))
+            // 10^8 steps (a few seconds), one row in 1000.
+            .args([
+                "run",
+                "source.fmu",
+                "--stop-time",
+                "10000000",
+                "--step",
+                "0.1",
+                "--record-every",
+                "1000",
+                "-q",
+                "-o",
+                "out.csv",
+            ])
+            .current_dir(dir.path())
+            .stderr(std::process::Stdio::piped())
+            .spawn()
+            .expect("spawn");
+        let partial = dir.path().join("out.csv.partial");
+        let started = std::time::Instant::now();
+        while fs::metadata(&partial).map_or(0, |m| m.len()) < 1000 {
+            assert!(started.elapsed().as_secs() < 30, "no rows");
+            std::thread::sleep(std::time::Duration::from_millis(2));
+        }
+        let _lock = if replace {
+            let other = dir.path().join("other");
+            fs::write(&other, "someone else's\n").expect("other");
+            fs::rename(&other, &partial).expect("replace");
+            None
+        } else {
+            let file = fs::File::open(&target).expect("target");
+            file.lock().expect("lock");
+            Some(file)
+        };
+        let output = child.wait_with_output().expect("wait");
+        let text = stderr(&output);
+        assert_eq!(output.status.code(), Some(1), "{text}");
+        assert!(!text.contains("did not finish"), "{text}");
+        assert_eq!(fs::read_to_string(&target).unwrap(), "old\n");
+        if replace {
+            assert!(
+                text.contains("was replaced or removed by another process"),
+                "{text}"
+            );
+            assert!(text.contains("rows went with the replaced file"), "{text}");
+        } else {
+            let rows = fs::read_to_string(&partial)
+                .expect("partial")
+                .lines()
+                .count()
+                - 1;
+            assert_eq!(rows, 100_001);
+            assert!(text.contains("being written by another command"), "{text}");
+            assert!(
+                text.contains(&format!(
+                    "the run finished: its complete result ({rows} rows) is in out.csv.partial, not renamed"
+                )),
+                "{text}"
+            );
+        }
+    }
 }
 
 #[test]

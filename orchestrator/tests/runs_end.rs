@@ -951,10 +951,17 @@ fn a_series_directory_of_another_sweep_is_not_overwritten() {
     let message = stderr(&output);
     assert_eq!(output.status.code(), Some(2), "{message}");
     assert!(
-        message.contains("already holds series files (run_00000.csv and 1 more) of another sweep"),
+        message.contains("already holds series files (run_00000.csv and 1 more), of another sweep"),
         "{message}"
     );
     assert!(!dir.path().join("b.csv").exists());
+    assert_eq!(
+        fs::read(dir.path().join("series/run_00000.csv")).unwrap(),
+        first
+    );
+    // --resume of a summary that does not exist resumes nothing: the series are still another's.
+    let output = run(dir.path(), &sweep("e.csv", "0,1", &["--resume"]));
+    assert_eq!(output.status.code(), Some(2), "{}", stderr(&output));
     assert_eq!(
         fs::read(dir.path().join("series/run_00000.csv")).unwrap(),
         first

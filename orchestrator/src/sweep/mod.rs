@@ -476,6 +476,11 @@ struct RunRecorder {
 }
 
 impl Recorder for RunRecorder {
+    // The series file's rows, written out at an interrupt like a run's.
+    fn flusher(&self) -> Option<crate::record::RowFlusher> {
+        self.series.as_ref().map(CsvRecorder::flusher)
+    }
+
     fn start(&mut self, system: &mut System) -> Result<(), RecordError> {
         self.metrics.start(system)?;
         if let Some(series) = &mut self.series {
