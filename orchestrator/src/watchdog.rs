@@ -349,7 +349,11 @@ impl InterruptWatch {
             };
             if targets.is_empty() {
                 // Stuck in process (only a second signal ends that), or not started.
-                if named && !context.hosted.get(busy).copied().unwrap_or(false) && !reported {
+                if named
+                    && call != Call::Idle
+                    && !context.hosted.get(busy).copied().unwrap_or(false)
+                    && !reported
+                {
                     reported = true;
                     report_stuck(&context, &interrupt, flusher.as_ref());
                 }

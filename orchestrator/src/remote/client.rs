@@ -496,7 +496,10 @@ impl HostedInstance {
                     // ends the run in order, and not the hosts in the middle of a call.
                     .process_group(0);
                 if let Some(limit) = options.max_frame {
-                    command.arg("--max-message").arg(limit.to_string());
+                    // The host refuses less at its command line, which would end it unexplained.
+                    command
+                        .arg("--max-message")
+                        .arg(limit.max(1024).to_string());
                 }
                 // Shared memory unless told otherwise (or unavailable): no system call per
                 // message while both sides are awake.
@@ -567,7 +570,11 @@ impl HostedInstance {
             conn: Connection {
                 input: BufReader::with_capacity(1 << 16, input),
                 output,
-                reader: FrameReader::new(options.max_frame.unwrap_or(wire::DEFAULT_MAX_FRAME)),
+                reader: FrameReader::new(
+                    options
+                        .max_frame
+                        .map_or(wire::DEFAULT_MAX_FRAME, |m| m.max(1024)),
+                ),
                 out: FrameWriter::default(),
                 peer,
                 name: name.to_owned(),

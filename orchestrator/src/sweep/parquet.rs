@@ -106,11 +106,21 @@ pub fn summary_to_parquet(
     // so that a stopped sweep or a second sweep on the same name leaves no half table under the
     // final name.
     let file = ResultFile::create(output, &Inputs::new()).map_err(|e| error(output, e))?;
-    let handle = file.try_clone().map_err(|e| error(output, e))?;
-    let mut writer =
-        ArrowWriter::try_new(handle, schema, Some(properties)).map_err(|e| error(output, e))?;
-    writer.write(&batch).map_err(|e| error(output, e))?;
-    writer.close().map_err(|e| error(output, e))?;
-    file.commit().map_err(|e| error(output, e))?;
-    Ok(())
+    let written = file
+        .try_clone()
+        .map_err(|e| e.to_string())
+        .and_then(|handle| {
+            let mut writer = ArrowWriter::try_new(handle, schema, Some(properties))
+                .map_err(|e| e.to_string())?;
+            writer.write(&batch).map_err(|e| e.to_string())?;
+            writer.close().map(drop).map_err(|e| e.to_string())
+        });
+    match written {
+        Ok(()) => file.commit().map(drop).map_err(|e| error(output, e)),
+        // A table that could not be written whole is no result: nothing is left of it.
+        Err(message) => {
+            file.discard();
+            Err(error(output, message))
+        }
+    }
 }
