@@ -482,7 +482,7 @@ pub(crate) fn sweep(args: &SweepArgs) -> Result<(), Failure> {
             std::fs::read_dir(dir).map_or(0, |entries| {
                 entries
                     .filter_map(|e| e.ok()?.file_name().into_string().ok())
-                    .filter(|name| name.starts_with("run_") && name.ends_with(".csv.partial"))
+                    .filter(|name| name.ends_with(".partial") && is_series_file(name, true))
                     .count()
             })
         });
@@ -616,11 +616,7 @@ fn check_outputs(args: &SweepArgs, summary: &Path, spec: &SystemSpec) -> Result<
         };
         for (path, what) in &protected {
             let name = path.file_name().and_then(|n| n.to_str()).unwrap_or("");
-            let series_like = name
-                .strip_prefix("run_")
-                .and_then(|rest| rest.strip_suffix(".csv"))
-                .is_some_and(|n| !n.is_empty() && n.bytes().all(|b| b.is_ascii_digit()));
-            if series_like && in_dir(path) {
+            if is_series_file(name, false) && in_dir(path) {
                 return Err(bad_input(format!(
                     "refusing to write series files into {}: {} is {what}",
                     dir.display(),
@@ -630,6 +626,16 @@ fn check_outputs(args: &SweepArgs, summary: &Path, spec: &SystemSpec) -> Result<
         }
     }
     Ok(())
+}
+
+/// Whether `name` is a series file's, `run_NNNNN.csv` (or, with `partial`, its `.partial`).
+fn is_series_file(name: &str, partial: bool) -> bool {
+    let stem = name
+        .strip_suffix(".csv.partial")
+        .filter(|_| partial)
+        .or_else(|| name.strip_suffix(".csv"));
+    stem.and_then(|s| s.strip_prefix("run_"))
+        .is_some_and(|n| !n.is_empty() && n.bytes().all(|b| b.is_ascii_digit()))
 }
 
 /// Locks the series directory for this sweep (held until it ends) and, without `--resume`,
@@ -665,13 +671,7 @@ fn lock_series_dir(dir: &Path, resume: bool) -> Result<std::fs::File, Failure> {
         .map_err(|e| bad_input(format!("--series-dir {}: {e}", dir.display())))?;
     let mut series: Vec<String> = entries
         .filter_map(|entry| entry.ok()?.file_name().into_string().ok())
-        .filter(|name| {
-            let stem = name
-                .strip_suffix(".csv.partial")
-                .or_else(|| name.strip_suffix(".csv"));
-            stem.and_then(|s| s.strip_prefix("run_"))
-                .is_some_and(|n| !n.is_empty() && n.bytes().all(|b| b.is_ascii_digit()))
-        })
+        .filter(|name| is_series_file(name, true))
         .collect();
     if series.is_empty() {
         return Ok(handle);

@@ -377,6 +377,20 @@ fn a_second_run_on_the_same_output_is_refused_while_the_first_writes() {
     }
 }
 
+/// Waits until `path` holds at least `lines` lines (a run or sweep under way has written them);
+/// fails the test after 30 s.
+fn wait_for_lines(path: &Path, lines: usize) {
+    let started = Instant::now();
+    while fs::read_to_string(path).map_or(0, |t| t.lines().count()) < lines {
+        assert!(
+            started.elapsed() < Duration::from_secs(30),
+            "{} never had {lines} lines",
+            path.display()
+        );
+        std::thread::sleep(Duration::from_millis(5));
+    }
+}
+
 /// Sends `signal` (by name, via kill(1)) to the run once it has written some rows.
 fn interrupt_run(signal: &str, extra: &[&str]) -> (tempfile::TempDir, std::process::Output) {
     let dir = tempfile::tempdir().expect("dir");
@@ -396,13 +410,7 @@ fn interrupt_run(signal: &str, extra: &[&str]) -> (tempfile::TempDir, std::proce
         .stderr(Stdio::piped())
         .spawn()
         .expect("spawn");
-    let partial = dir.path().join("out.csv.partial");
-    let deadline = Instant::now() + Duration::from_secs(10);
-    while fs::read_to_string(&partial).map_or(true, |t| t.lines().count() < 20)
-        && Instant::now() < deadline
-    {
-        std::thread::sleep(Duration::from_millis(5));
-    }
+    wait_for_lines(&dir.path().join("out.csv.partial"), 20);
     let status = std::process::Command::new("kill")
         .args([format!("-{signal}"), child.id().to_string()])
         .status()
@@ -799,11 +807,7 @@ fn a_summary_being_written_is_refused_to_a_second_sweep() {
     };
     let mut first = command(dir.path(), &list(false)).spawn().expect("spawn");
     let summary = dir.path().join("summary.csv");
-    let started = Instant::now();
-    while fs::metadata(&summary).map_or(0, |m| m.len()) == 0 {
-        assert!(started.elapsed() < Duration::from_secs(30), "no summary");
-        std::thread::sleep(Duration::from_millis(10));
-    }
+    wait_for_lines(&summary, 1);
     for resume in [false, true] {
         let output = run(dir.path(), &list(resume));
         let message = stderr(&output);
@@ -861,11 +865,7 @@ fn an_interrupted_sweep_leaves_its_summary_whole_and_its_parquet_to_the_resume()
         .spawn()
         .expect("spawn");
     let summary = dir.path().join("s.csv");
-    let started = Instant::now();
-    while fs::read_to_string(&summary).map_or(0, |t| t.lines().count()) < 3 {
-        assert!(started.elapsed() < Duration::from_secs(30), "no rows");
-        std::thread::sleep(Duration::from_millis(10));
-    }
+    wait_for_lines(&summary, 3);
     let output = run(
         dir.path(),
         &args(&["run", "victim.fmu", "-o", "s.csv", "--quiet"]),
@@ -976,11 +976,7 @@ fn a_series_directory_of_another_sweep_is_not_overwritten() {
     let mut slow = command(dir.path(), &sweep("c.csv", "5000:lin:5000:20", &[]))
         .spawn()
         .expect("spawn");
-    let started = Instant::now();
-    while fs::read_to_string(dir.path().join("c.csv")).map_or(0, |t| t.lines().count()) < 2 {
-        assert!(started.elapsed() < Duration::from_secs(30), "no rows");
-        std::thread::sleep(Duration::from_millis(10));
-    }
+    wait_for_lines(&dir.path().join("c.csv"), 2);
     let output = run(dir.path(), &sweep("d.csv", "0", &["--resume"]));
     let message = stderr(&output);
     assert_eq!(output.status.code(), Some(1), "{message}");
