@@ -391,6 +391,17 @@ fn wait_for_lines(path: &Path, lines: usize) {
     }
 }
 
+/// `sweep victim.fmu OPTIONS --metric final(victim.y) --quiet`, with `--resume` if `resume`.
+fn victim_sweep(options: &[&str], resume: bool) -> Vec<String> {
+    let mut list = args(&["sweep", "victim.fmu"]);
+    list.extend(options.iter().map(|s| (*s).to_owned()));
+    list.extend(args(&["--metric", "final(victim.y)", "--quiet"]));
+    if resume {
+        list.push("--resume".to_owned());
+    }
+    list
+}
+
 /// Sends `signal` (by name, via kill(1)) to the run once it has written some rows.
 fn interrupt_run(signal: &str, extra: &[&str]) -> (tempfile::TempDir, std::process::Output) {
     let dir = tempfile::tempdir().expect("dir");
@@ -787,23 +798,17 @@ fn a_summary_being_written_is_refused_to_a_second_sweep() {
     let dir = tempfile::tempdir().expect("dir");
     write_victim(dir.path());
     let list = |resume: bool| {
-        let mut list = args(&[
-            "sweep",
-            "victim.fmu",
-            "--grid",
-            "victim.sleep_us=3000,3001,3002,3003,3004,3005",
-            "--metric",
-            "final(victim.y)",
-            "-j",
-            "1",
-            "-o",
-            "summary.csv",
-            "--quiet",
-        ]);
-        if resume {
-            list.push("--resume".to_owned());
-        }
-        list
+        victim_sweep(
+            &[
+                "--grid",
+                "victim.sleep_us=3000,3001,3002,3003,3004,3005",
+                "-j",
+                "1",
+                "-o",
+                "summary.csv",
+            ],
+            resume,
+        )
     };
     let mut first = command(dir.path(), &list(false)).spawn().expect("spawn");
     let summary = dir.path().join("summary.csv");
@@ -836,29 +841,23 @@ fn an_interrupted_sweep_leaves_its_summary_whole_and_its_parquet_to_the_resume()
     let dir = tempfile::tempdir().expect("dir");
     write_victim(dir.path());
     let list = |resume: bool| {
-        let mut list = args(&[
-            "sweep",
-            "victim.fmu",
-            "--grid",
-            "victim.sleep_us=2000:lin:2000:40",
-            "--stop-time",
-            "0.05",
-            "--metric",
-            "final(victim.y)",
-            "-j",
-            "1",
-            "-o",
-            "s.csv",
-            "--parquet",
-            "s.parquet",
-            "--series-dir",
-            "series",
-            "--quiet",
-        ]);
-        if resume {
-            list.push("--resume".to_owned());
-        }
-        list
+        victim_sweep(
+            &[
+                "--grid",
+                "victim.sleep_us=2000:lin:2000:40",
+                "--stop-time",
+                "0.05",
+                "-j",
+                "1",
+                "-o",
+                "s.csv",
+                "--parquet",
+                "s.parquet",
+                "--series-dir",
+                "series",
+            ],
+            resume,
+        )
     };
     let first = command(dir.path(), &list(false))
         .stderr(Stdio::piped())
@@ -924,25 +923,20 @@ fn a_series_directory_of_another_sweep_is_not_overwritten() {
     let dir = tempfile::tempdir().expect("dir");
     write_victim(dir.path());
     let sweep = |summary: &str, sleep: &str, extra: &[&str]| {
-        let mut list = args(&[
-            "sweep",
-            "victim.fmu",
+        let grid = format!("victim.sleep_us={sleep}");
+        let mut options = vec![
             "--grid",
-            &format!("victim.sleep_us={sleep}"),
+            &grid,
             "--stop-time",
             "0.02",
-            "--metric",
-            "final(victim.y)",
             "-j",
             "1",
             "-o",
             summary,
-            "--series-dir",
-            "series",
-            "--quiet",
-        ]);
-        list.extend(extra.iter().map(|s| (*s).to_owned()));
-        list
+        ];
+        options.extend(["--series-dir", "series"]);
+        options.extend(extra.iter().copied().filter(|&e| e != "--resume"));
+        victim_sweep(&options, extra.contains(&"--resume"))
     };
     let output = run(dir.path(), &sweep("a.csv", "0,1", &[]));
     assert_eq!(output.status.code(), Some(0), "{}", stderr(&output));
@@ -999,25 +993,19 @@ fn a_summary_that_cannot_grow_stops_the_sweep_and_resume_completes_it() {
     let dir = tempfile::tempdir().expect("dir");
     write_victim(dir.path());
     let list = |resume: bool| {
-        let mut list = args(&[
-            "sweep",
-            "victim.fmu",
-            "--grid",
-            "victim.sleep_us=0:1:1000",
-            "--stop-time",
-            "0.01",
-            "--metric",
-            "final(victim.y)",
-            "-j",
-            "2",
-            "-o",
-            "s.csv",
-            "--quiet",
-        ]);
-        if resume {
-            list.push("--resume".to_owned());
-        }
-        list
+        victim_sweep(
+            &[
+                "--grid",
+                "victim.sleep_us=0:1:1000",
+                "--stop-time",
+                "0.01",
+                "-j",
+                "2",
+                "-o",
+                "s.csv",
+            ],
+            resume,
+        )
     };
     // 30 KiB: the FMU unpacks, the summary of 1001 runs does not fit.
     let output = std::process::Command::new("sh")
