@@ -297,18 +297,19 @@ const PARTIAL_SUFFIX: &str = ".partial";
 /// The longest file name (bytes) of Linux file systems (`NAME_MAX`).
 const MAX_NAME: usize = 255;
 
+/// `options` that neither follow a symbolic link (the open refuses it) nor block on a FIFO.
+fn unfollowed(options: &mut OpenOptions) -> &mut OpenOptions {
+    use std::os::unix::fs::OpenOptionsExt as _;
+    let flags = rustix::fs::OFlags::NOFOLLOW | rustix::fs::OFlags::NONBLOCK;
+    options.custom_flags(flags.bits() as i32)
+}
+
 /// Refuses `target` if another open file holds a lock on it (see
 /// [`OutputError::TargetLocked`]); a target that does not exist, or is no regular file (which
 /// [`check_target`] refuses), is not locked.
 pub fn refuse_locked_target(target: &Path) -> Result<(), OutputError> {
-    use std::os::unix::fs::OpenOptionsExt as _;
-    // Read-only and non-blocking, links not followed: only a look at the lock.
-    let flags = rustix::fs::OFlags::NOFOLLOW | rustix::fs::OFlags::NONBLOCK;
-    let Ok(file) = OpenOptions::new()
-        .read(true)
-        .custom_flags(flags.bits() as i32)
-        .open(target)
-    else {
+    // Read-only: only a look at the lock.
+    let Ok(file) = unfollowed(OpenOptions::new().read(true)).open(target) else {
         return Ok(());
     };
     if !file.metadata().is_ok_and(|m| m.is_file()) {
@@ -347,16 +348,9 @@ pub enum LockError {
 /// file must still be the one at the path (the same device and inode), else it opens again: only
 /// a lock holder moves or removes the file, so once it matches it stays.
 pub fn open_locked(path: &Path) -> Result<File, LockError> {
-    use std::os::unix::fs::OpenOptionsExt as _;
-    // A symbolic link is refused by the open itself (not followed), and a FIFO does not block
-    // it; what was opened is then checked to be a regular file with no other name.
-    let flags = rustix::fs::OFlags::NOFOLLOW | rustix::fs::OFlags::NONBLOCK;
+    // What was opened is then checked to be a regular file with no other name.
     for _ in 0..8 {
-        let file = OpenOptions::new()
-            .write(true)
-            .create(true)
-            .truncate(false)
-            .custom_flags(flags.bits() as i32)
+        let file = unfollowed(OpenOptions::new().write(true).create(true).truncate(false))
             .open(path)
             .map_err(|e| match std::fs::symlink_metadata(path) {
                 Ok(m) if m.file_type().is_symlink() => {

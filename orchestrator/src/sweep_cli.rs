@@ -479,11 +479,8 @@ pub(crate) fn sweep(args: &SweepArgs) -> Result<(), Failure> {
         // The series of the runs the interrupt stopped: their rows so far, which `--resume`
         // replaces when it runs those sets again.
         let stopped = args.series_dir.as_ref().map_or(0, |dir| {
-            std::fs::read_dir(dir).map_or(0, |entries| {
-                entries
-                    .filter_map(|e| e.ok()?.file_name().into_string().ok())
-                    .filter(|name| name.ends_with(".partial") && is_series_file(name, true))
-                    .count()
+            series_files(dir).map_or(0, |names| {
+                names.iter().filter(|n| n.ends_with(".partial")).count()
             })
         });
         let series = match (&args.series_dir, stopped) {
@@ -638,6 +635,14 @@ fn is_series_file(name: &str, partial: bool) -> bool {
         .is_some_and(|n| !n.is_empty() && n.bytes().all(|b| b.is_ascii_digit()))
 }
 
+/// The names of the series files in `dir`, `run_NNNNN.csv` and their `.partial` files.
+fn series_files(dir: &Path) -> std::io::Result<Vec<String>> {
+    Ok(std::fs::read_dir(dir)?
+        .filter_map(|entry| entry.ok()?.file_name().into_string().ok())
+        .filter(|name| is_series_file(name, true))
+        .collect())
+}
+
 /// Locks the series directory for this sweep (held until it ends) and, without `--resume`,
 /// refuses one that already holds series files: a second sweep on the same directory replaced
 /// the first one's `run_NNNNN.csv` (silently, even while the first was writing them), so that
@@ -667,12 +672,8 @@ fn lock_series_dir(dir: &Path, resume: bool) -> Result<std::fs::File, Failure> {
     if resume {
         return Ok(handle);
     }
-    let entries = std::fs::read_dir(dir)
-        .map_err(|e| bad_input(format!("--series-dir {}: {e}", dir.display())))?;
-    let mut series: Vec<String> = entries
-        .filter_map(|entry| entry.ok()?.file_name().into_string().ok())
-        .filter(|name| is_series_file(name, true))
-        .collect();
+    let mut series =
+        series_files(dir).map_err(|e| bad_input(format!("--series-dir {}: {e}", dir.display())))?;
     if series.is_empty() {
         return Ok(handle);
     }

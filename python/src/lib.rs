@@ -565,28 +565,21 @@ fn simulate<'py>(
             Err(error) => Err((Failure::from(error), Some(recorded(&recorder)))),
         }
     });
-    let result = match run {
-        Ok(result) => result,
-        // Interrupted (Ctrl-C): the run stopped after its current step, and the rows completed
-        // before it go with the `KeyboardInterrupt` as with any other error.
-        Err(Stopped { error, value }) => {
-            if let Some(Ok(partial) | Err((_, Some(partial)))) = value {
-                let _ = error.value(py).setattr("_partial", to_python(py, partial));
-            }
-            return Err(error);
-        }
+    // The rows completed before an error or an interrupt (Ctrl-C: the run stopped after its
+    // current step) go with its exception (`error.result`), as the CLI keeps them on disk.
+    let (error, partial) = match run {
+        Ok(Ok(recorded)) => return Ok(to_python(py, recorded)),
+        Ok(Err((failure, partial))) => (exception(py, failure), partial),
+        Err(Stopped { error, value }) => match value {
+            Some(Ok(partial) | Err((_, Some(partial)))) => (error, Some(partial)),
+            _ => (error, None),
+        },
     };
-    match result {
-        Ok(recorded) => Ok(to_python(py, recorded)),
-        Err((failure, partial)) => {
-            let error = exception(py, failure);
-            if let Some(partial) = partial {
-                // Best effort, as `exit_code`: the exception is raised with or without it.
-                let _ = error.value(py).setattr("_partial", to_python(py, partial));
-            }
-            Err(error)
-        }
+    if let Some(partial) = partial {
+        // Best effort, as `exit_code`: the exception is raised with or without it.
+        let _ = error.value(py).setattr("_partial", to_python(py, partial));
     }
+    Err(error)
 }
 
 /// Runs parameter sets on the sweep's worker pool (the machinery of `orchestrator sweep`):

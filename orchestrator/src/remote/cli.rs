@@ -85,7 +85,7 @@ pub struct ServeArgs {
 /// reply are tens of bytes; a variable name can be longer) would refuse every master with a
 /// message about frame sizes, so it is refused at the command line instead.
 fn frame_size() -> clap::builder::RangedI64ValueParser<u32> {
-    clap::value_parser!(u32).range(1024..)
+    clap::value_parser!(u32).range(i64::from(wire::MIN_MAX_FRAME)..)
 }
 
 /// The two commands, for an embedding that parses its own command line ([`main`]).

@@ -499,7 +499,7 @@ impl HostedInstance {
                     // The host refuses less at its command line, which would end it unexplained.
                     command
                         .arg("--max-message")
-                        .arg(limit.max(1024).to_string());
+                        .arg(limit.max(wire::MIN_MAX_FRAME).to_string());
                 }
                 // Shared memory unless told otherwise (or unavailable): no system call per
                 // message while both sides are awake.
@@ -573,7 +573,7 @@ impl HostedInstance {
                 reader: FrameReader::new(
                     options
                         .max_frame
-                        .map_or(wire::DEFAULT_MAX_FRAME, |m| m.max(1024)),
+                        .map_or(wire::DEFAULT_MAX_FRAME, |m| m.max(wire::MIN_MAX_FRAME)),
                 ),
                 out: FrameWriter::default(),
                 peer,

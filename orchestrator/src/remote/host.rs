@@ -1129,7 +1129,7 @@ fn hand_over(stream: TcpStream, config: &ListenConfig) -> io::Result<()> {
         .arg("tcp")
         .arg("--greeted")
         .arg("--max-message")
-        .arg(config.host.max_frame.max(1024).to_string());
+        .arg(config.host.max_frame.max(wire::MIN_MAX_FRAME).to_string());
     if let Some(limit) = shorter(config.host.call_timeout, timeout) {
         command
             .arg("--call-timeout")

@@ -78,7 +78,7 @@ pub struct HostOptions {
     /// The token a remote listener requires (`orchestrator serve --token-file`).
     pub token: Option<Vec<u8>>,
     /// The largest frame accepted from a host (default [`wire::DEFAULT_MAX_FRAME`]); a value
-    /// below 1024 bytes (the host's own floor, `host --max-message`) is taken as 1024.
+    /// below [`wire::MIN_MAX_FRAME`] (the host's own floor, `host --max-message`) is taken as it.
     pub max_frame: Option<u32>,
     /// The longest one FMU call may take (`--call-timeout`); a host is told it too, so that a
     /// remote one ends itself when a call hangs.

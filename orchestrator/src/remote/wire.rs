@@ -60,6 +60,11 @@ fn proof_mac(token: &[u8], nonce: &[u8]) -> hmac::Hmac<sha2::Sha256> {
 pub const MAGIC: &[u8; 8] = b"HYDROFMI";
 /// The default cap on a frame (an FMU archive travels in one [`Request::Load`]).
 pub const DEFAULT_MAX_FRAME: u32 = 256 << 20;
+
+/// The smallest frame limit a host accepts (`host --max-message`, `serve --max-message`): below
+/// it, the protocol's own small messages (a Hello, a step and its reply, a long variable name)
+/// would be refused. A library's smaller limit is raised to it.
+pub const MIN_MAX_FRAME: u32 = 1024;
 /// Set on a request kind: no reply on success (see the module documentation).
 pub const QUIET: u8 = 0x80;
 /// Frames longer than this (and than the buffer already is) are read as their bytes arrive,
